@@ -1,0 +1,5 @@
+"""Allow ``python -m flexpin``."""
+
+from flexpin.cli import main
+
+raise SystemExit(main())
