@@ -1,0 +1,203 @@
+"""Figures of an analysis: paths, deviation, torques, internal forces and stresses along the links.
+
+matplotlib is imported inside the functions (``matplotlib.figure.Figure``, no pyplot, no display), so
+``import flexpin`` stays light. Every figure is returned; :func:`write_plots` saves them as PNG files,
+each written atomically.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+__all__ = [
+    "path_overlay",
+    "deviation_plot",
+    "torque_plot",
+    "link_diagram_plot",
+    "sweep_plot",
+    "save_figure",
+    "write_plots",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+def _figure(width_in: float = 6.4, height_in: float = 4.8) -> Figure:
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(width_in, height_in), layout="constrained")
+
+
+def _plane_axes(points_m: FloatArray) -> tuple[int, int]:
+    """The two world axes along which the points spread most (the path's plane for planar arms)."""
+    spread = np.ptp(points_m, axis=0)
+    order = np.argsort(spread)[::-1]
+    first, second = sorted(int(i) for i in order[:2])
+    return first, second
+
+
+def path_overlay(
+    rigid_path_m: FloatArray, flexible_path_m: FloatArray, scale: float = 100.0, title: str = ""
+) -> Figure:
+    """RB path and FB path, the elastic part magnified ``scale`` times (the seed's Figure 2).
+
+    Args:
+        rigid_path_m: (N, 3) rigid-body path [m].
+        flexible_path_m: (N, 3) flexible-body path, true scale [m].
+        scale: Magnification of the deflection in the drawing (results stay true scale).
+        title: Optional title.
+
+    Returns:
+        The figure.
+    """
+    fig = _figure()
+    ax = fig.add_subplot()
+    i, j = _plane_axes(rigid_path_m)
+    drawn = rigid_path_m + scale * (flexible_path_m - rigid_path_m)
+    closed = np.vstack([rigid_path_m, rigid_path_m[:1]])
+    closed_fb = np.vstack([drawn, drawn[:1]])
+    names = "xyz"
+    ax.plot(closed[:, i] * 1e3, closed[:, j] * 1e3, "k--", lw=1.2, label="RB path")
+    ax.plot(
+        closed_fb[:, i] * 1e3,
+        closed_fb[:, j] * 1e3,
+        "o-",
+        color="C3",
+        ms=3,
+        lw=1.2,
+        label=f"FB path (deflection x{scale:g})",
+    )
+    ax.set_xlabel(f"{names[i]} [mm]")
+    ax.set_ylabel(f"{names[j]} [mm]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best")
+    ax.set_title(title or "End-point path")
+    return fig
+
+
+def deviation_plot(time_s: FloatArray, deviation_m: FloatArray, title: str = "") -> Figure:
+    """Signed deviation of the end point against time [mm]."""
+    fig = _figure(6.4, 3.6)
+    ax = fig.add_subplot()
+    ax.plot(time_s * 1e3, deviation_m * 1e3, "o-", ms=3, color="C0")
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_xlabel("time [ms]")
+    ax.set_ylabel("deviation [mm]")
+    ax.grid(True, alpha=0.3)
+    ax.set_title(title or "Deviation from the rigid-body path")
+    return fig
+
+
+def torque_plot(time_s: FloatArray, tau_nm: FloatArray, joint_names: Sequence[str]) -> Figure:
+    """Motor torque of each joint against time [N m]."""
+    fig = _figure(6.4, 3.6)
+    ax = fig.add_subplot()
+    for k, name in enumerate(joint_names):
+        ax.plot(time_s * 1e3, tau_nm[:, k], lw=1.5, label=name)
+    ax.set_xlabel("time [ms]")
+    ax.set_ylabel("torque [N m]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best")
+    ax.set_title("Joint torques (rigid dynamics)")
+    return fig
+
+
+def link_diagram_plot(diagrams: Mapping[str, Mapping[str, FloatArray]], time_s: float) -> Figure:
+    """Axial force, shear force, bending moment and stress along each link at one instant.
+
+    Args:
+        diagrams: Per link, arrays over the element ends: ``s_m`` (distance from the link's root),
+            ``axial_n``, ``shear_n``, ``moment_nm``, ``stress_pa``.
+        time_s: The instant shown [s].
+
+    Returns:
+        The figure (four stacked panels).
+    """
+    fig = _figure(6.4, 8.0)
+    axes = fig.subplots(4, 1, sharex=True)
+    panels = [
+        ("axial_n", "N [N]", 1.0),
+        ("shear_n", "V [N]", 1.0),
+        ("moment_nm", "M [N m]", 1.0),
+        ("stress_pa", "stress [MPa]", 1e-6),
+    ]
+    offset = 0.0
+    for name, d in diagrams.items():
+        s = np.asarray(d["s_m"]) + offset
+        for ax, (key, label, factor) in zip(axes, panels, strict=True):
+            ax.plot(s * 1e3, np.asarray(d[key]) * factor, lw=1.5, label=name)
+            ax.set_ylabel(label)
+            ax.grid(True, alpha=0.3)
+        offset = float(s[-1])
+    axes[0].legend(loc="best")
+    axes[-1].set_xlabel("distance along the arm from the base [mm]")
+    axes[0].set_title(f"Internal forces at the worst instant, t = {time_s * 1e3:.2f} ms")
+    return fig
+
+
+def sweep_plot(values: FloatArray, metrics: Mapping[str, FloatArray], key: str) -> Figure:
+    """Each scalar metric of a sweep against the varied key (metrics in metres are drawn in mm)."""
+    fig = _figure(6.4, 4.0)
+    ax = fig.add_subplot()
+    for name, series in metrics.items():
+        factor, unit = (1e3, "mm") if name.endswith("_m") else (1.0, "")
+        ax.plot(values, np.asarray(series) * factor, "o-", ms=4, label=f"{name} [{unit}]" if unit else name)
+    ax.set_xlabel(key)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best")
+    return fig
+
+
+def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 120) -> Path:
+    """Save a figure as PNG atomically (temporary file in the same directory, then rename).
+
+    Args:
+        fig: The figure.
+        path: Destination ``.png``.
+        dpi: Resolution.
+
+    Returns:
+        The path written.
+    """
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "wb") as stream:
+            fig.savefig(stream, format="png", dpi=dpi)
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return target
+
+
+def write_plots(result: Any, directory: str | os.PathLike[str], scale: float = 100.0) -> list[Path]:
+    """Write the standard figures of a result into ``directory``.
+
+    Args:
+        result: A :class:`flexpin.analysis.Result` with its flexible part.
+        directory: Existing output directory.
+        scale: Magnification of the deflection in the path figure.
+
+    Returns:
+        The PNG files written: ``path.png``, ``deviation.png``, ``torques.png``, ``links.png``.
+    """
+    out = Path(directory)
+    figures = {
+        "path.png": path_overlay(result.rigid_path_m, result.flexible_path_m, scale),
+        "deviation.png": deviation_plot(result.time_s, result.deviation_m),
+        "torques.png": torque_plot(result.time_s, result.tau_nm, result.joint_names),
+        "links.png": link_diagram_plot(result.link_diagrams, float(result.time_s[result.worst_sample])),
+    }
+    return [save_figure(fig, out / name) for name, fig in figures.items()]

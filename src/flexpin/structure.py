@@ -1,0 +1,426 @@
+"""The whole arm as one elastic frame structure at every sample of its rigid motion.
+
+Each flexible link is a straight beam meshed with frame elements; consecutive links share the node at
+their joint (a motor-held, rigid connection) or, with a joint stiffness, two nodes whose translations are
+tied and whose rotation about the joint axis is a torsional spring; the base is clamped; a rigid subtree
+beyond the last flexible link and the URDF inertia a uniform beam does not carry hang on nodes as rigid
+bodies. Elastic displacements u are small, measured from the rigid configuration, in world axes:
+
+    M(t) u'' + C(t) u' + K(t) u = f(t).
+
+Element matrices are constant in their link frame; only rotations change with t. The load is the
+d'Alembert load of the rigid motion: per element the distributed load q(s) = mu (g - a(s)), with
+a(s) = a_O + alpha x r + omega x (omega x r) linear along the element, as consistent nodal loads, plus
+the payload at the end frame and the inertial wrenches of the rigid bodies.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flexpin import fem
+from flexpin.errors import RobotError
+from flexpin.rigidfield import (
+    dalembert_wrench,
+    point_acceleration,
+    point_velocity,
+    rotate_inertia,
+    shift_inertia,
+    spatial_inertia,
+)
+
+__all__ = ["LinkMesh", "ArmStructure", "build_structure", "beam_properties"]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class LinkMesh:
+    """Where one flexible link sits in the structure.
+
+    Attributes:
+        name: Link name.
+        joint_id: Pinocchio joint carrying the link.
+        nodes: (n_el + 1,) global node indices, root to tip.
+        elements: (n_el,) global element indices, root to tip.
+        s_m: (n_el + 1,) distance of each node from the beam start [m].
+        length_m: Beam length [m].
+    """
+
+    name: str
+    joint_id: int
+    nodes: IntArray
+    elements: IntArray
+    s_m: FloatArray
+    length_m: float
+
+
+@dataclass(frozen=True)
+class ArmStructure:
+    """The arm's frame structure over the samples of one period (FE coordinates, see ``world_to_fe``).
+
+    Attributes:
+        frame: The FE topology and element properties (:class:`flexpin.fem.FrameStructure`).
+        links: One :class:`LinkMesh` per flexible link, root to tip.
+        world_to_fe: (3, 3) rotation from world to FE coordinates (planar arms: FE z = plane normal).
+        node_positions_m: (N, n_nodes, 3) rigid positions of the nodes, world frame [m].
+        element_axes: (N, n_el, 3, 3) element axes in FE coordinates (columns x, y, z).
+        element_loads: (N, n_el, 2 dpn) consistent element loads in element frames [N, N m].
+        nodal_loads: (N, n_nodes, dpn) loads applied at nodes, FE coordinates [N, N m].
+        body_masses: (N, n_bodies, 6, 6) rigid bodies' spatial inertia about their node, FE coordinates.
+        K, M: (N, nf, nf) stiffness and mass on the free dofs.
+        F: (N, nf) load on the free dofs.
+        end_node: Node the end frame hangs on.
+        end_offset_m: (N, 3) world vector from that node to the end frame [m].
+        cuts: Per flexible link, (joint id, element index) of the cut just past its root joint.
+        cut_loads: (N, n_links, dpn) loads applied at a link's root node by the link itself (they cross
+            the cut with the link's first element), FE coordinates.
+    """
+
+    frame: fem.FrameStructure
+    links: tuple[LinkMesh, ...]
+    world_to_fe: FloatArray
+    node_positions_m: FloatArray
+    element_axes: FloatArray
+    element_loads: FloatArray
+    nodal_loads: FloatArray
+    body_masses: FloatArray
+    K: FloatArray = field(repr=False)
+    M: FloatArray = field(repr=False)
+    F: FloatArray = field(repr=False)
+    end_node: int = 0
+    end_offset_m: FloatArray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
+    cuts: tuple[tuple[int, int], ...] = ()
+    cut_loads: FloatArray = field(default_factory=lambda: np.zeros((0, 0, 3)), repr=False)
+
+    @property
+    def planar(self) -> bool:
+        """Whether the structure is planar (3 dof per node)."""
+        return bool(self.frame.planar)
+
+    def __repr__(self) -> str:
+        n, nf = self.F.shape
+        return (
+            f"ArmStructure({len(self.links)} flexible links, {self.frame.nodes_m.shape[0]} nodes, "
+            f"{nf} free dofs, {n} samples, {'planar' if self.planar else 'spatial'})"
+        )
+
+
+def _plane_basis(normal: FloatArray) -> FloatArray:
+    """Rows: FE x, y, z in world axes, with FE z = the plane normal and FE x near world x."""
+    z = normal / np.linalg.norm(normal)
+    x = np.array([1.0, 0.0, 0.0]) - z[0] * z
+    if np.linalg.norm(x) < 1e-6:
+        x = np.array([0.0, 1.0, 0.0]) - z[1] * z
+    x /= np.linalg.norm(x)
+    return np.vstack([x, np.cross(z, x), z])
+
+
+def beam_properties(beam, planar_swap: bool = False) -> fem.BeamProperties:
+    """FE properties of a link's beam; ``planar_swap`` exchanges y and z (in-plane bending about y)."""
+    s, mat = beam.section, beam.material
+    iy, iz, cy, cz, ky, kz = (
+        s.iy_m4,
+        s.iz_m4,
+        s.extreme_y_m,
+        s.extreme_z_m,
+        s.shear_factor_y,
+        s.shear_factor_z,
+    )
+    if planar_swap:
+        iy, iz, cy, cz, ky, kz = iz, iy, cz, cy, kz, ky
+    return fem.BeamProperties(
+        youngs_modulus_pa=mat.youngs_modulus_pa,
+        shear_modulus_pa=mat.shear_modulus_pa,
+        density_kg_m3=mat.density_kg_m3,
+        area_m2=s.area_m2,
+        iy_m4=iy,
+        iz_m4=iz,
+        j_m4=s.j_m4,
+        shear_factor_y=ky,
+        shear_factor_z=kz,
+        extreme_y_m=cy,
+        extreme_z_m=cz,
+        torsion_radius_m=s.torsion_radius_m,
+        mass_per_length_kg_m=beam.mass_per_length_kg_m,
+    )
+
+
+def _unit_load_maps(length_m: float, planar: bool) -> tuple[FloatArray, FloatArray]:
+    """Linear maps from end values of q (force/length) and m (moment/length) to element loads.
+
+    Returns:
+        ``(Bq, Bm)``: f_e = Bq @ [q_start, q_end] + Bm @ [m_start, m_end] (local components).
+    """
+    nq, nm = (2, 1) if planar else (3, 3)
+    cols_q, cols_m = [], []
+    for end in range(2):
+        for k in range(nq):
+            q = np.zeros((2, nq))
+            q[end, k] = 1.0
+            cols_q.append(fem.distributed_load_local(length_m, q[0], q[1], planar=planar))
+        for k in range(nm):
+            m = np.zeros((2, nm))
+            m[end, k] = 1.0
+            cols_m.append(
+                fem.distributed_load_local(length_m, np.zeros(nq), np.zeros(nq), m[0], m[1], planar=planar)
+            )
+    return np.array(cols_q).T, np.array(cols_m).T
+
+
+def _joint_axis_in_joint(model, joint_id: int) -> FloatArray:
+    """Unit rotation axis of a revolute joint in its own frame (from its motion subspace)."""
+    import pinocchio as pin
+
+    data = model.createData()
+    q = pin.neutral(model)
+    pin.computeJointJacobians(model, data, q)
+    J = pin.getJointJacobian(model, data, joint_id, pin.ReferenceFrame.LOCAL)
+    iv = model.joints[joint_id].idx_v
+    w = J[3:, iv]
+    if model.joints[joint_id].nv != 1 or np.linalg.norm(w) < 1e-9:
+        raise RobotError(f"joint {model.names[joint_id]!r}: joint stiffness needs a revolute joint")
+    return w / np.linalg.norm(w)
+
+
+def _subtree_inertia_world(model, rigid, root_joint: int, point_m: FloatArray) -> FloatArray:
+    """Composite spatial inertia (N, 6, 6) of the subtree of ``root_joint`` (locked), about point_m."""
+    ids = [j for j in range(1, model.njoints) if root_joint in model.supports[j]]
+    total = np.zeros((point_m.shape[0], 6, 6))
+    for j in ids:
+        Y = model.inertias[j]
+        R = rigid.rotation_joint_to_world[:, j]
+        com_world = rigid.position_joint_m[:, j] + R @ Y.lever
+        inertia_world = R @ Y.inertia @ np.swapaxes(R, -1, -2)
+        about_com = spatial_inertia(np.full(R.shape[0], Y.mass), np.zeros_like(com_world), inertia_world)
+        total += shift_inertia(about_com, point_m - com_world)
+    return total
+
+
+def build_structure(
+    arm,
+    rigid,
+    joint_stiffness_nm_rad: dict[str, float] | None = None,
+    timoshenko: bool = False,
+) -> ArmStructure:
+    """Build the whole arm's structure, matrices and d'Alembert loads at every sample.
+
+    Args:
+        arm: The :class:`flexpin.robot.ArmModel`.
+        rigid: The :class:`flexpin.dynamics.RigidMotion` (N samples).
+        joint_stiffness_nm_rad: Joint name to torsional stiffness [N m/rad]; absent joints are rigid.
+        timoshenko: Use Timoshenko elements.
+
+    Returns:
+        The :class:`ArmStructure`.
+
+    Raises:
+        RobotError: Flexible links that do not meet at a joint, or gravity out of a planar arm's plane.
+    """
+    model = arm.model
+    stiff = dict(joint_stiffness_nm_rad or {})
+    beams = tuple(arm.beams)
+    if not beams:
+        raise RobotError("no flexible link: name at least one in links.flexible")
+    planar = arm.plane_normal is not None
+    g_world = np.asarray(arm.gravity_m_s2, dtype=float)
+    P = _plane_basis(np.asarray(arm.plane_normal, dtype=float)) if planar else np.eye(3)
+    if planar and abs(P[2] @ g_world) > 1e-9 * max(1.0, np.linalg.norm(g_world)):
+        raise RobotError(
+            "gravity has a component normal to the planar arm's plane: that load needs the spatial analysis"
+        )
+    N = rigid.time_s.shape[0]
+    dpn = 3 if planar else 6
+    origin = rigid.position_joint_m[0, beams[0].joint_id] + 0.0
+
+    positions: list[FloatArray] = []  # (N, 3) world, one per node
+    elements: list[tuple[int, int]] = []
+    props: list[fem.BeamProperties] = []
+    axes_series: list[FloatArray] = []  # (N, 3, 3) FE coordinates, one per element
+    loads: list[FloatArray] = []  # (N, 2 dpn), one per element
+    springs: list[fem.RotationalSpring] = []
+    meshes: list[LinkMesh] = []
+    cuts: list[tuple[int, int]] = []
+    body_nodes: list[int] = []
+    body_series: list[FloatArray] = []  # (N, 6, 6) world, about the node
+    body_loads: list[tuple[int, FloatArray, int]] = []  # (node, (N, 6) world wrench about it, owner link)
+
+    prev_end: int | None = None
+    prev_child: int | None = None
+    for b, beam in enumerate(beams):
+        i = beam.joint_id
+        R = rigid.rotation_joint_to_world[:, i]
+        p = rigid.position_joint_m[:, i]
+        start = p + R @ beam.start_in_joint_m
+        axes_w = R @ beam.rotation_beam_in_joint
+        n_el = int(beam.elements)
+        s = np.linspace(0.0, beam.length_m, n_el + 1)
+        pos = start[:, None, :] + s[None, :, None] * axes_w[:, None, :, 0]
+
+        # root node: clamped to the base, shared with the upstream link, or tied through a spring
+        if b == 0:
+            root = len(positions)
+            positions.append(pos[:, 0])
+            clamped = (root,)
+        else:
+            gap = np.max(np.linalg.norm(positions[prev_end] - pos[:, 0], axis=1))
+            if prev_child != i or gap > 1e-9 * max(1.0, beam.length_m):
+                raise RobotError(
+                    f"flexible links {beams[b - 1].name!r} and {beam.name!r} do not meet at a joint "
+                    f"(gap {gap:.3g} m): rigid links between flexible ones are not supported yet"
+                )
+            name = model.names[i]
+            if name in stiff:
+                root = len(positions)
+                positions.append(pos[:, 0])
+                axis = P @ (R[0] @ _joint_axis_in_joint(model, i))
+                springs.append(fem.RotationalSpring(prev_end, root, np.array([stiff.pop(name)]), axis))
+            else:
+                root = prev_end
+        nodes = [root] + list(range(len(positions), len(positions) + n_el))
+        positions.extend(pos[:, k] for k in range(1, n_el + 1))
+
+        # element frames in FE coordinates (planar: x in the plane, z the plane normal)
+        ex = np.einsum("ij,nj->ni", P, axes_w[:, :, 0])
+        if planar:
+            ez = np.broadcast_to(np.array([0.0, 0.0, 1.0]), ex.shape)
+            frame = np.stack([ex, np.cross(ez, ex), ez], axis=2)
+            normal_w = P[2]
+            swap = abs(axes_w[0, :, 1] @ normal_w) > abs(axes_w[0, :, 2] @ normal_w)
+        else:
+            frame = np.einsum("ij,njk->nik", P, axes_w)
+            swap = False
+        prop = beam_properties(beam, planar_swap=swap)
+
+        # d'Alembert distributed load q(s) = mu (g - a(s)) at the nodes, element frame components
+        mu = prop.mu_kg_m
+        r = pos - p[:, None, :]
+        acc = point_acceleration(
+            rigid.acceleration_origin_world[:, i], rigid.omega_world[:, i], rigid.alpha_world[:, i], r
+        )
+        q_world = mu * (g_world[None, None, :] - acc)
+        q_local = np.einsum("nji,jk,nsk->nsi", frame, P, q_world)  # frame^T P q
+        nq = 2 if planar else 3
+        Bq, Bm = _unit_load_maps(beam.length_m / n_el, planar)
+        f_el = np.einsum(
+            "ij,nsj->nsi", Bq, np.concatenate([q_local[:, :-1, :nq], q_local[:, 1:, :nq]], axis=2)
+        )
+        if not planar:
+            # torsional inertia mu/A (Iy+Iz) per length: moment -(I_t alpha + omega x I_t omega)
+            it = prop.polar_inertia_per_length_kg_m
+            e = axes_w[:, :, 0]
+            w, al = rigid.omega_world[:, i], rigid.alpha_world[:, i]
+            m_world = -it * (
+                np.einsum("ni,ni->n", al, e)[:, None] * e
+                + np.einsum("ni,ni->n", w, e)[:, None] * np.cross(w, e)
+            )
+            m_local = np.einsum("nji,jk,nk->ni", frame, P, m_world)
+            f_el = f_el + (Bm @ np.concatenate([m_local, m_local], axis=1).T).T[:, None, :]
+        for k in range(n_el):
+            elements.append((nodes[k], nodes[k + 1]))
+            props.append(prop)
+            axes_series.append(frame)
+            loads.append(f_el[:, k])
+        first_el = len(elements) - n_el
+        cuts.append((i, first_el))
+        meshes.append(
+            LinkMesh(
+                beam.name, i, np.array(nodes), np.arange(first_el, len(elements)), s, float(beam.length_m)
+            )
+        )
+
+        # URDF inertia the uniform beam does not carry: a rigid body on the node nearest its centre
+        rem = np.asarray(beam.remainder_inertia_in_joint, dtype=float)
+        if np.any(np.abs(rem) > 1e-12 * max(1.0, np.abs(rem).max())):
+            com = model.inertias[i].lever
+            along = s[:, None] * beam.rotation_beam_in_joint[:, 0] + beam.start_in_joint_m
+            k = int(np.argmin(np.linalg.norm(along - com, axis=1)))
+            node_world = pos[:, k]
+            about = shift_inertia(rotate_inertia(np.broadcast_to(rem, (N, 6, 6)), R), node_world - p)
+            v_node = point_velocity(
+                rigid.velocity_origin_world[:, i],
+                rigid.omega_world[:, i],
+                node_world[:, None, :] - p[:, None, :],
+            )[:, 0]
+            wrench = dalembert_wrench(
+                about, v_node, rigid.omega_world[:, i], acc[:, k] - g_world, rigid.alpha_world[:, i]
+            )
+            body_nodes.append(nodes[k])
+            body_series.append(about)
+            body_loads.append((nodes[k], wrench, b))
+        prev_end, prev_child = nodes[-1], beam.child_joint_id
+
+    # what hangs beyond the last flexible link: the rigid subtree (through RNEA's wrench) or the payload
+    last = beams[-1]
+    end_node = prev_end
+    end_world = rigid.end_position_m
+    end_offset = end_world - positions[end_node]
+    if last.child_joint_id is not None:
+        c = last.child_joint_id
+        Rc = rigid.rotation_joint_to_world[:, c]
+        fc = np.einsum("nij,nj->ni", Rc, rigid.wrench_in_joint[:, c, :3])
+        mc = np.einsum("nij,nj->ni", Rc, rigid.wrench_in_joint[:, c, 3:])
+        lever = rigid.position_joint_m[:, c] - positions[end_node]
+        body_loads.append((end_node, -np.concatenate([fc, mc + np.cross(lever, fc)], axis=1), len(beams) - 1))
+        body_nodes.append(end_node)
+        body_series.append(_subtree_inertia_world(model, rigid, c, positions[end_node]))
+    else:
+        F = rigid.payload_force_n
+        moment = rigid.payload_moment_nm + np.cross(end_offset, F)
+        body_loads.append((end_node, np.concatenate([F, moment], axis=1), len(beams) - 1))
+    if stiff:
+        raise RobotError(f"joint stiffness given for {sorted(stiff)}, which join no two flexible links")
+
+    node_world = np.stack(positions, axis=1)  # (N, nn, 3)
+    node_fe = np.einsum("ij,nkj->nki", P, node_world - origin)
+    if planar:
+        node_fe[..., 2] = 0.0
+    element_axes = np.stack(axes_series, axis=1)
+    element_loads = np.stack(loads, axis=1)
+    Pb = np.zeros((6, 6))
+    Pb[:3, :3], Pb[3:, 3:] = P, P
+    bodies = np.stack([Pb @ m @ Pb.T for m in body_series], axis=1) if body_series else np.zeros((N, 0, 6, 6))
+    nodal = np.zeros((N, len(positions), dpn))
+    cut_loads = np.zeros((N, len(beams), dpn))  # loads at a link's root node that belong to the link
+    for node, wrench, owner in body_loads:
+        w_fe = wrench @ Pb.T
+        w_fe = w_fe[:, [0, 1, 5]] if planar else w_fe
+        nodal[:, node] += w_fe
+        if node == meshes[owner].nodes[0]:
+            cut_loads[:, owner] += w_fe
+    frame_ref = fem.FrameStructure(
+        nodes_m=node_fe[0],
+        elements=np.array(elements),
+        properties=tuple(props),
+        planar=planar,
+        element_axes=element_axes[0],
+        clamped=clamped,
+        springs=tuple(springs),
+        body_nodes=tuple(body_nodes),
+        body_masses=bodies[0],
+        timoshenko=timoshenko,
+    )
+    K, M = fem.assemble_series(frame_ref, element_axes, bodies)
+    F_free = fem.element_loads_to_global(frame_ref, element_loads, element_axes)
+    F_free = F_free + nodal.reshape(N, -1) @ frame_ref.dof_map
+    return ArmStructure(
+        frame=frame_ref,
+        links=tuple(meshes),
+        world_to_fe=P,
+        node_positions_m=node_world,
+        element_axes=element_axes,
+        element_loads=element_loads,
+        nodal_loads=nodal,
+        body_masses=bodies,
+        K=K,
+        M=M,
+        F=np.asarray(F_free),
+        end_node=end_node,
+        end_offset_m=end_offset,
+        cuts=tuple(cuts),
+        cut_loads=cut_loads,
+    )

@@ -1,0 +1,183 @@
+"""Parameter sweeps: run a study over a grid of values of one or more study keys.
+
+``--vary KEY=START:STOP:COUNT`` gives COUNT equally spaced values from START to STOP (integers stay
+integers when the step is whole); several ``--vary`` span the full grid. Each point is one
+:func:`flexpin.analyze` of the study with the point's values as overrides. A failing point is recorded
+with its parameters and message (``status``) and the others are kept.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from flexpin.errors import FlexpinError, StudyError
+
+__all__ = ["Vary", "parse_vary", "grid", "run_point", "run_sweep", "SCALAR_METRICS", "sweep_csv"]
+
+SCALAR_METRICS = (
+    "max_abs_deviation_m",
+    "rms_deviation_m",
+    "equilibrium_residual",
+    "first_arm_frequency_hz",
+    "max_stress_pa",
+    "peak_torque_nm",
+)
+
+
+@dataclass(frozen=True)
+class Vary:
+    """One varied key and its values."""
+
+    key: str
+    values: tuple[Any, ...]
+
+
+def _number(text: str, where: str) -> float | int:
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        value = float(text)
+    except ValueError:
+        raise StudyError(f"--vary {where}: {text!r} is not a number", key=where) from None
+    if not math.isfinite(value):
+        raise StudyError(f"--vary {where}: {text!r} is not finite", key=where)
+    return value
+
+
+def parse_vary(text: str) -> Vary:
+    """Parse ``KEY=START:STOP:COUNT``.
+
+    Raises:
+        StudyError: Missing ``=``, not three numbers, COUNT < 1, START > STOP, or COUNT = 1 with
+            START != STOP (an empty or inverted range).
+    """
+    key, sep, spec = text.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise StudyError(f"--vary {text!r}: expected KEY=START:STOP:COUNT", key=key or None)
+    parts = spec.split(":")
+    if len(parts) != 3:
+        raise StudyError(f"--vary {key}: expected START:STOP:COUNT, got {spec!r}", key=key)
+    start, stop = _number(parts[0], key), _number(parts[1], key)
+    count = _number(parts[2], key)
+    if not isinstance(count, int) or count < 1:
+        raise StudyError(f"--vary {key}: COUNT must be a whole number >= 1, got {parts[2]!r}", key=key)
+    if start > stop:
+        raise StudyError(f"--vary {key}: inverted range {start} > {stop} (give START <= STOP)", key=key)
+    if count > 1 and start == stop:
+        raise StudyError(f"--vary {key}: empty range {start}:{stop} with {count} points", key=key)
+    if count == 1:
+        return Vary(key, (start,))
+    step = (stop - start) / (count - 1)
+    if isinstance(start, int) and isinstance(stop, int) and float(step).is_integer():
+        return Vary(key, tuple(int(start + k * step) for k in range(count)))
+    return Vary(key, tuple(float(v) for v in np.linspace(float(start), float(stop), count)))
+
+
+def grid(varies: Sequence[Vary]) -> list[dict[str, Any]]:
+    """All combinations of the varied values, the last key varying fastest."""
+    keys = [v.key for v in varies]
+    if len(set(keys)) != len(keys):
+        raise StudyError(f"--vary names a key twice: {keys}")
+    return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*(v.values for v in varies))]
+
+
+def _metrics(result: Any) -> dict[str, float]:
+    links = result.links or {}
+    return {
+        "max_abs_deviation_m": result.max_abs_deviation_m,
+        "rms_deviation_m": result.rms_deviation_m,
+        "equilibrium_residual": result.equilibrium_residual,
+        "first_arm_frequency_hz": float(result.arm_frequencies_hz[0]),
+        "max_stress_pa": max((link["max_stress_pa"] for link in links.values()), default=0.0),
+        "peak_torque_nm": float(np.max(np.abs(result.tau_nm))),
+    }
+
+
+def run_point(
+    study_path: str | None, base_overrides: dict[str, Any], point: dict[str, Any]
+) -> dict[str, Any]:
+    """Analyse one grid point; never raises for a user error (it becomes the point's ``status``)."""
+    from flexpin.analysis import analyze
+    from flexpin.study import load_study
+
+    row: dict[str, Any] = dict(point)
+    try:
+        study = load_study(study_path, {**base_overrides, **point})
+        row.update(_metrics(analyze(study)))
+        row["status"] = "ok"
+    except FlexpinError as exc:
+        row.update({name: None for name in SCALAR_METRICS})
+        row["status"] = f"error: {exc}"
+    return row
+
+
+def run_sweep(
+    study_path: str | os.PathLike[str] | None,
+    varies: Sequence[Vary],
+    overrides: dict[str, Any] | None = None,
+    workers: int = 1,
+    executor: Executor | None = None,
+    progress: Callable[[Iterable[Any], int], Iterable[Any]] | None = None,
+) -> dict[str, Any]:
+    """Run the grid and return the sweep file's content (schema ``flexpin.sweep/1``).
+
+    Args:
+        study_path: The study file, or ``None`` for the embedded seed circle study.
+        varies: The varied keys.
+        overrides: Fixed overrides applied to every point (as ``--set``).
+        workers: Processes of the default local pool (1 = in this process).
+        executor: A ``concurrent.futures.Executor`` to use instead (e.g. a Dask client's).
+        progress: Wraps the stream of finished points, e.g. ``lambda it, n: tqdm(it, total=n)``.
+
+    Returns:
+        ``{"schema", "study", "varied", "runs"}``; ``runs`` in grid order.
+    """
+    from flexpin.study import load_study
+
+    path = None if study_path is None else str(Path(study_path))
+    base = dict(overrides or {})
+    load_study(path, base)  # fail early on a bad study, before any point runs
+    points = grid(varies)
+    wrap = progress or (lambda it, n: it)
+    if executor is None and workers <= 1:
+        runs = list(wrap((run_point(path, base, p) for p in points), len(points)))
+    else:
+        pool = executor or ProcessPoolExecutor(max_workers=workers)
+        try:
+            futures = [pool.submit(run_point, path, base, p) for p in points]
+            runs = list(wrap((f.result() for f in futures), len(points)))
+        finally:
+            if executor is None:
+                pool.shutdown()
+    return {
+        "schema": "flexpin.sweep/1",
+        "study": path,
+        "varied": [v.key for v in varies],
+        "runs": runs,
+    }
+
+
+def sweep_csv(sweep: dict[str, Any]) -> str:
+    """The runs of a sweep as CSV text: varied keys, metrics, status."""
+    cols = list(sweep["varied"]) + list(SCALAR_METRICS) + ["status"]
+    lines = [",".join(cols)]
+    for row in sweep["runs"]:
+        cells = []
+        for c in cols:
+            v = row.get(c)
+            text = "" if v is None else (repr(v) if isinstance(v, float) else str(v))
+            cells.append('"' + text.replace('"', '""') + '"' if ("," in text or '"' in text) else text)
+        lines.append(",".join(cells))
+    return "\n".join(lines) + "\n"
