@@ -1,0 +1,153 @@
+"""The steps of :func:`flexpin.robot.build_arm`: resolve links, edit lengths and inertias, find beams."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flexpin import _urdf_edit as ue
+from flexpin.errors import FrameNotFound, RobotError, StudyError
+from flexpin.robot import ArmModel, LinkBeam, _pin_model, beam_inertia, link_segments
+from flexpin.study import Study
+
+__all__ = ["build", "plane_normal"]
+
+
+def _end_frame_id(model: Any, name: str) -> int:
+    if not model.existFrame(name):
+        raise FrameNotFound(name, [f.name for f in model.frames if f.name != "universe"])
+    return int(model.getFrameId(name))
+
+
+def _check_serial(model: Any, where: str) -> None:
+    for j in range(1, model.njoints):
+        if model.joints[j].nv != 1:
+            raise RobotError(f"{where}: joint {model.names[j]!r} has {model.joints[j].nv} degrees of freedom; "
+                             "flexpin handles 1-dof joints (revolute, prismatic, continuous)")  # fmt: skip
+        if model.parents[j] != j - 1:
+            raise RobotError(f"{where}: joint {model.names[j]!r} branches the chain; flexpin needs a serial arm")
+    if model.njoints < 2:
+        raise RobotError(f"{where}: the robot has no moving joint")
+
+
+def plane_normal(model: Any) -> NDArray[np.float64] | None:
+    """Common axis of all joints at the neutral configuration when they are revolute and parallel."""
+    import pinocchio as pin
+
+    data = model.createData()
+    J = pin.computeJointJacobians(model, data, pin.neutral(model))
+    axes = J[3:, :].T
+    if np.any(np.linalg.norm(axes, axis=1) < 0.5):
+        return None
+    n = axes[0] / np.linalg.norm(axes[0])
+    if all(np.linalg.norm(np.cross(n, a)) < 1e-9 * np.linalg.norm(a) for a in axes):
+        return n
+    return None
+
+
+def _beam_frame(seg: dict[str, Any]) -> NDArray[np.float64]:
+    d = seg["end"] - seg["start"]
+    return ue.beam_rotation(d, np.array(seg["link_placement"].rotation))
+
+
+def build(study: Study) -> ArmModel:
+    """Build the :class:`ArmModel` of a study (see :func:`flexpin.robot.build_arm`)."""
+    import pinocchio as pin
+
+    where = str(study.urdf_path)
+    urdf = ue.load_urdf(study.urdf_path)
+    model0 = _pin_model(ue.to_xml(urdf), where)
+    _check_serial(model0, where)
+    end_id = _end_frame_id(model0, study.end_frame)
+    link_names = [li.name for li in urdf.robot.links]
+    for name in list(study.link_overrides) + list(study.link_lengths_m) + list(study.flexible or ()):
+        if name not in link_names:
+            raise FrameNotFound(name, link_names, what="link")
+    joint_names = tuple(model0.names[1:])
+    for name in study.joint_stiffness_nm_rad:
+        if name not in joint_names:
+            raise FrameNotFound(name, joint_names, what="joint")
+    segs = link_segments(model0, urdf, end_id, study.link_overrides)
+    length = {k: float(np.linalg.norm(s["end"] - s["start"])) for k, s in segs.items()}
+    if study.flexible is None:
+        flexible = [k for k in segs if length[k] > 1e-12]
+    else:
+        flexible = list(study.flexible)
+        for k in flexible:
+            if k not in segs or length[k] <= 1e-12:
+                raise StudyError(f"links.flexible: link {k!r} has no beam (zero-length segment)", "links.flexible")
+    flexible.sort(key=lambda k: segs[k]["joint_id"])
+    if len({segs[k]["joint_id"] for k in flexible}) != len(flexible):
+        raise StudyError("links.flexible: two flexible links ride on the same joint", key="links.flexible")
+
+    targets = dict(study.link_lengths_m)
+    if study.length_ratio is not None:
+        if len(flexible) != 2:
+            raise StudyError(f"geometry.length_ratio needs exactly two flexible links, got {flexible}",
+                             key="geometry.length_ratio")  # fmt: skip
+        total = length[flexible[0]] + length[flexible[-1]]
+        r = study.length_ratio
+        targets = {flexible[0]: total / (1 + r), flexible[-1]: total * r / (1 + r)}
+    for name, new in targets.items():
+        seg = segs[name]
+        if length[name] <= 1e-12:
+            raise StudyError(f"geometry.link_lengths_m.{name}: the link has no beam to resize",
+                             key=f"geometry.link_lengths_m.{name}")  # fmt: skip
+        ov = study.link_overrides.get(name)
+        if ov is not None and (ov.from_frame or ov.to_frame):
+            raise StudyError(f"geometry.link_lengths_m.{name} cannot be combined with from_frame/to_frame",
+                             key=f"geometry.link_lengths_m.{name}")  # fmt: skip
+        inv = seg["link_placement"].inverse()
+        ue.set_beam_length(urdf, name, seg["child_joint"], study.end_frame, inv.act(seg["start"]),
+                           inv.act(seg["end"]), new, study.mass_mode)  # fmt: skip
+
+    def props(name: str) -> tuple[Any, Any, int]:
+        ov = study.link_overrides.get(name)
+        return ((ov.material if ov and ov.material else study.material),
+                (ov.section if ov and ov.section else study.section),
+                (ov.elements if ov and ov.elements else study.elements))  # fmt: skip
+
+    if study.mass_mode == "section" or targets:
+        model1 = _pin_model(ue.to_xml(urdf), where)
+        segs = link_segments(model1, urdf, _end_frame_id(model1, study.end_frame), study.link_overrides)
+    if study.mass_mode == "section":
+        for name in flexible:
+            seg = segs[name]
+            mat, sec, _ = props(name)
+            L = float(np.linalg.norm(seg["end"] - seg["start"]))
+            inv = seg["link_placement"].inverse()
+            R = inv.rotation @ _beam_frame(seg)
+            m, c, Ic = beam_inertia(mat.density_kg_m3 * sec.area_m2, L, sec, inv.act(seg["start"]), R)
+            ue.set_uniform_beam_inertia(urdf, name, m, c, Ic)
+    xml = ue.to_xml(urdf)
+    model = _pin_model(xml, where)
+    model.gravity = pin.Motion(np.asarray(study.gravity_m_s2, dtype=float), np.zeros(3))
+    end_id = _end_frame_id(model, study.end_frame)
+    segs = link_segments(model, urdf, end_id, study.link_overrides)
+    if study.initial_q_rad is not None and len(study.initial_q_rad) != model.nq:
+        raise StudyError(f"robot.initial_q_rad has {len(study.initial_q_rad)} values, the model has nq = "
+                         f"{model.nq} ({', '.join(joint_names)})", key="robot.initial_q_rad")  # fmt: skip
+    beams = []
+    for name in flexible:
+        seg = segs[name]
+        mat, sec, n_el = props(name)
+        L = float(np.linalg.norm(seg["end"] - seg["start"]))
+        R = _beam_frame(seg)
+        if study.mass_mode == "section":
+            mu = mat.density_kg_m3 * sec.area_m2
+        else:
+            lk = next(li for li in urdf.robot.links if li.name == name)
+            m_link = float(lk.inertial.mass) if lk.inertial is not None else 0.0
+            if m_link <= 0.0:
+                raise StudyError(f"links.mass = 'urdf' but link {name!r} has no mass in the URDF", "links.mass")
+            mu = m_link / L
+        m, c, Ic = beam_inertia(mu, L, sec, seg["start"], R)
+        Y_beam = pin.Inertia(m, c, Ic).matrix()
+        remainder = model.inertias[seg["joint_id"]].matrix() - Y_beam
+        remainder[np.abs(remainder) < 1e-14 * max(1.0, np.abs(Y_beam).max())] = 0.0
+        beams.append(LinkBeam(name, int(seg["joint_id"]), seg["start"], seg["end"], R, L, mat, sec, n_el, mu,
+                              seg["child_joint_id"], remainder))  # fmt: skip
+    return ArmModel(model, xml, study.urdf_path, study.end_frame, end_id, joint_names, tuple(beams),
+                    np.asarray(study.gravity_m_s2, dtype=float), plane_normal(model))  # fmt: skip

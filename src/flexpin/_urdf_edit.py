@@ -1,0 +1,123 @@
+"""yourdfpy edits of a robot description: beam-length changes and uniform-beam inertias.
+
+The user's file is never written: the description is loaded, edited in memory and written to an XML
+string that Pinocchio builds the model from.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flexpin.errors import RobotError, StudyError
+
+__all__ = ["load_urdf", "set_beam_length", "set_uniform_beam_inertia", "beam_rotation", "stretched_inertia", "to_xml"]
+
+
+def load_urdf(path: Path) -> Any:
+    """Load a URDF with yourdfpy (no meshes, no scene graph).
+
+    Raises:
+        RobotError: The file is missing or not a valid URDF.
+    """
+    import yourdfpy
+
+    if not path.is_file():
+        raise RobotError(f"URDF file {str(path)!r} does not exist")
+    try:
+        urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False, build_collision_scene_graph=False)
+    except Exception as exc:  # yourdfpy/lxml raise many types on malformed files
+        raise RobotError(f"malformed URDF {str(path)!r}: {type(exc).__name__}: {exc}".splitlines()[0]) from None
+    if urdf.robot is None or not urdf.robot.links:
+        raise RobotError(f"malformed URDF {str(path)!r}: no links")
+    return urdf
+
+
+def beam_rotation(axis: NDArray[np.float64], frame: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Beam frame: x along ``axis``; y, z completed from the columns of ``frame`` (Gram-Schmidt).
+
+    Args:
+        axis: (3,) segment direction.
+        frame: (3, 3) columns of the link frame, in the same coordinates as ``axis``.
+
+    Returns:
+        (3, 3) rotation whose columns are the beam x, y, z.
+    """
+    x = axis / np.linalg.norm(axis)
+    y0 = frame[:, 1] - np.dot(frame[:, 1], x) * x
+    if np.linalg.norm(y0) > 1e-6:
+        y = y0 / np.linalg.norm(y0)
+        return np.column_stack([x, y, np.cross(x, y)])
+    z0 = frame[:, 2] - np.dot(frame[:, 2], x) * x
+    z = z0 / np.linalg.norm(z0)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def _joint_with_child_frame(urdf: Any, link: str, frame: str) -> Any:
+    for joint in urdf.robot.joints:
+        if joint.parent == link and (joint.name == frame or joint.child == frame):
+            return joint
+    return None
+
+
+def set_beam_length(urdf: Any, link: str, child_joint: str | None, end_frame: str, start_in_link: NDArray[np.float64],
+                    end_in_link: NDArray[np.float64], length_m: float, mass_mode: str) -> None:  # fmt: skip
+    """Move the beam end of ``link`` along its axis to ``length_m`` (in place).
+
+    The downstream joint (or, for the last link, the fixed joint of the end frame) moves to
+    ``start + length e``. Mode ``urdf`` keeps the mass and stretches the inertial along ``e``
+    (CoM and second moments, ``Sigma' = S Sigma S``, ``S = 1 + (k - 1) e e^T``); mode ``section``
+    rebuilds it later anyway.
+    """
+    old = float(np.linalg.norm(end_in_link - start_in_link))
+    e = (end_in_link - start_in_link) / old
+    if child_joint is not None:
+        joint = next(j for j in urdf.robot.joints if j.name == child_joint)
+    else:
+        joint = _joint_with_child_frame(urdf, link, end_frame)
+        if joint is None:
+            raise StudyError(
+                f"geometry.link_lengths_m.{link}: the end frame {end_frame!r} is not a fixed child of {link!r}",
+                key=f"geometry.link_lengths_m.{link}",
+            )
+    origin = np.array(joint.origin if joint.origin is not None else np.eye(4), dtype=float)
+    origin[:3, 3] = origin[:3, 3] + (length_m - old) * e
+    joint.origin = origin
+    lk = next(li for li in urdf.robot.links if li.name == link)
+    if mass_mode == "urdf" and lk.inertial is not None:
+        k = length_m / old
+        stretched_inertia(lk.inertial, start_in_link, e, k)
+
+
+def stretched_inertia(inertial: Any, start: NDArray[np.float64], e: NDArray[np.float64], k: float) -> None:
+    """Stretch an inertial by ``k`` along ``e`` from ``start``, keeping the mass (in place)."""
+    origin = np.array(inertial.origin if inertial.origin is not None else np.eye(4), dtype=float)
+    R, c = origin[:3, :3], origin[:3, 3]
+    Ic = R @ np.asarray(inertial.inertia, dtype=float) @ R.T
+    S = np.eye(3) + (k - 1.0) * np.outer(e, e)
+    sigma = np.trace(Ic) / 2 * np.eye(3) - Ic
+    sigma = S @ sigma @ S
+    new = np.eye(4)
+    new[:3, 3] = start + S @ (c - start)
+    inertial.origin = new
+    inertial.inertia = np.trace(sigma) * np.eye(3) - sigma
+
+
+def set_uniform_beam_inertia(urdf: Any, link: str, mass_kg: float, center_in_link: NDArray[np.float64],
+                             inertia_in_link: NDArray[np.float64]) -> None:  # fmt: skip
+    """Replace the inertial of ``link`` by a uniform beam's (in place)."""
+    import yourdfpy
+
+    lk = next(li for li in urdf.robot.links if li.name == link)
+    origin = np.eye(4)
+    origin[:3, 3] = center_in_link
+    lk.inertial = yourdfpy.Inertial(origin=origin, mass=float(mass_kg), inertia=np.array(inertia_in_link))
+
+
+def to_xml(urdf: Any) -> str:
+    """Write the edited description as a URDF XML string."""
+    xml = urdf.write_xml_string()
+    return xml.decode() if isinstance(xml, bytes) else str(xml)

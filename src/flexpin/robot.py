@@ -1,0 +1,171 @@
+"""Robot model: a serial arm from URDF (Pinocchio) with the beam of each flexible link and its mass model.
+
+A flexible link's beam runs from its parent joint's origin to its child joint's origin (the last link:
+to the end frame). Mass mode ``"section"`` rebuilds the link inertia as a uniform slender beam of
+``mu = rho A``: mass ``mu L``, CoM at mid-segment, inertia about it
+``diag(mu / A (Iy + Iz) L, mu L^3 / 12, mu L^3 / 12)`` in the beam frame. Mode ``"urdf"`` keeps the URDF
+inertia, ``mu = m / L``, and the rest becomes ``remainder_inertia_in_joint``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flexpin import _urdf_edit as ue
+from flexpin.errors import FrameNotFound, RobotError, StudyError
+from flexpin.sections import Material, Section
+from flexpin.study import Study
+
+__all__ = ["LinkBeam", "ArmModel", "build_arm", "beam_inertia", "link_segments"]
+
+
+def _ro(x: Any, shape: tuple[int, ...], name: str) -> NDArray[np.float64]:
+    a = np.array(x, dtype=float)
+    if a.shape != shape:
+        raise ValueError(f"{name}: expected shape {shape}, got {a.shape}")
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class LinkBeam:
+    """The beam of one flexible link (joint-frame quantities; see docs/internals.md)."""
+
+    name: str
+    joint_id: int
+    start_in_joint_m: NDArray[np.float64]
+    end_in_joint_m: NDArray[np.float64]
+    rotation_beam_in_joint: NDArray[np.float64]
+    length_m: float
+    material: Material
+    section: Section
+    elements: int
+    mass_per_length_kg_m: float
+    child_joint_id: int | None
+    remainder_inertia_in_joint: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        for name, shape in [("start_in_joint_m", (3,)), ("end_in_joint_m", (3,)),
+                            ("rotation_beam_in_joint", (3, 3)), ("remainder_inertia_in_joint", (6, 6))]:  # fmt: skip
+            object.__setattr__(self, name, _ro(getattr(self, name), shape, f"LinkBeam.{name}"))
+
+    def __repr__(self) -> str:
+        return (f"LinkBeam({self.name!r}, joint={self.joint_id}, L={self.length_m:g} m, "
+                f"mu={self.mass_per_length_kg_m:g} kg/m, {self.section.shape}, {self.elements} elements)")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ArmModel:
+    """A serial arm: Pinocchio model (inertias per the mass mode), beams root to tip, plane if planar."""
+
+    model: Any
+    urdf_xml: str
+    urdf_path: Path
+    end_frame: str
+    end_frame_id: int
+    joint_names: tuple[str, ...]
+    beams: tuple[LinkBeam, ...]
+    gravity_m_s2: NDArray[np.float64]
+    plane_normal: NDArray[np.float64] | None = field(default=None)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "gravity_m_s2", _ro(self.gravity_m_s2, (3,), "ArmModel.gravity_m_s2"))
+        if self.plane_normal is not None:
+            object.__setattr__(self, "plane_normal", _ro(self.plane_normal, (3,), "ArmModel.plane_normal"))
+
+    def __repr__(self) -> str:
+        return (f"ArmModel(joints={list(self.joint_names)}, end_frame={self.end_frame!r}, "
+                f"beams={[b.name for b in self.beams]}, planar={self.plane_normal is not None})")  # fmt: skip
+
+
+def beam_inertia(mu: float, length_m: float, section: Section, start: NDArray[np.float64],
+                 rotation: NDArray[np.float64]) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
+    """Mass [kg], CoM (3,) and rotational inertia about the CoM (3, 3) of a uniform beam.
+
+    ``I_c = R diag(mu / A (Iy + Iz) L, mu L^3 / 12, mu L^3 / 12) R^T``, CoM at ``start + L/2 x``.
+    """
+    m = mu * length_m
+    diag = np.diag([mu / section.area_m2 * (section.iy_m4 + section.iz_m4) * length_m,
+                    m * length_m**2 / 12, m * length_m**2 / 12])  # fmt: skip
+    return m, start + rotation[:, 0] * length_m / 2, rotation @ diag @ rotation.T
+
+
+def _pin_model(xml: str, where: str) -> Any:
+    import pinocchio as pin
+
+    try:
+        return pin.buildModelFromXML(xml)
+    except Exception as exc:  # Pinocchio raises ValueError/RuntimeError on bad descriptions
+        raise RobotError(f"Pinocchio cannot build {where!r}: {exc}".splitlines()[0]) from None
+
+
+def link_segments(model: Any, urdf: Any, end_frame_id: int, overrides: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """Beam segment of every URDF link with a parent joint, in its Pinocchio joint's frame.
+
+    Returns:
+        link name -> {joint_id, child_joint (name or None), child_joint_id, start, end (joint frame),
+        link_placement (pin.SE3 of the link in the joint frame)}.
+    """
+    import pinocchio as pin
+
+    moving = {j.name for j in urdf.robot.joints if j.type != "fixed"}
+    out: dict[str, dict[str, Any]] = {}
+    for link in urdf.robot.links:
+        if not any(j.child == link.name for j in urdf.robot.joints):
+            continue
+        frame = model.frames[model.getFrameId(link.name, pin.BODY)]
+        jid = frame.parentJoint
+        kids = [j for j in urdf.robot.joints if j.parent == link.name and j.name in moving]
+        if len(kids) > 1:
+            raise RobotError(f"link {link.name!r} has {len(kids)} moving child joints: flexpin needs a serial arm")
+        start = np.array(frame.placement.translation)
+        child, child_id = (kids[0].name, model.getJointId(kids[0].name)) if kids else (None, None)
+        if child_id is not None:
+            end = np.array(model.jointPlacements[child_id].translation)
+        elif model.frames[end_frame_id].parentJoint == jid:
+            end = np.array(model.frames[end_frame_id].placement.translation)
+        else:
+            end = start.copy()
+        ov = overrides.get(link.name)
+        for key, attr in (("from_frame", "start"), ("to_frame", "end")):
+            name = getattr(ov, key, None) if ov is not None else None
+            if name is None:
+                continue
+            if not model.existFrame(name):
+                raise FrameNotFound(name, [f.name for f in model.frames])
+            f = model.frames[model.getFrameId(name)]
+            if f.parentJoint != jid:
+                raise StudyError(f"links.{link.name}.{key}: frame {name!r} is not on the body of {link.name!r}",
+                                 key=f"links.{link.name}.{key}")  # fmt: skip
+            if attr == "start":
+                start = np.array(f.placement.translation)
+            else:
+                end, child, child_id = np.array(f.placement.translation), None, None
+        out[link.name] = {"joint_id": jid, "child_joint": child, "child_joint_id": child_id, "start": start,
+                          "end": end, "link_placement": frame.placement}  # fmt: skip
+    return out
+
+
+def build_arm(study: Study) -> ArmModel:
+    """Build the arm of a study: load the URDF, apply length edits and the mass mode, find the beams.
+
+    Args:
+        study: The validated study.
+
+    Returns:
+        The arm model.
+
+    Raises:
+        RobotError: Malformed URDF, branching or multi-dof joints.
+        FrameNotFound: Unknown end frame, link or joint name.
+        StudyError: Inconsistent lengths or initial configuration.
+    """
+    from flexpin._arm_build import build
+
+    return build(study)
