@@ -24,10 +24,14 @@ def _end_frame_id(model: Any, name: str) -> int:
 def _check_serial(model: Any, where: str) -> None:
     for j in range(1, model.njoints):
         if model.joints[j].nv != 1:
-            raise RobotError(f"{where}: joint {model.names[j]!r} has {model.joints[j].nv} degrees of freedom; "
-                             "flexpin handles 1-dof joints (revolute, prismatic, continuous)")  # fmt: skip
+            raise RobotError(
+                f"{where}: joint {model.names[j]!r} has {model.joints[j].nv} degrees of freedom; "
+                "flexpin handles 1-dof joints (revolute, prismatic, continuous)"
+            )
         if model.parents[j] != j - 1:
-            raise RobotError(f"{where}: joint {model.names[j]!r} branches the chain; flexpin needs a serial arm")
+            raise RobotError(
+                f"{where}: joint {model.names[j]!r} branches the chain; flexpin needs a serial arm"
+            )
     if model.njoints < 2:
         raise RobotError(f"{where}: the robot has no moving joint")
 
@@ -77,7 +81,9 @@ def build(study: Study) -> ArmModel:
         flexible = list(study.flexible)
         for k in flexible:
             if k not in segs or length[k] <= 1e-12:
-                raise StudyError(f"links.flexible: link {k!r} has no beam (zero-length segment)", "links.flexible")
+                raise StudyError(
+                    f"links.flexible: link {k!r} has no beam (zero-length segment)", "links.flexible"
+                )
     flexible.sort(key=lambda k: segs[k]["joint_id"])
     if len({segs[k]["joint_id"] for k in flexible}) != len(flexible):
         raise StudyError("links.flexible: two flexible links ride on the same joint", key="links.flexible")
@@ -85,29 +91,45 @@ def build(study: Study) -> ArmModel:
     targets = dict(study.link_lengths_m)
     if study.length_ratio is not None:
         if len(flexible) != 2:
-            raise StudyError(f"geometry.length_ratio needs exactly two flexible links, got {flexible}",
-                             key="geometry.length_ratio")  # fmt: skip
+            raise StudyError(
+                f"geometry.length_ratio needs exactly two flexible links, got {flexible}",
+                key="geometry.length_ratio",
+            )
         total = length[flexible[0]] + length[flexible[-1]]
         r = study.length_ratio
         targets = {flexible[0]: total / (1 + r), flexible[-1]: total * r / (1 + r)}
     for name, new in targets.items():
         seg = segs[name]
         if length[name] <= 1e-12:
-            raise StudyError(f"geometry.link_lengths_m.{name}: the link has no beam to resize",
-                             key=f"geometry.link_lengths_m.{name}")  # fmt: skip
+            raise StudyError(
+                f"geometry.link_lengths_m.{name}: the link has no beam to resize",
+                key=f"geometry.link_lengths_m.{name}",
+            )
         ov = study.link_overrides.get(name)
         if ov is not None and (ov.from_frame or ov.to_frame):
-            raise StudyError(f"geometry.link_lengths_m.{name} cannot be combined with from_frame/to_frame",
-                             key=f"geometry.link_lengths_m.{name}")  # fmt: skip
+            raise StudyError(
+                f"geometry.link_lengths_m.{name} cannot be combined with from_frame/to_frame",
+                key=f"geometry.link_lengths_m.{name}",
+            )
         inv = seg["link_placement"].inverse()
-        ue.set_beam_length(urdf, name, seg["child_joint"], study.end_frame, inv.act(seg["start"]),
-                           inv.act(seg["end"]), new, study.mass_mode)  # fmt: skip
+        ue.set_beam_length(
+            urdf,
+            name,
+            seg["child_joint"],
+            study.end_frame,
+            inv.act(seg["start"]),
+            inv.act(seg["end"]),
+            new,
+            study.mass_mode,
+        )
 
     def props(name: str) -> tuple[Any, Any, int]:
         ov = study.link_overrides.get(name)
-        return ((ov.material if ov and ov.material else study.material),
-                (ov.section if ov and ov.section else study.section),
-                (ov.elements if ov and ov.elements else study.elements))  # fmt: skip
+        return (
+            (ov.material if ov and ov.material else study.material),
+            (ov.section if ov and ov.section else study.section),
+            (ov.elements if ov and ov.elements else study.elements),
+        )
 
     if study.mass_mode == "section" or targets:
         model1 = _pin_model(ue.to_xml(urdf), where)
@@ -127,8 +149,11 @@ def build(study: Study) -> ArmModel:
     end_id = _end_frame_id(model, study.end_frame)
     segs = link_segments(model, urdf, end_id, study.link_overrides)
     if study.initial_q_rad is not None and len(study.initial_q_rad) != model.nq:
-        raise StudyError(f"robot.initial_q_rad has {len(study.initial_q_rad)} values, the model has nq = "
-                         f"{model.nq} ({', '.join(joint_names)})", key="robot.initial_q_rad")  # fmt: skip
+        raise StudyError(
+            f"robot.initial_q_rad has {len(study.initial_q_rad)} values, the model has nq = "
+            f"{model.nq} ({', '.join(joint_names)})",
+            key="robot.initial_q_rad",
+        )
     beams = []
     for name in flexible:
         seg = segs[name]
@@ -141,13 +166,38 @@ def build(study: Study) -> ArmModel:
             lk = next(li for li in urdf.robot.links if li.name == name)
             m_link = float(lk.inertial.mass) if lk.inertial is not None else 0.0
             if m_link <= 0.0:
-                raise StudyError(f"links.mass = 'urdf' but link {name!r} has no mass in the URDF", "links.mass")
+                raise StudyError(
+                    f"links.mass = 'urdf' but link {name!r} has no mass in the URDF", "links.mass"
+                )
             mu = m_link / L
         m, c, Ic = beam_inertia(mu, L, sec, seg["start"], R)
         Y_beam = pin.Inertia(m, c, Ic).matrix()
         remainder = model.inertias[seg["joint_id"]].matrix() - Y_beam
         remainder[np.abs(remainder) < 1e-14 * max(1.0, np.abs(Y_beam).max())] = 0.0
-        beams.append(LinkBeam(name, int(seg["joint_id"]), seg["start"], seg["end"], R, L, mat, sec, n_el, mu,
-                              seg["child_joint_id"], remainder))  # fmt: skip
-    return ArmModel(model, xml, study.urdf_path, study.end_frame, end_id, joint_names, tuple(beams),
-                    np.asarray(study.gravity_m_s2, dtype=float), plane_normal(model))  # fmt: skip
+        beams.append(
+            LinkBeam(
+                name,
+                int(seg["joint_id"]),
+                seg["start"],
+                seg["end"],
+                R,
+                L,
+                mat,
+                sec,
+                n_el,
+                mu,
+                seg["child_joint_id"],
+                remainder,
+            )
+        )
+    return ArmModel(
+        model,
+        xml,
+        study.urdf_path,
+        study.end_frame,
+        end_id,
+        joint_names,
+        tuple(beams),
+        np.asarray(study.gravity_m_s2, dtype=float),
+        plane_normal(model),
+    )

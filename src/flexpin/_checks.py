@@ -15,8 +15,10 @@ def _where(key: str) -> str:
     return key
 
 
-def number(value: Any, key: str, *, low: float | None = 0.0, strict: bool = True, high: float | None = None) -> float:
-    """Return ``value`` as a finite float, checking ``low < value`` (or ``<=`` when not strict) and ``< high``."""
+def number(
+    value: Any, key: str, *, low: float | None = 0.0, strict: bool = True, high: float | None = None
+) -> float:
+    """Return ``value`` as a finite float with ``low < value`` (``<=`` if not strict) and ``value < high``."""
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise StudyError(f"{key} must be a number, got {value!r}", key=key)
     x = float(value)

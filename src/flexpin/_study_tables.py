@@ -123,7 +123,9 @@ def resolve_links(
     flexible = None
     if "flexible" in t:
         if not isinstance(t["flexible"], list):
-            raise StudyError(f"links.flexible must be a list of link names, got {t['flexible']!r}", "links.flexible")
+            raise StudyError(
+                f"links.flexible must be a list of link names, got {t['flexible']!r}", "links.flexible"
+            )
         flexible = tuple(ck.string(x, "links.flexible") for x in t["flexible"])
         raw["flexible"] = list(flexible)
     elements = ck.integer(t.get("elements", 8), "links.elements", 1)
@@ -146,7 +148,9 @@ def resolve_links(
             given = ck.table(sub["material"], f"{where}.material")
             ck.check_keys(given, tuple(material_table) + ("shear_modulus_pa",), f"{where}.material")
             base = {k: v for k, v in material_table.items() if k != "shear_modulus_pa"}
-            if "shear_modulus_pa" in material_given and not ({"youngs_modulus_pa", "poisson_ratio"} & set(given)):
+            if "shear_modulus_pa" in material_given and not (
+                {"youngs_modulus_pa", "poisson_ratio"} & set(given)
+            ):
                 base["shear_modulus_pa"] = material_given["shear_modulus_pa"]
             mat = make_material({**base, **given}, f"{where}.material")
             entry["material"] = {**base, **given, "shear_modulus_pa": mat.shear_modulus_pa}
@@ -157,7 +161,12 @@ def resolve_links(
         entry.update(frames)
         per_link[name] = LinkOverride(sec, mat, n, frames.get("from_frame"), frames.get("to_frame"))
         raw[name] = entry
-    return {"flexible": flexible, "elements": elements, "mass": mass, "per_link": MappingProxyType(per_link)}, raw
+    return {
+        "flexible": flexible,
+        "elements": elements,
+        "mass": mass,
+        "per_link": MappingProxyType(per_link),
+    }, raw
 
 
 def _unit(v: list[float]) -> NDArray[np.float64]:
@@ -175,10 +184,17 @@ def resolve_trajectory(t: dict[str, Any]) -> tuple[TrajectorySpec, dict[str, Any
     samples = ck.integer(t.get("samples", 32), "trajectory.samples", 4)
     orientation = ck.choice(t.get("orientation", "free"), "trajectory.orientation", ("free", "fixed"))
     if orientation == "fixed":
-        raise StudyError("trajectory.orientation = 'fixed' is not supported yet; use 'free'", "trajectory.orientation")
+        raise StudyError(
+            "trajectory.orientation = 'fixed' is not supported yet; use 'free'", "trajectory.orientation"
+        )
     raw: dict[str, Any] = {"kind": kind, "speed_cpm": speed, "samples": samples, "orientation": orientation}
     normal = ck.vector(t.get("normal", [0.0, 0.0, 1.0]), "trajectory.normal", nonzero=True)
-    spec: dict[str, Any] = {"kind": kind, "period_s": 60.0 / speed, "samples": samples, "orientation": orientation}
+    spec: dict[str, Any] = {
+        "kind": kind,
+        "period_s": 60.0 / speed,
+        "samples": samples,
+        "orientation": orientation,
+    }
     n = _unit(normal)
     if kind == "circle":
         for key in ("center_m", "radius_m"):
@@ -186,11 +202,15 @@ def resolve_trajectory(t: dict[str, Any]) -> tuple[TrajectorySpec, dict[str, Any
                 raise StudyError(f"trajectory.{key} is required for kind 'circle'", key=f"trajectory.{key}")
         center = ck.vector(t["center_m"], "trajectory.center_m")
         radius = ck.number(t["radius_m"], "trajectory.radius_m")
-        start = ck.vector(t.get("start_direction", [1.0, 0.0, 0.0]), "trajectory.start_direction", nonzero=True)
+        start = ck.vector(
+            t.get("start_direction", [1.0, 0.0, 0.0]), "trajectory.start_direction", nonzero=True
+        )
         s = np.asarray(start) - np.dot(start, n) * n
         if np.linalg.norm(s) < 1e-9 * np.linalg.norm(start):
-            raise StudyError("trajectory.start_direction must not be parallel to trajectory.normal",
-                             key="trajectory.start_direction")  # fmt: skip
+            raise StudyError(
+                "trajectory.start_direction must not be parallel to trajectory.normal",
+                key="trajectory.start_direction",
+            )
         raw.update(center_m=center, radius_m=radius, normal=normal, start_direction=start)
         spec.update(center_m=_ro(center), radius_m=radius, start_direction=_ro(s / np.linalg.norm(s)))
     elif kind == "line":
@@ -207,11 +227,15 @@ def resolve_trajectory(t: dict[str, Any]) -> tuple[TrajectorySpec, dict[str, Any
         spec.update(start_m=_ro(a), end_m=_ro(b))
     else:
         if "points_m" not in t or not isinstance(t["points_m"], list) or len(t["points_m"]) < 3:
-            raise StudyError("trajectory.points_m must hold at least 3 points [x, y, z]", key="trajectory.points_m")
+            raise StudyError(
+                "trajectory.points_m must hold at least 3 points [x, y, z]", key="trajectory.points_m"
+            )
         pts = [ck.vector(p, "trajectory.points_m") for p in t["points_m"]]
         arr = np.asarray(pts)
         if np.any(np.linalg.norm(np.diff(np.vstack([arr, arr[:1]]), axis=0), axis=1) == 0.0):
-            raise StudyError("trajectory.points_m has two equal consecutive points", key="trajectory.points_m")
+            raise StudyError(
+                "trajectory.points_m has two equal consecutive points", key="trajectory.points_m"
+            )
         raw.update(points_m=pts, normal=normal)
         spec.update(points_m=_ro(arr))
     spec["normal"] = _ro(n)
@@ -220,8 +244,12 @@ def resolve_trajectory(t: dict[str, Any]) -> tuple[TrajectorySpec, dict[str, Any
 
 def resolve_payload(t: dict[str, Any]) -> tuple[PayloadSpec, dict[str, Any]]:
     """Validate [payload]."""
-    kind = ck.choice(t.get("kind", "tangential"), "payload.kind", ("tangential", "constant", "seed_line", "none"))
-    ck.check_keys(t, ("kind", "magnitude_n") + (("force_n", "moment_nm") if kind == "constant" else ()), "payload")
+    kind = ck.choice(
+        t.get("kind", "tangential"), "payload.kind", ("tangential", "constant", "seed_line", "none")
+    )
+    ck.check_keys(
+        t, ("kind", "magnitude_n") + (("force_n", "moment_nm") if kind == "constant" else ()), "payload"
+    )
     mag = ck.number(t.get("magnitude_n", 50.0), "payload.magnitude_n", strict=False)
     force = ck.vector(t.get("force_n", [0.0, 0.0, 0.0]), "payload.force_n")
     moment = ck.vector(t.get("moment_nm", [0.0, 0.0, 0.0]), "payload.moment_nm")
@@ -240,17 +268,31 @@ def resolve_ik(t: dict[str, Any]) -> tuple[IKOptions, dict[str, Any]]:
     lo = ck.integer(t.get("min_iterations", 5), "ik.min_iterations", 0)
     hi = ck.integer(t.get("max_iterations", 20), "ik.max_iterations", 1)
     if hi < lo:
-        raise StudyError(f"ik.max_iterations ({hi}) must be >= ik.min_iterations ({lo})", key="ik.max_iterations")
+        raise StudyError(
+            f"ik.max_iterations ({hi}) must be >= ik.min_iterations ({lo})", key="ik.max_iterations"
+        )
     return IKOptions(tol, lo, hi), {"tolerance_rad": tol, "min_iterations": lo, "max_iterations": hi}
 
 
 def resolve_analysis(t: dict[str, Any]) -> tuple[AnalysisOptions, dict[str, Any]]:
     """Validate [analysis]."""
-    keys = ("method", "damping_ratio", "steps_per_period", "cycles", "modes", "timoshenko", "geometric_stiffness")
+    keys = (
+        "method",
+        "damping_ratio",
+        "steps_per_period",
+        "cycles",
+        "modes",
+        "timoshenko",
+        "geometric_stiffness",
+    )
     ck.check_keys(t, keys, "analysis")
-    method = ck.choice(t.get("method", "periodic"), "analysis.method", ("periodic", "quasistatic", "transient"))
+    method = ck.choice(
+        t.get("method", "periodic"), "analysis.method", ("periodic", "quasistatic", "transient")
+    )
     zeta = ck.number(t.get("damping_ratio", 0.02), "analysis.damping_ratio", strict=False, high=1.0)
-    steps = ck.integer(t["steps_per_period"], "analysis.steps_per_period", 4) if "steps_per_period" in t else None
+    steps = (
+        ck.integer(t["steps_per_period"], "analysis.steps_per_period", 4) if "steps_per_period" in t else None
+    )
     cycles = ck.integer(t.get("cycles", 20), "analysis.cycles", 1)
     modes = ck.integer(t.get("modes", 6), "analysis.modes", 3)
     timo = ck.boolean(t.get("timoshenko", False), "analysis.timoshenko")

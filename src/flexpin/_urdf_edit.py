@@ -14,7 +14,14 @@ from numpy.typing import NDArray
 
 from flexpin.errors import RobotError, StudyError
 
-__all__ = ["load_urdf", "set_beam_length", "set_uniform_beam_inertia", "beam_rotation", "stretched_inertia", "to_xml"]
+__all__ = [
+    "load_urdf",
+    "set_beam_length",
+    "set_uniform_beam_inertia",
+    "beam_rotation",
+    "stretched_inertia",
+    "to_xml",
+]
 
 
 def load_urdf(path: Path) -> Any:
@@ -28,9 +35,13 @@ def load_urdf(path: Path) -> Any:
     if not path.is_file():
         raise RobotError(f"URDF file {str(path)!r} does not exist")
     try:
-        urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False, build_collision_scene_graph=False)
+        urdf = yourdfpy.URDF.load(
+            str(path), build_scene_graph=False, load_meshes=False, build_collision_scene_graph=False
+        )
     except Exception as exc:  # yourdfpy/lxml raise many types on malformed files
-        raise RobotError(f"malformed URDF {str(path)!r}: {type(exc).__name__}: {exc}".splitlines()[0]) from None
+        raise RobotError(
+            f"malformed URDF {str(path)!r}: {type(exc).__name__}: {exc}".splitlines()[0]
+        ) from None
     if urdf.robot is None or not urdf.robot.links:
         raise RobotError(f"malformed URDF {str(path)!r}: no links")
     return urdf
@@ -63,8 +74,16 @@ def _joint_with_child_frame(urdf: Any, link: str, frame: str) -> Any:
     return None
 
 
-def set_beam_length(urdf: Any, link: str, child_joint: str | None, end_frame: str, start_in_link: NDArray[np.float64],
-                    end_in_link: NDArray[np.float64], length_m: float, mass_mode: str) -> None:  # fmt: skip
+def set_beam_length(
+    urdf: Any,
+    link: str,
+    child_joint: str | None,
+    end_frame: str,
+    start_in_link: NDArray[np.float64],
+    end_in_link: NDArray[np.float64],
+    length_m: float,
+    mass_mode: str,
+) -> None:
     """Move the beam end of ``link`` along its axis to ``length_m`` (in place).
 
     The downstream joint (or, for the last link, the fixed joint of the end frame) moves to
@@ -80,7 +99,8 @@ def set_beam_length(urdf: Any, link: str, child_joint: str | None, end_frame: st
         joint = _joint_with_child_frame(urdf, link, end_frame)
         if joint is None:
             raise StudyError(
-                f"geometry.link_lengths_m.{link}: the end frame {end_frame!r} is not a fixed child of {link!r}",
+                f"geometry.link_lengths_m.{link}: the end frame {end_frame!r} "
+                f"is not a fixed child of {link!r}",
                 key=f"geometry.link_lengths_m.{link}",
             )
     origin = np.array(joint.origin if joint.origin is not None else np.eye(4), dtype=float)
@@ -106,8 +126,13 @@ def stretched_inertia(inertial: Any, start: NDArray[np.float64], e: NDArray[np.f
     inertial.inertia = np.trace(sigma) * np.eye(3) - sigma
 
 
-def set_uniform_beam_inertia(urdf: Any, link: str, mass_kg: float, center_in_link: NDArray[np.float64],
-                             inertia_in_link: NDArray[np.float64]) -> None:  # fmt: skip
+def set_uniform_beam_inertia(
+    urdf: Any,
+    link: str,
+    mass_kg: float,
+    center_in_link: NDArray[np.float64],
+    inertia_in_link: NDArray[np.float64],
+) -> None:
     """Replace the inertial of ``link`` by a uniform beam's (in place)."""
     import yourdfpy
 

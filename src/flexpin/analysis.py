@@ -63,7 +63,13 @@ class Result:
     def __post_init__(self) -> None:
         n = np.shape(self.time_s)[0]
         nv = len(self.joint_names)
-        for name, cols in (("q_rad", None), ("v_rad_s", nv), ("a_rad_s2", nv), ("tau_nm", nv), ("rigid_path_m", 3)):
+        for name, cols in (
+            ("q_rad", None),
+            ("v_rad_s", nv),
+            ("a_rad_s2", nv),
+            ("tau_nm", nv),
+            ("rigid_path_m", 3),
+        ):
             arr = _ro(getattr(self, name))
             if arr.ndim != 2 or arr.shape[0] != n or (cols is not None and arr.shape[1] != cols):
                 raise ValueError(f"Result.{name}: expected ({n}, {cols or 'nq'}), got {arr.shape}")
@@ -83,8 +89,10 @@ class Result:
         return out
 
     def __repr__(self) -> str:
-        return (f"Result(samples={self.time_s.size}, joints={list(self.joint_names)}, "
-                f"equilibrium_residual={self.equilibrium_residual:.2g})")  # fmt: skip
+        return (
+            f"Result(samples={self.time_s.size}, joints={list(self.joint_names)}, "
+            f"equilibrium_residual={self.equilibrium_residual:.2g})"
+        )
 
 
 def resolved_study(study: Study, arm: ArmModel) -> dict[str, Any]:
@@ -92,7 +100,10 @@ def resolved_study(study: Study, arm: ArmModel) -> dict[str, Any]:
     import pinocchio as pin
 
     raw = study.resolved()
-    raw["links"] = {"flexible": [b.name for b in arm.beams], **{k: v for k, v in raw["links"].items() if k != "flexible"}}
+    raw["links"] = {
+        "flexible": [b.name for b in arm.beams],
+        **{k: v for k, v in raw["links"].items() if k != "flexible"},
+    }
     if "initial_q_rad" not in raw["robot"]:
         raw["robot"]["initial_q_rad"] = [float(x) for x in pin.neutral(arm.model)]
     return raw

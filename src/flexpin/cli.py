@@ -40,8 +40,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"flexpin run: {study.path}  ({result.time_s.size} samples, period {result.path.period_s:g} s)")  # type: ignore[union-attr]
     for i, name in enumerate(result.joint_names):
         w = result.joint_wrench[name]
-        print(f"  joint {name:>10}: peak |tau| = {np.abs(result.tau_nm[:, i]).max():10.4g} N m   "
-              f"peak joint force = {np.linalg.norm(w[:, :3], axis=1).max():10.4g} N")  # fmt: skip
+        print(
+            f"  joint {name:>10}: peak |tau| = {np.abs(result.tau_nm[:, i]).max():10.4g} N m   "
+            f"peak joint force = {np.linalg.norm(w[:, :3], axis=1).max():10.4g} N"
+        )
     print(f"  equilibrium residual: {result.equilibrium_residual:.3g}")
     print("  timing_s: " + ", ".join(f"{k} {v:.3f}" for k, v in result.timing_s.items()))
     if args.json:
@@ -54,7 +56,9 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {"run": cmd_run}
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with one sub-parser per command."""
-    parser = argparse.ArgumentParser(prog="flexpin", description="Kineto-elastodynamic analysis of robot arms.")
+    parser = argparse.ArgumentParser(
+        prog="flexpin", description="Kineto-elastodynamic analysis of robot arms."
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="analyse one study")
     run.add_argument("study", nargs="?", default=None, help="study file (default: the embedded seed circle)")
@@ -80,5 +84,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if getattr(args, "debug", False):
             traceback.print_exc()
         else:
-            print(f"flexpin: internal error: {type(exc).__name__}: {exc} (rerun with --debug)", file=sys.stderr)
+            print(
+                f"flexpin: internal error: {type(exc).__name__}: {exc} (rerun with --debug)", file=sys.stderr
+            )
         return 1

@@ -23,11 +23,21 @@ from flexpin.trajectory import TaskPath
 __all__ = ["RigidMotion", "rigid_motion", "body_load_world"]
 
 _SHAPES = {
-    "q": ("nq",), "v": ("nv",), "a": ("nv",), "tau": ("nv",), "wrench_in_joint": ("nj", 6),
-    "rotation_joint_to_world": ("nj", 3, 3), "position_joint_m": ("nj", 3), "omega_world": ("nj", 3),
-    "alpha_world": ("nj", 3), "velocity_origin_world": ("nj", 3), "acceleration_origin_world": ("nj", 3),
-    "end_position_m": (3,), "payload_force_n": (3,), "payload_moment_nm": (3,),
-}  # fmt: skip
+    "q": ("nq",),
+    "v": ("nv",),
+    "a": ("nv",),
+    "tau": ("nv",),
+    "wrench_in_joint": ("nj", 6),
+    "rotation_joint_to_world": ("nj", 3, 3),
+    "position_joint_m": ("nj", 3),
+    "omega_world": ("nj", 3),
+    "alpha_world": ("nj", 3),
+    "velocity_origin_world": ("nj", 3),
+    "acceleration_origin_world": ("nj", 3),
+    "end_position_m": (3,),
+    "payload_force_n": (3,),
+    "payload_moment_nm": (3,),
+}
 
 
 @dataclass(frozen=True)
@@ -63,8 +73,10 @@ class RigidMotion:
             object.__setattr__(self, name, arr)
 
     def __repr__(self) -> str:
-        return (f"RigidMotion(samples={self.time_s.size}, joints={self.wrench_in_joint.shape[1] - 1}, "
-                f"equilibrium_residual={self.equilibrium_residual:.2g})")  # fmt: skip
+        return (
+            f"RigidMotion(samples={self.time_s.size}, joints={self.wrench_in_joint.shape[1] - 1}, "
+            f"equilibrium_residual={self.equilibrium_residual:.2g})"
+        )
 
 
 def _rigid_body_wrench(Y: NDArray[np.float64], v: Any, a_minus_g: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -75,8 +87,14 @@ def _rigid_body_wrench(Y: NDArray[np.float64], v: Any, a_minus_g: NDArray[np.flo
     return Y @ a_minus_g + v.cross(h).vector
 
 
-def body_load_world(beam: LinkBeam | None, Y_body: NDArray[np.float64], R: NDArray[np.float64], v: Any, a: Any,
-                    g_world: NDArray[np.float64]) -> NDArray[np.float64]:  # fmt: skip
+def body_load_world(
+    beam: LinkBeam | None,
+    Y_body: NDArray[np.float64],
+    R: NDArray[np.float64],
+    v: Any,
+    a: Any,
+    g_world: NDArray[np.float64],
+) -> NDArray[np.float64]:
     """Rate of momentum minus gravity of the body of one joint, world frame, about the joint origin (6,).
 
     Args:
@@ -173,7 +191,20 @@ def rigid_motion(arm: ArmModel, path: TaskPath, joints: JointMotion) -> RigidMot
     f_all = out["wrench_in_joint"]
     f_scale = max(np.abs(f_all[..., :3]).max(), np.abs(path.payload_force_n).max(), 1e-300)
     m_scale = max(np.abs(f_all[..., 3:]).max(), np.abs(path.payload_moment_nm).max(), 1e-300)
-    residual = float(max(np.linalg.norm(sums[..., :3], axis=-1).max() / f_scale,
-                         np.linalg.norm(sums[..., 3:], axis=-1).max() / m_scale))  # fmt: skip
-    return RigidMotion(path.time_s, joints.q, joints.v, joints.a, tau, payload_force_n=path.payload_force_n,
-                       payload_moment_nm=path.payload_moment_nm, equilibrium_residual=residual, **out)  # fmt: skip
+    residual = float(
+        max(
+            np.linalg.norm(sums[..., :3], axis=-1).max() / f_scale,
+            np.linalg.norm(sums[..., 3:], axis=-1).max() / m_scale,
+        )
+    )
+    return RigidMotion(
+        path.time_s,
+        joints.q,
+        joints.v,
+        joints.a,
+        tau,
+        payload_force_n=path.payload_force_n,
+        payload_moment_nm=path.payload_moment_nm,
+        equilibrium_residual=residual,
+        **out,
+    )

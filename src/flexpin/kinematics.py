@@ -49,7 +49,8 @@ class JointMotion:
             object.__setattr__(self, name, arr)
 
     def __repr__(self) -> str:
-        return f"JointMotion(samples={self.time_s.size}, nq={self.q.shape[1]}, max_iterations={self.iterations.max()})"
+        n, nq, it = self.time_s.size, self.q.shape[1], self.iterations.max()
+        return f"JointMotion(samples={n}, nq={nq}, max_iterations={it})"
 
 
 def _rows(arm: ArmModel) -> NDArray[np.float64]:
@@ -68,12 +69,16 @@ def reach(arm: ArmModel, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], f
 
     model, data = arm.model, arm.model.createData()
     pin.framesForwardKinematics(model, data, q)
-    pts = [data.oMi[j].translation for j in range(1, model.njoints)] + [data.oMf[arm.end_frame_id].translation]
+    pts = [data.oMi[j].translation for j in range(1, model.njoints)] + [
+        data.oMf[arm.end_frame_id].translation
+    ]
     seg = np.diff(np.array(pts), axis=0)
     if arm.plane_normal is not None:
         seg = seg - np.outer(seg @ arm.plane_normal, arm.plane_normal)
     lengths = np.linalg.norm(seg, axis=1)
-    inner = max(0.0, 2 * lengths.max() - lengths.sum()) if arm.plane_normal is not None and lengths.size else 0.0
+    inner = (
+        max(0.0, 2 * lengths.max() - lengths.sum()) if arm.plane_normal is not None and lengths.size else 0.0
+    )
     return np.array(pts[0]), float(lengths.sum()), inner
 
 
@@ -115,7 +120,12 @@ def solve_ik(arm: ArmModel, path: TaskPath, options: IKOptions, initial_q: Any =
     if arm.plane_normal is not None:
         offset = float(np.dot(arm.plane_normal, _fk(arm, data, q)[0]))
     n = path.time_s.size
-    Q, V, A, iters = np.zeros((n, model.nq)), np.zeros((n, model.nv)), np.zeros((n, model.nv)), np.zeros(n, int)
+    Q, V, A, iters = (
+        np.zeros((n, model.nq)),
+        np.zeros((n, model.nv)),
+        np.zeros((n, model.nv)),
+        np.zeros(n, int),
+    )
     for k in range(n):
         x = path.position_m[k]
         pt = ", ".join(f"{c:.6g}" for c in x)
@@ -123,18 +133,28 @@ def solve_ik(arm: ArmModel, path: TaskPath, options: IKOptions, initial_q: Any =
         if offset is not None:
             off = float(np.dot(arm.plane_normal, x)) - offset  # type: ignore[arg-type]
             if abs(off) > 1e-9 * scale:
-                raise Unreachable(f"sample {k}: point ({pt}) m is {off:.3g} m off the plane of the planar arm", k, x)
+                raise Unreachable(
+                    f"sample {k}: point ({pt}) m is {off:.3g} m off the plane of the planar arm", k, x
+                )
             rel = rel - np.dot(rel, arm.plane_normal) * arm.plane_normal  # type: ignore[arg-type]
         dist = float(np.linalg.norm(rel))
         if dist > outer * (1 + 1e-9) or dist < inner * (1 - 1e-9):
-            raise Unreachable(f"sample {k}: point ({pt}) m lies {dist:.6g} m from the base, outside the reach "
-                              f"[{inner:.6g}, {outer:.6g}] m of the arm", k, x)  # fmt: skip
+            raise Unreachable(
+                f"sample {k}: point ({pt}) m lies {dist:.6g} m from the base, outside the reach "
+                f"[{inner:.6g}, {outer:.6g}] m of the arm",
+                k,
+                x,
+            )
         step = np.inf
         it = 0
         while True:
             p, J = _fk(arm, data, q)
             r = P @ (x - p)
-            if it >= options.min_iterations and step < options.tolerance_rad and np.linalg.norm(r) < RESIDUAL_M * scale:
+            if (
+                it >= options.min_iterations
+                and step < options.tolerance_rad
+                and np.linalg.norm(r) < RESIDUAL_M * scale
+            ):
                 break
             limit = options.max_iterations + (POLISH_STEPS if step < options.tolerance_rad else 0)
             if it >= limit or not np.all(np.isfinite(q)):
@@ -147,16 +167,23 @@ def solve_ik(arm: ArmModel, path: TaskPath, options: IKOptions, initial_q: Any =
         Jr = P @ J
         sv = np.linalg.svd(Jr, compute_uv=False)
         if not np.all(np.isfinite(q)) or sv[-1] < SINGULAR_RATIO * sv[0]:
-            raise Singular(f"sample {k}: point ({pt}) m is at (or too near) a singular configuration of the arm "
-                           f"(sigma_min / sigma_max = {sv[-1] / sv[0]:.2g}); move the path away from it", k)  # fmt: skip
+            raise Singular(
+                f"sample {k}: point ({pt}) m is at (or too near) a singular configuration of the arm "
+                f"(sigma_min / sigma_max = {sv[-1] / sv[0]:.2g}); move the path away from it",
+                k,
+            )
         res = float(np.linalg.norm(P @ (x - p)))
         if res > 1e-9 * scale:
-            raise IKNotConverged(f"sample {k}: Newton-Raphson did not reach point ({pt}) m in {it} iterations "
-                                 f"(residual {res:.3g} m); raise ik.max_iterations or improve robot.initial_q_rad",
-                                 k)  # fmt: skip
+            raise IKNotConverged(
+                f"sample {k}: Newton-Raphson did not reach point ({pt}) m in {it} iterations "
+                f"(residual {res:.3g} m); raise ik.max_iterations or improve robot.initial_q_rad",
+                k,
+            )
         v = np.linalg.lstsq(Jr, P @ path.velocity_m_s[k], rcond=None)[0]
         pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
-        drift = pin.getFrameClassicalAcceleration(model, data, arm.end_frame_id, pin.LOCAL_WORLD_ALIGNED).linear
+        drift = pin.getFrameClassicalAcceleration(
+            model, data, arm.end_frame_id, pin.LOCAL_WORLD_ALIGNED
+        ).linear
         a = np.linalg.lstsq(Jr, P @ (path.acceleration_m_s2[k] - drift), rcond=None)[0]
         Q[k], V[k], A[k], iters[k] = q, v, a, it
     return JointMotion(path.time_s, Q, V, A, iters)

@@ -17,7 +17,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from flexpin import _urdf_edit as ue
 from flexpin.errors import FrameNotFound, RobotError, StudyError
 from flexpin.sections import Material, Section
 from flexpin.study import Study
@@ -51,13 +50,19 @@ class LinkBeam:
     remainder_inertia_in_joint: NDArray[np.float64]
 
     def __post_init__(self) -> None:
-        for name, shape in [("start_in_joint_m", (3,)), ("end_in_joint_m", (3,)),
-                            ("rotation_beam_in_joint", (3, 3)), ("remainder_inertia_in_joint", (6, 6))]:  # fmt: skip
+        for name, shape in [
+            ("start_in_joint_m", (3,)),
+            ("end_in_joint_m", (3,)),
+            ("rotation_beam_in_joint", (3, 3)),
+            ("remainder_inertia_in_joint", (6, 6)),
+        ]:
             object.__setattr__(self, name, _ro(getattr(self, name), shape, f"LinkBeam.{name}"))
 
     def __repr__(self) -> str:
-        return (f"LinkBeam({self.name!r}, joint={self.joint_id}, L={self.length_m:g} m, "
-                f"mu={self.mass_per_length_kg_m:g} kg/m, {self.section.shape}, {self.elements} elements)")  # fmt: skip
+        return (
+            f"LinkBeam({self.name!r}, joint={self.joint_id}, L={self.length_m:g} m, "
+            f"mu={self.mass_per_length_kg_m:g} kg/m, {self.section.shape}, {self.elements} elements)"
+        )
 
 
 @dataclass(frozen=True)
@@ -80,19 +85,27 @@ class ArmModel:
             object.__setattr__(self, "plane_normal", _ro(self.plane_normal, (3,), "ArmModel.plane_normal"))
 
     def __repr__(self) -> str:
-        return (f"ArmModel(joints={list(self.joint_names)}, end_frame={self.end_frame!r}, "
-                f"beams={[b.name for b in self.beams]}, planar={self.plane_normal is not None})")  # fmt: skip
+        return (
+            f"ArmModel(joints={list(self.joint_names)}, end_frame={self.end_frame!r}, "
+            f"beams={[b.name for b in self.beams]}, planar={self.plane_normal is not None})"
+        )
 
 
-def beam_inertia(mu: float, length_m: float, section: Section, start: NDArray[np.float64],
-                 rotation: NDArray[np.float64]) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
+def beam_inertia(
+    mu: float, length_m: float, section: Section, start: NDArray[np.float64], rotation: NDArray[np.float64]
+) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
     """Mass [kg], CoM (3,) and rotational inertia about the CoM (3, 3) of a uniform beam.
 
     ``I_c = R diag(mu / A (Iy + Iz) L, mu L^3 / 12, mu L^3 / 12) R^T``, CoM at ``start + L/2 x``.
     """
     m = mu * length_m
-    diag = np.diag([mu / section.area_m2 * (section.iy_m4 + section.iz_m4) * length_m,
-                    m * length_m**2 / 12, m * length_m**2 / 12])  # fmt: skip
+    diag = np.diag(
+        [
+            mu / section.area_m2 * (section.iy_m4 + section.iz_m4) * length_m,
+            m * length_m**2 / 12,
+            m * length_m**2 / 12,
+        ]
+    )
     return m, start + rotation[:, 0] * length_m / 2, rotation @ diag @ rotation.T
 
 
@@ -105,7 +118,9 @@ def _pin_model(xml: str, where: str) -> Any:
         raise RobotError(f"Pinocchio cannot build {where!r}: {exc}".splitlines()[0]) from None
 
 
-def link_segments(model: Any, urdf: Any, end_frame_id: int, overrides: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+def link_segments(
+    model: Any, urdf: Any, end_frame_id: int, overrides: Mapping[str, Any]
+) -> dict[str, dict[str, Any]]:
     """Beam segment of every URDF link with a parent joint, in its Pinocchio joint's frame.
 
     Returns:
@@ -123,7 +138,9 @@ def link_segments(model: Any, urdf: Any, end_frame_id: int, overrides: Mapping[s
         jid = frame.parentJoint
         kids = [j for j in urdf.robot.joints if j.parent == link.name and j.name in moving]
         if len(kids) > 1:
-            raise RobotError(f"link {link.name!r} has {len(kids)} moving child joints: flexpin needs a serial arm")
+            raise RobotError(
+                f"link {link.name!r} has {len(kids)} moving child joints: flexpin needs a serial arm"
+            )
         start = np.array(frame.placement.translation)
         child, child_id = (kids[0].name, model.getJointId(kids[0].name)) if kids else (None, None)
         if child_id is not None:
@@ -141,14 +158,22 @@ def link_segments(model: Any, urdf: Any, end_frame_id: int, overrides: Mapping[s
                 raise FrameNotFound(name, [f.name for f in model.frames])
             f = model.frames[model.getFrameId(name)]
             if f.parentJoint != jid:
-                raise StudyError(f"links.{link.name}.{key}: frame {name!r} is not on the body of {link.name!r}",
-                                 key=f"links.{link.name}.{key}")  # fmt: skip
+                raise StudyError(
+                    f"links.{link.name}.{key}: frame {name!r} is not on the body of {link.name!r}",
+                    key=f"links.{link.name}.{key}",
+                )
             if attr == "start":
                 start = np.array(f.placement.translation)
             else:
                 end, child, child_id = np.array(f.placement.translation), None, None
-        out[link.name] = {"joint_id": jid, "child_joint": child, "child_joint_id": child_id, "start": start,
-                          "end": end, "link_placement": frame.placement}  # fmt: skip
+        out[link.name] = {
+            "joint_id": jid,
+            "child_joint": child,
+            "child_joint_id": child_id,
+            "start": start,
+            "end": end,
+            "link_placement": frame.placement,
+        }
     return out
 
 

@@ -104,7 +104,9 @@ def make_material(table: Mapping[str, Any], where: str = "material") -> Material
     rho = _positive(table, "density_kg_m3", where)
     nu = table.get("poisson_ratio", 0.3)
     if isinstance(nu, bool) or not isinstance(nu, int | float) or not (-1.0 < float(nu) < 0.5):
-        raise StudyError(f"{where}.poisson_ratio must lie in (-1, 0.5), got {nu!r}", key=f"{where}.poisson_ratio")
+        raise StudyError(
+            f"{where}.poisson_ratio must lie in (-1, 0.5), got {nu!r}", key=f"{where}.poisson_ratio"
+        )
     G = _positive(table, "shear_modulus_pa", where) if "shear_modulus_pa" in table else E / (2 * (1 + nu))
     return Material(E, rho, float(nu), G)
 
@@ -154,9 +156,22 @@ def make_section(table: Mapping[str, Any], where: str = "section") -> Section:
         if shape == "square":
             J, rt = _rect_torsion(s, s)
             i = s**4 / 12
-            return Section("square", s * s, i, i, J, 5 / 6, 5 / 6, s / 2, s / 2, rt)
+            return Section(
+                "square", A if "area_m2" in table else s * s, i, i, J, 5 / 6, 5 / 6, s / 2, s / 2, rt
+            )
         i = math.pi * s**4 / 64
-        return Section("circle", math.pi * s**2 / 4, i, i, 2 * i, 0.9, 0.9, s / 2, s / 2, s / 2)
+        return Section(
+            "circle",
+            A if "area_m2" in table else math.pi * s**2 / 4,
+            i,
+            i,
+            2 * i,
+            0.9,
+            0.9,
+            s / 2,
+            s / 2,
+            s / 2,
+        )
     if shape == "rectangle":
         b, h = _positive(table, "width_m", where), _positive(table, "height_m", where)
         J, rt = _rect_torsion(b, h)
@@ -177,9 +192,17 @@ def make_section(table: Mapping[str, Any], where: str = "section") -> Section:
         bm, hm = b - t, h - t
         J = 2 * t * bm**2 * hm**2 / (bm + hm)  # Bredt: 4 A_m^2 t / perimeter
         return Section(
-            "box", A, (b * h**3 - bi * hi**3) / 12, (h * b**3 - hi * bi**3) / 12, J,
-            min(1.0, 2 * t * b / A), min(1.0, 2 * t * h / A), b / 2, h / 2, J / (2 * bm * hm * t),
-        )  # fmt: skip
+            "box",
+            A,
+            (b * h**3 - bi * hi**3) / 12,
+            (h * b**3 - hi * bi**3) / 12,
+            J,
+            min(1.0, 2 * t * b / A),
+            min(1.0, 2 * t * h / A),
+            b / 2,
+            h / 2,
+            J / (2 * bm * hm * t),
+        )
     A = _positive(table, "area_m2", where)
     iy, iz, j = (_positive(table, k, where) for k in ("iy_m4", "iz_m4", "j_m4"))
     cy = _positive(table, "extreme_y_m", where) if "extreme_y_m" in table else math.sqrt(A) / 2

@@ -46,7 +46,18 @@ __all__ = [
     "SEED_STEEL",
 ]
 
-TABLES = ("robot", "material", "section", "links", "geometry", "joints", "trajectory", "payload", "ik", "analysis")
+TABLES = (
+    "robot",
+    "material",
+    "section",
+    "links",
+    "geometry",
+    "joints",
+    "trajectory",
+    "payload",
+    "ik",
+    "analysis",
+)
 SEED_STEEL = {"youngs_modulus_pa": 200e9, "density_kg_m3": 7800.0, "poisson_ratio": 0.35}
 DEFAULT_SECTION = {"shape": "square", "area_m2": 500e-6}
 
@@ -135,7 +146,9 @@ def apply_override(tables: dict[str, Any], key: str, value: Any) -> None:
     for i, part in enumerate(parts[:-1]):
         nxt = node.setdefault(part, {})
         if not isinstance(nxt, dict):
-            raise StudyError(f"cannot set {key!r}: {'.'.join(parts[: i + 1])!r} is a value, not a table", key=key)
+            raise StudyError(
+                f"cannot set {key!r}: {'.'.join(parts[: i + 1])!r} is a value, not a table", key=key
+            )
         node = nxt
     node[parts[-1]] = value
 
@@ -190,7 +203,9 @@ def parse_study(
     robot = ck.table(t.get("robot", {}), "robot")
     ck.check_keys(robot, ("urdf", "end_frame", "gravity_m_s2", "initial_q_rad"), "robot")
     if "urdf" not in robot:
-        raise StudyError("robot.urdf is required (path of the URDF, relative to the study file)", key="robot.urdf")
+        raise StudyError(
+            "robot.urdf is required (path of the URDF, relative to the study file)", key="robot.urdf"
+        )
     urdf = ck.string(robot["urdf"], "robot.urdf")
     urdf_path = (base / urdf).resolve()
     if not urdf_path.is_file():
@@ -219,12 +234,16 @@ def parse_study(
     geometry = ck.table(t.get("geometry", {}), "geometry")
     ck.check_keys(geometry, ("link_lengths_m", "length_ratio"), "geometry")
     if "link_lengths_m" in geometry and "length_ratio" in geometry:
-        raise StudyError("geometry: give link_lengths_m or length_ratio, not both", key="geometry.length_ratio")
+        raise StudyError(
+            "geometry: give link_lengths_m or length_ratio, not both", key="geometry.length_ratio"
+        )
     lengths = {
         ck.string(k, "geometry.link_lengths_m"): ck.number(v, f"geometry.link_lengths_m.{k}")
         for k, v in ck.table(geometry.get("link_lengths_m", {}), "geometry.link_lengths_m").items()
     }
-    ratio = ck.number(geometry["length_ratio"], "geometry.length_ratio") if "length_ratio" in geometry else None
+    ratio = (
+        ck.number(geometry["length_ratio"], "geometry.length_ratio") if "length_ratio" in geometry else None
+    )
     raw["geometry"] = {"link_lengths_m": lengths} if ratio is None else {"length_ratio": ratio}
 
     joints = ck.table(t.get("joints", {}), "joints")
@@ -236,7 +255,9 @@ def parse_study(
     raw["joints"] = {"stiffness_nm_rad": stiff}
 
     if "trajectory" not in t:
-        raise StudyError("the study needs a [trajectory] table (kind = circle | line | waypoints)", key="trajectory")
+        raise StudyError(
+            "the study needs a [trajectory] table (kind = circle | line | waypoints)", key="trajectory"
+        )
     trajectory, raw["trajectory"] = resolve_trajectory(ck.table(t["trajectory"], "trajectory"))
     payload, raw["payload"] = resolve_payload(ck.table(t.get("payload", {}), "payload"))
     ik, raw["ik"] = resolve_ik(ck.table(t.get("ik", {}), "ik"))

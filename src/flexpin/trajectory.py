@@ -62,9 +62,13 @@ class TaskPath:
         n = np.shape(self.time_s)[0]
         object.__setattr__(self, "time_s", _ro(self.time_s, (n,), "time_s"))
         for name in (
-            "position_m", "velocity_m_s", "acceleration_m_s2", "payload_force_n", "payload_moment_nm",
+            "position_m",
+            "velocity_m_s",
+            "acceleration_m_s2",
+            "payload_force_n",
+            "payload_moment_nm",
             "deviation_direction",
-        ):  # fmt: skip
+        ):
             object.__setattr__(self, name, _ro(getattr(self, name), (n, 3), name))
 
     def __repr__(self) -> str:
@@ -112,8 +116,11 @@ def _kinematics(spec: TrajectorySpec, t: NDArray[np.float64]) -> tuple[NDArray[n
     tangent = np.cross(v, n)
     norms = np.linalg.norm(tangent, axis=1)
     if np.any(norms < 1e-12 * max(1.0, float(np.max(norms)))):
-        raise StudyError("trajectory.points_m: the spline stops or runs along the normal; cannot set the "
-                         "deviation direction", key="trajectory.points_m")  # fmt: skip
+        raise StudyError(
+            "trajectory.points_m: the spline stops or runs along the normal; cannot set the "
+            "deviation direction",
+            key="trajectory.points_m",
+        )
     return p, v, a, tangent / norms[:, None], float(chord.sum()) / T
 
 
@@ -144,7 +151,9 @@ def payload_force(
         moving = speed > eps
         F[moving] = -payload.magnitude_n * v[moving] / speed[moving, None]
     elif payload.kind == "seed_line":
-        F[:, 1] = np.where(v[:, 1] > eps, -payload.magnitude_n, np.where(v[:, 1] < -eps, 0.0, -payload.magnitude_n / 2))
+        F[:, 1] = np.where(
+            v[:, 1] > eps, -payload.magnitude_n, np.where(v[:, 1] < -eps, 0.0, -payload.magnitude_n / 2)
+        )
     elif payload.kind == "constant":
         F[:] = payload.force_n
         M[:] = payload.moment_nm

@@ -1,0 +1,52 @@
+"""IK: FK(IK(x)) = x, and joint rates/accelerations against finite differences of q(t)."""
+
+import numpy as np
+import pytest
+
+from conftest import EXAMPLES, three_link_study
+from flexpin.analysis import analyze
+from flexpin.kinematics import solve_ik
+from flexpin.robot import build_arm
+from flexpin.study import load_study
+from flexpin.trajectory import sample_path
+
+
+@pytest.mark.parametrize("case", ["seed_circle", "seed_line"])
+def test_rates_match_finite_differences(case):
+    study = load_study(EXAMPLES / f"{case}.toml")
+    arm = build_arm(study)
+    n = 4000
+    path = sample_path(study.trajectory, study.payload, n)
+    j = solve_ik(arm, path, study.ik, study.initial_q_rad)
+    h = path.period_s / n
+    q = np.unwrap(j.q, axis=0)
+    v_fd = (np.roll(q, -1, 0) - np.roll(q, 1, 0))[1:-1] / (2 * h)
+    a_fd = (np.roll(j.v, -1, 0) - np.roll(j.v, 1, 0))[1:-1] / (2 * h)
+    assert np.abs(v_fd - j.v[1:-1]).max() < 1e-5 * np.abs(j.v).max()
+    assert np.abs(a_fd - j.a[1:-1]).max() < 1e-5 * np.abs(j.a).max()
+
+
+def test_fk_of_ik_is_the_path_on_random_points():
+    study = load_study(EXAMPLES / "seed_circle.toml")
+    rng = np.random.default_rng(7)
+    r = rng.uniform(0.15, 0.65, 8)
+    phi = rng.uniform(0, 2 * np.pi, 8)
+    pts = np.column_stack([r * np.cos(phi), r * np.sin(phi), np.zeros(8)])
+    study = load_study(
+        EXAMPLES / "seed_circle.toml",
+        {"trajectory": {"kind": "waypoints", "points_m": pts.tolist(), "samples": 64}},
+    )
+    res = analyze(study)
+    assert np.abs(res.rigid_path_m - res.path.position_m).max() < 1e-10
+
+
+def test_ik_iterates_past_the_seed_tolerance():
+    """With a loose step tolerance the residual still ends below 1e-10 m."""
+    res = analyze(load_study(EXAMPLES / "seed_line.toml", {"ik.tolerance_rad": 0.5, "ik.min_iterations": 0}))
+    assert np.abs(res.rigid_path_m - res.path.position_m).max() < 1e-10
+
+
+def test_three_link_redundant_arm_tracks_the_path(tmp_path):
+    res = analyze(load_study(three_link_study(tmp_path)))
+    assert res.arm.plane_normal is not None
+    assert np.abs(res.rigid_path_m - res.path.position_m).max() < 1e-10
