@@ -1,0 +1,216 @@
+"""Solvers for a time-periodic system given at N samples over one period: quasi-static, transient, periodic.
+
+M(t) u'' + C(t) u' + K(t) u = f(t), with (N, nf, nf) stacks at t_k = k T / N. Between samples the
+matrices and loads are interpolated linearly in time (with ``substeps`` Newmark steps per interval).
+The periodic steady state is the fixed point of the one-period Newmark map (shooting): with
+z = (u_0, v_0) and a_0 from equilibrium, x_N = Phi z + p (Phi the monodromy matrix, propagated as a
+block of 2 nf columns through the N steps), and z solves (P Phi - I) z = -P p. It is therefore exactly
+the orbit a long damped :func:`transient_series` settles on (see docs/theory.md).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import ArrayLike, NDArray
+
+from flexpin.errors import ModelError
+from flexpin.fem.solvers import SeriesResult, check_regular, static
+
+__all__ = ["SeriesResult", "quasistatic_series", "transient_series", "periodic_series"]
+
+Array = NDArray[np.float64]
+
+
+def _stack(A: ArrayLike | None, n: int, nf: int, name: str) -> Array:
+    if A is None:
+        return np.zeros((1, nf, nf))
+    a = A.toarray() if sp.issparse(A) else np.asarray(A, dtype=float)
+    if a.ndim == 2:
+        a = a[None]
+    if a.ndim != 3 or a.shape[1:] != (nf, nf) or len(a) not in (1, n):
+        raise ModelError(f"{name} must be (N={n}, {nf}, {nf}) or ({nf}, {nf}), got {np.shape(A)}")
+    return a
+
+
+def _inputs(M: ArrayLike, C: ArrayLike | None, K: ArrayLike, F: ArrayLike, period_s: float, substeps: int):
+    f = np.asarray(F, dtype=float)
+    if f.ndim != 2:
+        raise ModelError(f"loads F must be (N, nf), got {f.shape}")
+    n, nf = f.shape
+    Ks, Ms, Cs = _stack(K, n, nf, "K"), _stack(M, n, nf, "M"), _stack(C, n, nf, "C")
+    if not period_s > 0.0:
+        raise ModelError(f"period_s must be positive, got {period_s!r}")
+    if int(substeps) < 1:
+        raise ModelError(f"substeps must be >= 1, got {substeps!r}")
+    return f, Ks, Ms, Cs, n, nf
+
+
+def _interp(A: Array, n: int, s: int) -> Array:
+    """Values at the ends of the n s steps of one period: t = (j + 1) h, j = 0..n s - 1 (periodic)."""
+    if len(A) == 1:
+        return A
+    if s == 1:
+        return np.roll(A, -1, axis=0)
+    theta = (np.arange(1, s + 1) / s)[None, :]
+    k = np.arange(n)[:, None]
+    lo, hi = A[k], A[(k + 1) % n]
+    th = theta.reshape((1, s) + (1,) * (A.ndim - 1))
+    out = (1.0 - th) * lo[:, None] + th * hi[:, None]
+    return out.reshape((n * s,) + A.shape[1:])
+
+
+def _step_operators(Ms: Array, Cs: Array, Ks: Array, f: Array, h: float, n: int, s: int):
+    """Per step: H = G [M | C], g = G f with G = (K + 2/h C + 4/h^2 M)^-1 at the step end."""
+    c0, c2 = 4.0 / h**2, 2.0 / h
+    Me, Ce, Ke, fe = _interp(Ms, n, s), _interp(Cs, n, s), _interp(Ks, n, s), _interp(f, n, s)
+    G = np.linalg.inv(Ke + c2 * Ce + c0 * Me)
+    MC = np.concatenate(np.broadcast_arrays(Me, Ce), axis=2)
+    H = G @ MC
+    g = np.einsum("nij,nj->ni", np.broadcast_to(G, (len(fe), *G.shape[1:])), fe)
+    return np.broadcast_to(H, (n * s, *H.shape[1:])), g
+
+
+def _initial_acc(Ms: Array, Cs: Array, Ks: Array, f0: Array, u0: Array, v0: Array) -> Array:
+    return np.linalg.solve(Ms[0], f0 - Cs[0] @ v0 - Ks[0] @ u0)
+
+
+def _run(H: Array, g: Array, h: float, s: int, steps: int, u: Array, v: Array, a: Array):
+    """March ``steps`` Newmark steps from (u, v, a); keep every s-th state. u may be (nf,) or (nf, m)."""
+    c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
+    nper = len(H)
+    keep_u, keep_v, keep_a = [u], [v], [a]
+    affine = u.ndim == 1
+    for j in range(steps):
+        i = j % nper
+        w = np.concatenate([c0 * u + c1 * v + a, c2 * u + v])
+        un = H[i] @ w + (g[i] if affine else 0.0)
+        vn = c2 * (un - u) - v
+        a = c0 * (un - u) - c1 * v - a
+        u, v = un, vn
+        if (j + 1) % s == 0:
+            keep_u.append(u)
+            keep_v.append(v)
+            keep_a.append(a)
+    return np.array(keep_u), np.array(keep_v), np.array(keep_a)
+
+
+def quasistatic_series(K: ArrayLike, F: ArrayLike, dof_names: Sequence[str] | None = None) -> SeriesResult:
+    """Solve K(t_k) u_k = f_k at every sample (inertia already in the loads, no dynamics).
+
+    Args:
+        K: (N, nf, nf) stack, or one (nf, nf) matrix for every sample.
+        F: (N, nf) loads.
+        dof_names: Names of the free dofs for the error message of a singular K.
+
+    Returns:
+        u at the samples (time_s = sample index; v, a are ``None``).
+    """
+    f = np.asarray(F, dtype=float)
+    if f.ndim != 2:
+        raise ModelError(f"quasistatic_series: loads F must be (N, nf), got {f.shape}")
+    if sp.issparse(K) or np.ndim(K) == 2:
+        if K.shape[0] != f.shape[1]:
+            raise ModelError(f"quasistatic_series: K is {K.shape}, loads are {f.shape}")
+        return SeriesResult(np.arange(len(f), dtype=float), static(K, f.T, dof_names).T)
+    Ks = _stack(K, len(f), f.shape[1], "quasistatic_series: K")
+    try:
+        L = np.linalg.cholesky(Ks)
+        pivots = np.diagonal(L, axis1=1, axis2=2) ** 2
+        diag = np.abs(np.diagonal(Ks, axis1=1, axis2=2)).max(axis=1)
+        bad = np.flatnonzero(pivots.min(axis=1) <= 1e-11 * diag)
+    except np.linalg.LinAlgError:
+        bad = np.array([0])
+    if bad.size:
+        for k in range(len(Ks)):
+            check_regular(Ks[k], dof_names, where=f"quasistatic_series (sample {k})")
+    u = np.linalg.solve(np.broadcast_to(Ks, (len(f), *Ks.shape[1:])), f[..., None])[..., 0]
+    return SeriesResult(np.arange(len(f), dtype=float), u)
+
+
+def transient_series(
+    M: ArrayLike,
+    C: ArrayLike | None,
+    K: ArrayLike,
+    F: ArrayLike,
+    period_s: float,
+    cycles: int,
+    u0: ArrayLike | None = None,
+    v0: ArrayLike | None = None,
+    substeps: int = 1,
+) -> SeriesResult:
+    """Newmark average acceleration through ``cycles`` periods of the sampled periodic system.
+
+    Args:
+        M, C, K: (N, nf, nf) stacks at t_k = k T / N (or (nf, nf) constants; C may be ``None``).
+        F: (N, nf) loads at the samples.
+        period_s: T [s].
+        cycles: Number of periods to march.
+        u0, v0: (nf,) state at t = 0 (default rest); a_0 from equilibrium.
+        substeps: Newmark steps per sample interval (matrices and loads linear in time between samples).
+
+    Returns:
+        u, v, a at the sample instants of every cycle: (cycles N, nf), t = 0 .. (cycles N - 1) T / N.
+    """
+    f, Ks, Ms, Cs, n, nf = _inputs(M, C, K, F, period_s, substeps)
+    if int(cycles) < 1:
+        raise ModelError(f"transient_series: cycles must be >= 1, got {cycles!r}")
+    s = int(substeps)
+    h = period_s / (n * s)
+    H, g = _step_operators(Ms, Cs, Ks, f, h, n, s)
+    u = np.zeros(nf) if u0 is None else np.asarray(u0, dtype=float).reshape(nf)
+    v = np.zeros(nf) if v0 is None else np.asarray(v0, dtype=float).reshape(nf)
+    a = _initial_acc(Ms, Cs, Ks, f[0], u, v)
+    total = int(cycles) * n
+    U, V, A = _run(H, g, h, s, (total - 1) * s, u, v, a)
+    return SeriesResult(np.arange(total) * period_s / n, U, V, A)
+
+
+def periodic_series(
+    M: ArrayLike,
+    C: ArrayLike | None,
+    K: ArrayLike,
+    F: ArrayLike,
+    period_s: float,
+    substeps: int = 1,
+) -> SeriesResult:
+    """Steady periodic response of the sampled time-periodic system by shooting on the Newmark map.
+
+    Args:
+        M, C, K: (N, nf, nf) stacks at t_k = k T / N (or constants; C may be ``None``), damped.
+        F: (N, nf) loads at the samples.
+        period_s: T [s].
+        substeps: Newmark steps per sample interval.
+
+    Returns:
+        u, v, a at the N samples of the periodic orbit.
+
+    Raises:
+        ModelError: the monodromy has an eigenvalue 1 (an undamped resonance): no unique orbit.
+    """
+    f, Ks, Ms, Cs, n, nf = _inputs(M, C, K, F, period_s, substeps)
+    check_regular(Ks[0], where="periodic_series")
+    s = int(substeps)
+    h = period_s / (n * s)
+    H, g = _step_operators(Ms, Cs, Ks, f, h, n, s)
+    m0_inv = np.linalg.inv(Ms[0])
+    # columns: the 2 nf unit states z = (u0, v0) with a0 = -M0^-1 (K0 u0 + C0 v0), then the load part
+    eye = np.eye(nf)
+    zero = np.zeros((nf, nf))
+    Ub = np.concatenate([eye, zero], axis=1)
+    Vb = np.concatenate([zero, eye], axis=1)
+    Ab = -m0_inv @ np.concatenate([Ks[0], Cs[0]], axis=1)
+    Ul, Vl, Al = _run(H, g, h, s, n * s, Ub, Vb, Ab)
+    up, vp, ap = _run(H, g, h, s, n * s, np.zeros(nf), np.zeros(nf), m0_inv @ f[0])
+    Phi = np.concatenate([Ul[-1], Vl[-1]], axis=0)
+    p = np.concatenate([up[-1], vp[-1]])
+    system = Phi - np.eye(2 * nf)
+    if np.linalg.cond(system) > 1e13:
+        raise ModelError("periodic_series: the one-period map has an eigenvalue 1 (undamped resonance)")
+    z = np.linalg.solve(system, -p)
+    u = up[:-1] + np.einsum("kim,m->ki", Ul[:-1], z)
+    v = vp[:-1] + np.einsum("kim,m->ki", Vl[:-1], z)
+    a = ap[:-1] + np.einsum("kim,m->ki", Al[:-1], z)
+    return SeriesResult(np.arange(n) * period_s / n, u, v, a)
