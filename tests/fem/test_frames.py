@@ -1,0 +1,120 @@
+"""Frames: L-frame and two-beam chain against hand calculation, planar = spatial, rotation, joints."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from flexpin.fem import (
+    FrameStructure,
+    RotationalSpring,
+    assemble,
+    assemble_series,
+    default_axes,
+    expand,
+    nodal_loads,
+    static,
+)
+
+from ._helpers import E_PA, chain, square
+
+A_M, B_M, P_N = 0.4, 0.3, 80.0
+
+
+def l_frame(planar, n=3, **kw):
+    """Root at the origin, beam 1 along x (length a), beam 2 along y (length b); n elements each."""
+    xs = np.linspace(0, A_M, n + 1)
+    ys = np.linspace(0, B_M, n + 1)[1:]
+    nodes = np.vstack([np.c_[xs, 0 * xs, 0 * xs], np.c_[A_M + 0 * ys, ys, 0 * ys]])
+    return FrameStructure(nodes, chain(2 * n), square(), planar=planar, clamped=(0,), **kw)
+
+
+def tip_solution(s, force):
+    f = np.zeros((s.n_nodes, s.dpn))
+    f[-1, : len(force)] = force
+    K, _ = assemble(s)
+    return expand(s, static(K, nodal_loads(s, f)[0]))
+
+
+def test_l_frame_hand_calculation():
+    p = square()
+    EI, EA = E_PA * p.iz_m4, E_PA * p.area_m2
+    u = tip_solution(l_frame(True), [P_N, 0.0])
+    # beam 1: axial P and end moment -P b; beam 2: cantilever with tip force P
+    ux = P_N * A_M / EA + P_N * B_M**2 * A_M / EI + P_N * B_M**3 / (3 * EI)
+    uy = -P_N * B_M * A_M**2 / (2 * EI)
+    assert u[-1, 0] == pytest.approx(ux, rel=1e-10)
+    assert u[-1, 1] == pytest.approx(uy, rel=1e-10)
+    assert u[-1, 2] == pytest.approx(-P_N * B_M * A_M / EI - P_N * B_M**2 / (2 * EI), rel=1e-10)
+
+
+def test_two_beam_chain_with_different_sections():
+    p1, p2 = square(0.03), square(0.02)
+    nodes = np.array([[0.0, 0, 0], [A_M / 2, 0, 0], [A_M, 0, 0], [A_M + B_M, 0, 0]])
+    s = FrameStructure(nodes, chain(3), (p1, p1, p2), planar=True, clamped=(0,))
+    u = tip_solution(s, [0.0, P_N])
+    EI1, EI2 = E_PA * p1.iz_m4, E_PA * p2.iz_m4
+    v1 = P_N * A_M**3 / (3 * EI1) + P_N * B_M * A_M**2 / (2 * EI1)
+    t1 = P_N * A_M**2 / (2 * EI1) + P_N * B_M * A_M / EI1
+    assert u[-1, 1] == pytest.approx(v1 + t1 * B_M + P_N * B_M**3 / (3 * EI2), rel=1e-10)
+
+
+def test_planar_equals_spatial_in_plane():
+    up = tip_solution(l_frame(True), [P_N, -0.5 * P_N, 7.0])
+    us = tip_solution(l_frame(False), [P_N, -0.5 * P_N, 0.0, 0.0, 0.0, 7.0])
+    assert np.allclose(us[:, [0, 1, 5]], up, rtol=0, atol=1e-12 * np.abs(up).max())
+    assert np.abs(us[:, [2, 3, 4]]).max() < 1e-14
+
+
+def test_rotating_the_structure_rotates_the_answer():
+    rng = np.random.default_rng(3)
+    R = Rotation.random(random_state=rng).as_matrix()
+    base = l_frame(False)
+    turned = FrameStructure(
+        base.nodes_m @ R.T, base.elements, base.properties, clamped=(0,), element_axes=R @ base.element_axes
+    )
+    force, moment = np.array([P_N, 20.0, -30.0]), np.array([1.0, -2.0, 3.0])
+    u0 = tip_solution(base, np.r_[force, moment])
+    u1 = tip_solution(turned, np.r_[R @ force, R @ moment])
+    assert np.allclose(u1[:, :3], u0[:, :3] @ R.T, atol=1e-12 * np.abs(u0).max())
+    assert np.allclose(u1[:, 3:], u0[:, 3:] @ R.T, atol=1e-12 * np.abs(u0).max())
+    # the series path with the rotated axes gives the rotated stiffness
+    K0, _ = assemble(turned)
+    Ks, _ = assemble_series(base, (R @ base.element_axes)[None])
+    assert np.allclose(Ks[0], K0.toarray(), atol=1e-9 * abs(K0).max())
+
+
+def jointed_chain(planar, spring):
+    """Two beams meeting at x = a, the second starting at a duplicate node joined by the spring."""
+    nodes = np.array([[0.0, 0, 0], [A_M, 0, 0], [A_M, 0, 0], [A_M + B_M, 0, 0]])
+    elements = np.array([[0, 1], [2, 3]])
+    axes = default_axes(nodes[[0, 2]], np.array([[0, 1]]), planar)
+    return FrameStructure(
+        nodes, elements, square(), planar=planar, clamped=(0,), element_axes=np.repeat(axes, 2, 0), springs=(spring,)
+    )
+
+
+@pytest.mark.parametrize(
+    ("planar", "spring"),
+    [
+        (True, RotationalSpring(1, 2, 2e3)),
+        (False, RotationalSpring(1, 2, [5e2, 7e2, 2e3])),
+        (False, RotationalSpring(1, 2, 2e3, axis=[0.0, 0.0, 1.0])),
+    ],
+)
+def test_joint_spring_adds_rotation(planar, spring):
+    s = jointed_chain(planar, spring)
+    EI = E_PA * s.properties[0].iz_m4
+    u = tip_solution(s, [0.0, P_N])
+    rigid = P_N * (A_M + B_M) ** 3 / (3 * EI)
+    assert u[-1, 1] == pytest.approx(rigid + P_N * B_M**2 / 2e3, rel=1e-10)
+    assert np.allclose(u[1, :2 if planar else 3], u[2, :2 if planar else 3])  # translations tied
+
+
+def test_one_axis_joint_is_rigid_about_other_axes():
+    s = jointed_chain(False, RotationalSpring(1, 2, 2e3, axis=[0.0, 0.0, 1.0]))
+    rigid = FrameStructure(np.delete(s.nodes_m, 2, 0), chain(2), square(), clamped=(0,))
+    u = tip_solution(s, [0.0, 0.0, P_N, 3.0, 0, 0])
+    ur = tip_solution(rigid, [0.0, 0.0, P_N, 3.0, 0, 0])
+    assert np.allclose(u[-1], ur[-1], rtol=1e-10, atol=1e-16)
