@@ -206,10 +206,12 @@ def periodic_series(
     up, vp, ap = _run(H, g, h, s, n * s, np.zeros(nf), np.zeros(nf), m0_inv @ f[0])
     Phi = np.concatenate([Ul[-1], Vl[-1]], axis=0)
     p = np.concatenate([up[-1], vp[-1]])
-    system = Phi - np.eye(2 * nf)
-    if np.linalg.cond(system) > 1e13:
+    try:
+        z = np.linalg.solve(Phi - np.eye(2 * nf), -p)
+    except np.linalg.LinAlgError:
+        z = np.full(2 * nf, np.nan)
+    if not np.all(np.isfinite(z)):
         raise ModelError("periodic_series: the one-period map has an eigenvalue 1 (undamped resonance)")
-    z = np.linalg.solve(system, -p)
     u = up[:-1] + np.einsum("kim,m->ki", Ul[:-1], z)
     v = vp[:-1] + np.einsum("kim,m->ki", Vl[:-1], z)
     a = ap[:-1] + np.einsum("kim,m->ki", Al[:-1], z)

@@ -1,0 +1,154 @@
+"""Dynamic solvers: energy, periodic = long damped transient, time-varying = constant, damping ratios."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flexpin.fem import (
+    FrameStructure,
+    assemble,
+    assemble_series,
+    default_axes,
+    modes,
+    newmark,
+    nodal_loads,
+    periodic,
+    periodic_series,
+    quasistatic_series,
+    rayleigh,
+    rigid_body_mass,
+    static,
+    stiffness_proportional,
+    transient_series,
+)
+
+from ._helpers import chain, square
+
+PERIOD_S = 0.25
+
+
+def arm(n_each=4):
+    """Planar two-beam arm along x: a clamped root, a tip mass; nf = 3 * 2 n_each."""
+    nodes = np.zeros((2 * n_each + 1, 3))
+    nodes[:, 0] = np.linspace(0.0, 0.7, 2 * n_each + 1)
+    tip = rigid_body_mass(0.4, [0.02, 0.0, 0.0], np.diag([0, 0, 2e-5]))
+    return FrameStructure(
+        nodes, chain(2 * n_each), square(0.015), planar=True, clamped=(0,), body_nodes=(2 * n_each,),
+        body_masses=tip[None],
+    )
+
+
+def moving_axes(s, n_samples, amplitude_rad=0.6):
+    """Elbow at the middle node swings: the outer beam's axes rotate by amplitude sin(2 pi t / T)."""
+    t = np.arange(n_samples) / n_samples
+    half = s.n_elements // 2
+    base = default_axes(s.nodes_m, s.elements, True)
+    axes = np.repeat(base[None], n_samples, 0)
+    ang = amplitude_rad * np.sin(2 * np.pi * t)
+    c, si = np.cos(ang), np.sin(ang)
+    rot = np.zeros((n_samples, 3, 3))
+    rot[:, 0, 0], rot[:, 0, 1], rot[:, 1, 0], rot[:, 1, 1], rot[:, 2, 2] = c, -si, si, c, 1.0
+    axes[:, half:] = np.einsum("nij,ejk->neik", rot, base[half:])
+    return axes
+
+
+def tip_loads(s, n_samples):
+    t = np.arange(n_samples) / n_samples
+    f = np.zeros((n_samples, s.n_nodes, 3))
+    f[:, -1, 1] = 30.0 * np.sin(2 * np.pi * t) + 10.0 * np.cos(4 * np.pi * t)
+    f[:, -1, 0] = 5.0 * np.cos(2 * np.pi * t)
+    f[:, s.n_nodes // 2, 2] = 2.0 * np.sin(6 * np.pi * t)
+    return nodal_loads(s, f)
+
+
+def rel(a, b):
+    return np.abs(np.asarray(a) - np.asarray(b)).max() / np.abs(b).max()
+
+
+def test_undamped_newmark_conserves_energy():
+    s = arm()
+    K, M = assemble(s)
+    Kd, Md = K.toarray(), M.toarray()
+    u0 = static(K, tip_loads(s, 4)[1])
+    f1 = modes(K, M, 1)[0][0]
+    res = newmark(K, M, None, np.zeros((1001, s.n_free)), 1.0 / (f1 * 40), u0=u0)
+    energy = 0.5 * np.einsum("ni,ij,nj->n", res.v, Md, res.v) + 0.5 * np.einsum("ni,ij,nj->n", res.u, Kd, res.u)
+    assert rel(energy, np.full_like(energy, energy[0])) < 1e-6
+    assert np.abs(res.u).max() > 0.5 * np.abs(u0).max()
+
+
+def test_periodic_equals_long_damped_transient_constant_matrices():
+    s = arm()
+    K, M = assemble(s)
+    C = stiffness_proportional(K, M, 0.05)
+    n = 64
+    F = tip_loads(s, n)
+    steady = periodic(K, M, C, F, PERIOD_S, scheme="newmark")
+    cycles = 80
+    long = newmark(K, M, C, np.tile(F, (cycles, 1)), PERIOD_S / n)
+    assert rel(long.u[-n:], steady.u) < 1e-4
+    # trapezoidal rule is not L-stable: stiff overdamped modes decay by ~(1 - 4/(h |s|)) per step, so
+    # the transient's v (and a) settle much more slowly than u (docs/theory.md)
+    assert rel(long.v[-n:], steady.v) < 1e-3
+    # the time-varying shooting fed constant stacks is the same orbit
+    series = periodic_series(np.repeat(M.toarray()[None], n, 0), C.toarray(), K.toarray(), F, PERIOD_S)
+    assert rel(series.u, steady.u) < 1e-9 and rel(series.a, steady.a) < 1e-8
+    # and transient_series with constant matrices is newmark
+    tr = transient_series(M, C, K, F, PERIOD_S, 3)
+    assert rel(tr.u, long.u[: 3 * n]) < 1e-10
+
+
+def test_harmonic_and_newmark_periodic_agree_to_second_order():
+    s = arm()
+    K, M = assemble(s)
+    C = stiffness_proportional(K, M, 0.05)
+    gaps = []
+    for n in (64, 128, 256):
+        F = tip_loads(s, n)
+        gaps.append(rel(periodic(K, M, C, F, PERIOD_S, "newmark").u, periodic(K, M, C, F, PERIOD_S).u))
+    assert gaps[2] < 1e-2
+    assert 3.5 < gaps[0] / gaps[1] < 4.5 and 3.5 < gaps[1] / gaps[2] < 4.5
+
+
+@pytest.mark.parametrize("substeps", [1, 3])
+def test_time_varying_periodic_equals_long_damped_transient(substeps):
+    s = arm()
+    n = 48
+    axes = moving_axes(s, n)
+    K, M = assemble_series(s, axes)
+    C = stiffness_proportional(K, M, 0.05)
+    F = tip_loads(s, n)
+    steady = periodic_series(M, C, K, F, PERIOD_S, substeps=substeps)
+    long = transient_series(M, C, K, F, PERIOD_S, cycles=80, substeps=substeps)
+    assert rel(long.last(n).u, steady.u) < 1e-4
+    # it differs from the frozen-configuration answer: the motion matters
+    frozen = periodic_series(M[0], C[0], K[0], F, PERIOD_S, substeps=substeps)
+    assert rel(frozen.u, steady.u) > 1e-2
+
+
+def test_quasistatic_series_matches_static_per_sample():
+    s = arm()
+    n = 8
+    K, _ = assemble_series(s, moving_axes(s, n))
+    F = tip_loads(s, n)
+    qs = quasistatic_series(K, F)
+    for k in (0, 3, 7):
+        assert rel(qs.u[k], static(K[k], F[k])) < 1e-10
+    K0, _ = assemble(s)
+    assert rel(quasistatic_series(K0, F).u, static(K0, F.T).T) < 1e-12
+
+
+def test_damping_ratios():
+    s = arm()
+    K, M = assemble(s)
+    f, phi = modes(K, M, 3)
+    w = 2 * np.pi * f
+    C = stiffness_proportional(K, M, 0.02)
+    zeta = np.einsum("ik,ij,jk->k", phi, C.toarray(), phi) / (2 * w)
+    assert zeta[0] == pytest.approx(0.02, rel=1e-9)
+    assert zeta[2] == pytest.approx(0.02 * w[2] / w[0], rel=1e-9)
+    C = rayleigh(K, M, 0.03)
+    zeta = np.einsum("ik,ij,jk->k", phi, C.toarray(), phi) / (2 * w)
+    assert zeta[:2] == pytest.approx([0.03, 0.03], rel=1e-9)
+    assert zeta[2] > 0.03
