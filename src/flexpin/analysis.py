@@ -1,7 +1,11 @@
 """The whole analysis of a study: ``analyze(study) -> Result`` (the fields of the result file contract).
 
-This half runs the rigid stages (arm, task path, IK, RNEA); the flexible fields stay ``None`` until the
-FE stages fill them, and :meth:`Result.to_json_dict` leaves ``None`` fields out.
+Stages: arm model, task path, IK, RNEA at the output samples; the whole-arm structure there gives the
+first arm mode, which sets the solver's time resolution (:func:`steps_per_period`); the rigid stages
+run again at that resolution, the structure is built and solved, and the result is reported at the
+output samples. ``internal`` fields (``arm``, ``path``, ``rigid``, ``structure``, ``elastic``: at the
+solver resolution, every ``stride``-th sample is an output sample) are kept for plots and animation
+but not written to the result file.
 """
 
 from __future__ import annotations
@@ -13,9 +17,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from flexpin import fem
+from flexpin.deflection import deviation
 from flexpin.dynamics import RigidMotion, rigid_motion
+from flexpin.elastic import ElasticResponse, elastic_response, link_frequency_hz, resonance_warnings
+from flexpin.errors import StudyError
 from flexpin.kinematics import solve_ik
 from flexpin.robot import ArmModel, build_arm
+from flexpin.structure import ArmStructure, build_structure
 from flexpin.study import Study
 from flexpin.trajectory import TaskPath, sample_path
 
@@ -23,7 +32,7 @@ __all__ = ["Result", "analyze", "SCHEMA", "resolved_study"]
 
 SCHEMA = "flexpin.result/1"
 #: Fields kept on the Result for later stages but not written to the result file.
-_INTERNAL = ("arm", "path", "rigid")
+_INTERNAL = ("arm", "path", "rigid", "structure", "elastic", "stride")
 
 
 def _ro(x: Any) -> NDArray[np.float64]:
@@ -59,6 +68,9 @@ class Result:
     arm: ArmModel | None = field(default=None, repr=False, compare=False)
     path: TaskPath | None = field(default=None, repr=False, compare=False)
     rigid: RigidMotion | None = field(default=None, repr=False, compare=False)
+    structure: ArmStructure | None = field(default=None, repr=False, compare=False)
+    elastic: ElasticResponse | None = field(default=None, repr=False, compare=False)
+    stride: int = field(default=1, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         n = np.shape(self.time_s)[0]
@@ -109,43 +121,123 @@ def resolved_study(study: Study, arm: ArmModel) -> dict[str, Any]:
     return raw
 
 
-def analyze(study: Study, n_samples: int | None = None) -> Result:
-    """Run the rigid stages of a study.
+def _rigid_stage(study: Study, arm: ArmModel, n: int, timing: dict[str, float]) -> tuple[TaskPath, RigidMotion]:
+    """Task path, IK and RNEA at n samples per period (times added to ``timing``)."""
+    t0 = time.perf_counter()
+    path = sample_path(study.trajectory, study.payload, n)
+    t1 = time.perf_counter()
+    joints = solve_ik(arm, path, study.ik, study.initial_q_rad)
+    t2 = time.perf_counter()
+    rigid = rigid_motion(arm, path, joints)
+    t3 = time.perf_counter()
+    for key, dt in (("trajectory", t1 - t0), ("kinematics", t2 - t1), ("dynamics", t3 - t2)):
+        timing[key] = timing.get(key, 0.0) + dt
+    return path, rigid
+
+
+def steps_per_period(study: Study, first_frequency_hz: float) -> int:
+    """The solver's time resolution: a multiple of the output samples.
+
+    ``analysis.steps_per_period`` when given (it must be a multiple of ``trajectory.samples``);
+    ``quasistatic``: the output samples; otherwise the smallest ``samples * 2^k`` with at least 256 steps
+    and at least 40 steps per period of the first arm mode.
+    """
+    n_out = study.trajectory.samples
+    given = study.analysis.steps_per_period
+    if given is not None:
+        if given % n_out:
+            raise StudyError(
+                f"analysis.steps_per_period = {given} must be a multiple of trajectory.samples = {n_out}",
+                key="analysis.steps_per_period",
+            )
+        return int(given)
+    if study.analysis.method == "quasistatic":
+        return n_out
+    need = max(256.0, 40.0 * first_frequency_hz * study.trajectory.period_s)
+    n = n_out
+    while n < need:
+        n *= 2
+    return n
+
+
+def _link_table(structure: ArmStructure, response: ElasticResponse) -> dict[str, dict[str, float]]:
+    out = {}
+    for k, mesh in enumerate(structure.links):
+        tip = response.translation_m[:, mesh.nodes[-1]]
+        mu = structure.frame.properties[mesh.elements[0]].mu_kg_m
+        out[mesh.name] = {
+            "length_m": mesh.length_m,
+            "mass_kg": mu * mesh.length_m,
+            "first_frequency_hz": link_frequency_hz(structure, k),
+            "max_stress_pa": float(response.stress_pa[:, mesh.elements].max()),
+            "max_tip_deflection_m": float(np.linalg.norm(tip, axis=1).max()),
+        }
+    return out
+
+
+def analyze(study: Study) -> Result:
+    """Run a study: rigid motion, the whole arm's elastic response, the deviation of the path.
 
     Args:
-        study: The validated study.
-        n_samples: Samples per period (default: ``study.trajectory.samples``).
+        study: The validated study (``trajectory.samples`` output samples per period; the solver's
+            internal resolution follows :func:`steps_per_period`).
 
     Returns:
-        The result with the rigid fields filled.
+        The result with every field of the result contract.
     """
     timing: dict[str, float] = {}
     t0 = time.perf_counter()
     arm = build_arm(study)
     timing["robot"] = time.perf_counter() - t0
+    n_out = study.trajectory.samples
+    path, rigid = _rigid_stage(study, arm, n_out, timing)
+    options = {"joint_stiffness_nm_rad": dict(study.joint_stiffness_nm_rad),
+               "timoshenko": study.analysis.timoshenko}
     t0 = time.perf_counter()
-    path = sample_path(study.trajectory, study.payload, n_samples or study.trajectory.samples)
-    timing["trajectory"] = time.perf_counter() - t0
+    structure = build_structure(arm, rigid, **options)
+    n_int = steps_per_period(study, float(fem.modes(structure.K[0], structure.M[0], 1)[0][0]))
+    timing["structure"] = time.perf_counter() - t0
+    if n_int != n_out:
+        path, rigid = _rigid_stage(study, arm, n_int, timing)
+        t0 = time.perf_counter()
+        structure = build_structure(arm, rigid, **options)
+        timing["structure"] += time.perf_counter() - t0
     t0 = time.perf_counter()
-    joints = solve_ik(arm, path, study.ik, study.initial_q_rad)
-    timing["kinematics"] = time.perf_counter() - t0
+    a = study.analysis
+    response = elastic_response(structure, rigid, path.period_s, a.method, a.damping_ratio, a.modes, a.cycles,
+                                geometric_stiffness=a.geometric_stiffness)
+    timing["solve"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    rigid = rigid_motion(arm, path, joints)
-    timing["dynamics"] = time.perf_counter() - t0
+    out = slice(None, None, n_int // n_out)
+    dev = deviation(rigid.end_position_m[out], response.end_deflection_m[out], path.deviation_direction[out])
+    links = _link_table(structure, response)
+    warnings = resonance_warnings(structure, path.period_s, response.arm_frequencies_hz)
+    timing["recovery"] = time.perf_counter() - t0
     names = arm.joint_names
     return Result(
         study=resolved_study(study, arm),
-        time_s=path.time_s,
+        time_s=path.time_s[out],
         joint_names=names,
-        q_rad=rigid.q,
-        v_rad_s=rigid.v,
-        a_rad_s2=rigid.a,
-        tau_nm=rigid.tau,
-        joint_wrench={name: rigid.wrench_in_joint[:, i + 1] for i, name in enumerate(names)},
-        rigid_path_m=rigid.end_position_m,
-        equilibrium_residual=rigid.equilibrium_residual,
+        q_rad=rigid.q[out],
+        v_rad_s=rigid.v[out],
+        a_rad_s2=rigid.a[out],
+        tau_nm=rigid.tau[out],
+        joint_wrench={name: rigid.wrench_in_joint[out, i + 1] for i, name in enumerate(names)},
+        rigid_path_m=rigid.end_position_m[out],
+        equilibrium_residual=max(rigid.equilibrium_residual, response.equilibrium_residual),
         timing_s=timing,
+        flexible_path_m=dev.flexible_path_m,
+        deflection_m=dev.deflection_m,
+        deviation_m=dev.deviation_m,
+        max_abs_deviation_m=dev.max_abs_deviation_m,
+        rms_deviation_m=dev.rms_deviation_m,
+        arm_frequencies_hz=response.arm_frequencies_hz,
+        links=links,
+        warnings=tuple(warnings),
         arm=arm,
         path=path,
         rigid=rigid,
+        structure=structure,
+        elastic=response,
+        stride=n_int // n_out,
     )

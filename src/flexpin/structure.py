@@ -406,7 +406,7 @@ def build_structure(
     )
     K, M = fem.assemble_series(frame_ref, element_axes, bodies)
     F_free = fem.element_loads_to_global(frame_ref, element_loads, element_axes)
-    F_free = F_free + nodal.reshape(N, -1) @ frame_ref.dof_map
+    F_free = F_free + fem.nodal_loads(frame_ref, nodal)
     return ArmStructure(
         frame=frame_ref,
         links=tuple(meshes),

@@ -1,0 +1,235 @@
+"""Elastic response of the whole arm over one period of its motion.
+
+Solves M(t) u'' + C(t) u' + K(t) u = f(t) on the :class:`~flexpin.structure.ArmStructure` with the
+study's method (``periodic`` steady state, ``quasistatic`` K u = f per sample, or ``transient`` from rest
+over ``cycles`` periods, the last kept), with stiffness-proportional damping C = beta K(t), beta =
+2 zeta / omega_1, omega_1 the first arm mode at the first sample. Also checks the loads: the internal
+wrench of the quasi-static structure at the cut past each flexible link's root joint must equal the
+wrench RNEA says the joint transmits (Pinocchio ``data.f``), whatever the stiffness.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flexpin import fem
+from flexpin.deflection import end_deflection
+from flexpin.structure import ArmStructure
+
+__all__ = [
+    "ElasticResponse",
+    "elastic_response",
+    "equilibrium_residual",
+    "link_frequency_hz",
+    "resonance_warnings",
+    "with_geometric_stiffness",
+    "world_fields",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ElasticResponse:
+    """What the FE stage hands on (at the structure's N samples).
+
+    Attributes:
+        translation_m: (N, n_nodes, 3) elastic translation of every node, world axes [m].
+        rotation_rad: (N, n_nodes, 3) small elastic rotation of every node, world axes [rad].
+        end_deflection_m: (N, 3) elastic displacement of the end frame [m].
+        end_forces: (N, n_el, 2, dpn) forces the nodes exert on each element, element frame.
+        stress_pa: (N, n_el) largest extreme-fibre stress of each element [Pa].
+        arm_frequencies_hz: Natural frequencies of the arm frozen at the first sample [Hz].
+        damping_beta_s: The stiffness-proportional damping coefficient beta [s].
+        equilibrium_residual: Relative difference of the joint-cut wrenches from RNEA's.
+    """
+
+    translation_m: FloatArray
+    rotation_rad: FloatArray
+    end_deflection_m: FloatArray
+    end_forces: FloatArray = field(repr=False)
+    stress_pa: FloatArray = field(repr=False)
+    arm_frequencies_hz: FloatArray
+    damping_beta_s: float
+    equilibrium_residual: float
+
+
+def world_fields(structure: ArmStructure, u_free: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Nodal translations and rotations in world axes from free-dof vectors (N, nf)."""
+    full = fem.expand(structure.frame, u_free)  # (N, n, dpn) FE coordinates
+    P = structure.world_to_fe
+    if structure.planar:
+        zeros = np.zeros(full.shape[:2])
+        trans = np.stack([full[..., 0], full[..., 1], zeros], axis=-1)
+        rot = np.stack([zeros, zeros, full[..., 2]], axis=-1)
+    else:
+        trans, rot = full[..., :3], full[..., 3:]
+    return trans @ P, rot @ P  # FE -> world: v_world = P^T v_fe
+
+
+def _cut_wrenches_world(structure: ArmStructure, end_forces: FloatArray) -> FloatArray:
+    """(N, n_links, 6) wrench of the upstream structure on each link's subtree, about its root node."""
+    planar = structure.planar
+    out = []
+    for b, (_, e) in enumerate(structure.cuts):
+        f_loc = end_forces[:, e, 0]  # the node's force on the link's first element, element frame
+        axes = structure.element_axes[:, e]
+        if planar:
+            force = np.einsum("nij,nj->ni", axes[:, :, :2], f_loc[:, :2])
+            moment = np.zeros_like(force)
+            moment[:, 2] = f_loc[:, 2]
+            extra = structure.cut_loads[:, b]
+            force[:, :2] -= extra[:, :2]
+            moment[:, 2] -= extra[:, 2]
+        else:
+            force = np.einsum("nij,nj->ni", axes, f_loc[:, :3]) - structure.cut_loads[:, b, :3]
+            moment = np.einsum("nij,nj->ni", axes, f_loc[:, 3:]) - structure.cut_loads[:, b, 3:]
+        P = structure.world_to_fe
+        out.append(np.concatenate([force @ P, moment @ P], axis=1))
+    return np.stack(out, axis=1)
+
+
+def equilibrium_residual(structure: ArmStructure, rigid: Any) -> float:
+    """Max relative difference between the quasi-static cut wrenches and RNEA's joint wrenches.
+
+    Forces and moments are scaled separately by their largest magnitude over samples and joints.
+    """
+    u = fem.quasistatic_series(structure.K, structure.F).u
+    ends = fem.end_forces(structure.frame, u, structure.element_axes, structure.element_loads)
+    cut = _cut_wrenches_world(structure, ends)
+    ref = []
+    for b, (j, _) in enumerate(structure.cuts):
+        R = rigid.rotation_joint_to_world[:, j]
+        force = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[:, j, :3])
+        moment = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[:, j, 3:])
+        lever = rigid.position_joint_m[:, j] - structure.node_positions_m[:, structure.links[b].nodes[0]]
+        ref.append(np.concatenate([force, moment + np.cross(lever, force)], axis=1))
+    ref_w = np.stack(ref, axis=1)
+    if structure.planar:  # a planar structure carries only in-plane force and the normal moment
+        P = structure.world_to_fe
+        proj = np.concatenate([ref_w[..., :3] @ P.T, ref_w[..., 3:] @ P.T], axis=-1)
+        mine = np.concatenate([cut[..., :3] @ P.T, cut[..., 3:] @ P.T], axis=-1)
+        ref_w, cut = proj[..., [0, 1, 5]], mine[..., [0, 1, 5]]
+        groups = [slice(0, 2), slice(2, 3)]
+    else:
+        groups = [slice(0, 3), slice(3, 6)]
+    worst = 0.0
+    for g in groups:
+        scale = max(float(np.max(np.linalg.norm(ref_w[..., g], axis=-1))), 1e-300)
+        worst = max(worst, float(np.max(np.linalg.norm(cut[..., g] - ref_w[..., g], axis=-1))) / scale)
+    return worst
+
+
+def link_frequency_hz(structure: ArmStructure, link: int) -> float:
+    """First natural frequency of one flexible link alone, clamped at its root [Hz]."""
+    mesh = structure.links[link]
+    frame = structure.frame
+    nodes = frame.nodes_m[mesh.nodes]
+    local = np.arange(len(mesh.nodes))
+    alone = fem.FrameStructure(
+        nodes_m=nodes,
+        elements=np.stack([local[:-1], local[1:]], axis=1),
+        properties=tuple(frame.properties[e] for e in mesh.elements),
+        planar=frame.planar,
+        element_axes=frame.element_axes[mesh.elements],
+        clamped=(0,),
+        timoshenko=frame.timoshenko,
+    )
+    K, M = fem.assemble(alone)
+    freqs, _ = fem.modes(K, M, 1)
+    return float(freqs[0])
+
+
+def resonance_warnings(structure: ArmStructure, period_s: float, arm_frequencies_hz: FloatArray) -> list[str]:
+    """Harmonics of the load carrying > 1 % of the largest harmonic amplitude within 20 % of an arm mode."""
+    spectrum = np.fft.rfft(structure.F, axis=0)
+    amplitude = np.linalg.norm(spectrum, axis=1)[1:]
+    if amplitude.size == 0 or amplitude.max() == 0.0:
+        return []
+    out = []
+    for k in np.flatnonzero(amplitude > 0.01 * amplitude.max()):
+        f_k = (k + 1) / period_s
+        share = amplitude[k] / amplitude.max()
+        for m, f_m in enumerate(arm_frequencies_hz):
+            if abs(f_k - f_m) <= 0.2 * f_m:
+                out.append(
+                    f"resonance: harmonic {k + 1} of the motion ({f_k:.1f} Hz, {share:.0%} of the largest load "
+                    f"harmonic) lies within {abs(f_k - f_m) / f_m:.0%} of arm mode {m + 1} ({f_m:.1f} Hz); "
+                    "the response depends strongly on the damping"
+                )
+    return out
+
+
+def with_geometric_stiffness(structure: ArmStructure) -> ArmStructure:
+    """The structure with K(t) + K_G(t), K_G from each element's quasi-static axial force N(t).
+
+    N is the mean of the element's end section forces (tension positive); K_G is linear in N.
+    """
+    frame = structure.frame
+    u = fem.quasistatic_series(structure.K, structure.F).u
+    ends = fem.section_forces(fem.end_forces(frame, u, structure.element_axes, structure.element_loads))
+    axial = 0.5 * (ends[:, :, 0, 0] + ends[:, :, 1, 0])  # (N, ne)
+    unit = np.array([fem.geometric_stiffness_local(L, 1.0, frame.planar) for L in frame.lengths_m])
+    K_G = fem.transform_series(frame, axial[:, :, None, None] * unit[None], structure.element_axes)
+    return replace(structure, K=structure.K + K_G)
+
+
+def elastic_response(
+    structure: ArmStructure,
+    rigid: Any,
+    period_s: float,
+    method: str = "periodic",
+    damping_ratio: float = 0.02,
+    modes: int = 6,
+    cycles: int = 20,
+    geometric_stiffness: bool = False,
+) -> ElasticResponse:
+    """Solve the arm's elastic motion and recover what the result needs.
+
+    Args:
+        structure: The whole arm at N samples of one period.
+        rigid: The rigid motion at the same samples (for the equilibrium check).
+        period_s: The period T [s].
+        method: ``"periodic"``, ``"quasistatic"`` or ``"transient"``.
+        damping_ratio: zeta of the first arm mode.
+        modes: How many arm frequencies to report.
+        cycles: Periods of the transient from rest (the last is kept).
+        geometric_stiffness: Add the geometric stiffness of the quasi-static axial forces
+            (centrifugal stiffening of fast-spinning links).
+
+    Returns:
+        The :class:`ElasticResponse`.
+    """
+    if geometric_stiffness:
+        structure = with_geometric_stiffness(structure)
+    K0, M0 = structure.K[0], structure.M[0]
+    freqs, _ = fem.modes(K0, M0, min(modes, K0.shape[0]))
+    beta = 2.0 * damping_ratio / (2.0 * np.pi * float(freqs[0]))
+    C = beta * structure.K
+    if method == "quasistatic":
+        u = fem.quasistatic_series(structure.K, structure.F).u
+    elif method == "periodic":
+        u = fem.periodic_series(structure.M, C, structure.K, structure.F, period_s).u
+    elif method == "transient":
+        u = fem.transient_series(structure.M, C, structure.K, structure.F, period_s, cycles).u
+        u = u[-structure.F.shape[0]:]
+    else:  # validated by the study; kept as a guard for library callers
+        raise ValueError(f"unknown analysis method {method!r}")
+    ends = fem.end_forces(structure.frame, u, structure.element_axes, structure.element_loads)
+    stress = fem.stresses(structure.frame, ends)
+    trans, rot = world_fields(structure, u)
+    end = end_deflection(trans[:, structure.end_node], rot[:, structure.end_node], structure.end_offset_m)
+    return ElasticResponse(
+        translation_m=trans,
+        rotation_rad=rot,
+        end_deflection_m=end,
+        end_forces=ends,
+        stress_pa=stress,
+        arm_frequencies_hz=np.asarray(freqs, dtype=float),
+        damping_beta_s=float(beta),
+        equilibrium_residual=equilibrium_residual(structure, rigid),
+    )
