@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "import_meshcat",
     "SceneRecorder",
     "static_html",
     "segment_pose",
@@ -33,6 +34,19 @@ __all__ = [
 
 COLORMAP = "turbo"
 """Matplotlib colormap of |bending stress|: dark blue (0) through green and yellow to dark red (max)."""
+
+
+def import_meshcat() -> Any:
+    """Import meshcat, hiding the DeprecationWarning its server module raises on import (pyzmq >= 17)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", category=DeprecationWarning, module=r"meshcat\..*")
+        warnings.filterwarnings("ignore", message=r".*zmq\.eventloop\.ioloop.*", category=DeprecationWarning)
+        import meshcat
+        import meshcat.servers.zmqserver  # noqa: F401
+
+    return meshcat
 
 
 class SceneRecorder:
@@ -80,9 +94,10 @@ def static_html(commands: list[tuple[str, str, bytes]], title: str = "flexpin an
     Returns:
         The HTML text.
     """
-    from meshcat.servers.zmqserver import VIEWER_ROOT
+    import meshcat
 
-    with open(os.path.join(VIEWER_ROOT, "main.min.js"), encoding="utf-8") as f:
+    viewer_root = os.path.join(os.path.dirname(meshcat.__file__), "viewer", "dist")
+    with open(os.path.join(viewer_root, "main.min.js"), encoding="utf-8") as f:
         viewer_js = f.read()
     lines = [f'flexpinRun("{base64.b64encode(data).decode("ascii")}");' for _, _, data in commands]
     return f"""<!DOCTYPE html>
@@ -160,10 +175,7 @@ def tube_mesh(
     """
     P = np.asarray(points_m, float)
     n = len(P)
-    if closed:
-        tangent = np.roll(P, -1, axis=0) - np.roll(P, 1, axis=0)
-    else:
-        tangent = np.gradient(P, axis=0)
+    tangent = np.roll(P, -1, axis=0) - np.roll(P, 1, axis=0) if closed else np.gradient(P, axis=0)
     rings = []
     for i in range(n):
         t = tangent[i] / max(float(np.linalg.norm(tangent[i])), 1e-15)

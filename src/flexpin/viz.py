@@ -222,13 +222,11 @@ def build_animation(
         StudyError: Bad scale or speed.
     """
     from flexpin._viz_build import draw
+    from flexpin._viz_scene import SceneRecorder, import_meshcat
 
     scale, speed = check_playback(scale, speed)
+    meshcat = import_meshcat()
     if vis is None:
-        import meshcat
-
-        from flexpin._viz_scene import SceneRecorder
-
         vis = meshcat.Visualizer(window=SceneRecorder())
     return vis, draw(vis, data, scale, speed, tube_radius_m)
 
