@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
@@ -77,8 +78,11 @@ def _initial_acc(Ms: Array, Cs: Array, Ks: Array, f0: Array, u0: Array, v0: Arra
     return np.linalg.solve(Ms[0], f0 - Cs[0] @ v0 - Ks[0] @ u0)
 
 
-def _run(H: Array, g: Array, h: float, s: int, steps: int, u: Array, v: Array, a: Array):
-    """March ``steps`` Newmark steps from (u, v, a); keep every s-th state. u may be (nf,) or (nf, m)."""
+def _run(H: Array, g: Array, h: float, s: int, steps: int, u: Array, v: Array, a: Array, keep: bool = True):
+    """March ``steps`` Newmark steps from (u, v, a); keep every s-th state (or only the last).
+
+    A 1-D u is a state (loads included); a 2-D u is a block of columns of the linear part.
+    """
     c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
     nper = len(H)
     keep_u, keep_v, keep_a = [u], [v], [a]
@@ -90,10 +94,12 @@ def _run(H: Array, g: Array, h: float, s: int, steps: int, u: Array, v: Array, a
         vn = c2 * (un - u) - v
         a = c0 * (un - u) - c1 * v - a
         u, v = un, vn
-        if (j + 1) % s == 0:
+        if keep and (j + 1) % s == 0:
             keep_u.append(u)
             keep_v.append(v)
             keep_a.append(a)
+    if not keep:
+        return u[None], v[None], a[None]
     return np.array(keep_u), np.array(keep_v), np.array(keep_a)
 
 
@@ -175,6 +181,7 @@ def periodic_series(
     F: ArrayLike,
     period_s: float,
     substeps: int = 1,
+    refine: int = 3,
 ) -> SeriesResult:
     """Steady periodic response of the sampled time-periodic system by shooting on the Newmark map.
 
@@ -183,6 +190,7 @@ def periodic_series(
         F: (N, nf) loads at the samples.
         period_s: T [s].
         substeps: Newmark steps per sample interval.
+        refine: At most this many iterative-refinement sweeps of the fixed point (one period each).
 
     Returns:
         u, v, a at the N samples of the periodic orbit.
@@ -202,17 +210,26 @@ def periodic_series(
     Ub = np.concatenate([eye, zero], axis=1)
     Vb = np.concatenate([zero, eye], axis=1)
     Ab = -m0_inv @ np.concatenate([Ks[0], Cs[0]], axis=1)
-    Ul, Vl, Al = _run(H, g, h, s, n * s, Ub, Vb, Ab)
-    up, vp, ap = _run(H, g, h, s, n * s, np.zeros(nf), np.zeros(nf), m0_inv @ f[0])
+    Ul, Vl, _ = _run(H, g, h, s, n * s, Ub, Vb, Ab, keep=False)
+    up, vp, _ = _run(H, g, h, s, n * s, np.zeros(nf), np.zeros(nf), m0_inv @ f[0], keep=False)
     Phi = np.concatenate([Ul[-1], Vl[-1]], axis=0)
     p = np.concatenate([up[-1], vp[-1]])
     try:
-        z = np.linalg.solve(Phi - np.eye(2 * nf), -p)
-    except np.linalg.LinAlgError:
+        lu = sla.lu_factor(Phi - np.eye(2 * nf), check_finite=True)
+        z = sla.lu_solve(lu, -p)
+        for _ in range(refine):  # iterative refinement with the true map: z -= (Phi - I)^-1 (x_N(z) - z)
+            a0 = _initial_acc(Ms, Cs, Ks, f[0], z[:nf], z[nf:])
+            uz, vz, _ = _run(H, g, h, s, n * s, z[:nf], z[nf:], a0, keep=False)
+            r = np.concatenate([uz[-1], vz[-1]]) - z
+            z = z - sla.lu_solve(lu, r)
+            if np.abs(r[:nf]).max() <= 1e-13 * np.abs(z[:nf]).max():
+                break
+    except (np.linalg.LinAlgError, ValueError):
         z = np.full(2 * nf, np.nan)
     if not np.all(np.isfinite(z)):
         raise ModelError("periodic_series: the one-period map has an eigenvalue 1 (undamped resonance)")
-    u = up[:-1] + np.einsum("kim,m->ki", Ul[:-1], z)
-    v = vp[:-1] + np.einsum("kim,m->ki", Vl[:-1], z)
-    a = ap[:-1] + np.einsum("kim,m->ki", Al[:-1], z)
+    # march the orbit once from the fixed point (superposing the propagated columns would lose digits
+    # to the large accelerations of the stiff modes)
+    u0, v0 = z[:nf], z[nf:]
+    u, v, a = _run(H, g, h, s, (n - 1) * s, u0, v0, _initial_acc(Ms, Cs, Ks, f[0], u0, v0))
     return SeriesResult(np.arange(n) * period_s / n, u, v, a)
