@@ -91,7 +91,13 @@ def jointed_chain(planar, spring):
     elements = np.array([[0, 1], [2, 3]])
     axes = default_axes(nodes[[0, 2]], np.array([[0, 1]]), planar)
     return FrameStructure(
-        nodes, elements, square(), planar=planar, clamped=(0,), element_axes=np.repeat(axes, 2, 0), springs=(spring,)
+        nodes,
+        elements,
+        square(),
+        planar=planar,
+        clamped=(0,),
+        element_axes=np.repeat(axes, 2, 0),
+        springs=(spring,),
     )
 
 
@@ -109,7 +115,7 @@ def test_joint_spring_adds_rotation(planar, spring):
     u = tip_solution(s, [0.0, P_N])
     rigid = P_N * (A_M + B_M) ** 3 / (3 * EI)
     assert u[-1, 1] == pytest.approx(rigid + P_N * B_M**2 / 2e3, rel=1e-10)
-    assert np.allclose(u[1, :2 if planar else 3], u[2, :2 if planar else 3])  # translations tied
+    assert np.allclose(u[1, : 2 if planar else 3], u[2, : 2 if planar else 3])  # translations tied
 
 
 def test_one_axis_joint_is_rigid_about_other_axes():

@@ -34,7 +34,12 @@ def arm(n_each=4):
     nodes[:, 0] = np.linspace(0.0, 0.7, 2 * n_each + 1)
     tip = rigid_body_mass(0.4, [0.02, 0.0, 0.0], np.diag([0, 0, 2e-5]))
     return FrameStructure(
-        nodes, chain(2 * n_each), square(0.015), planar=True, clamped=(0,), body_nodes=(2 * n_each,),
+        nodes,
+        chain(2 * n_each),
+        square(0.015),
+        planar=True,
+        clamped=(0,),
+        body_nodes=(2 * n_each,),
         body_masses=tip[None],
     )
 
@@ -73,7 +78,9 @@ def test_undamped_newmark_conserves_energy():
     u0 = static(K, tip_loads(s, 4)[1])
     f1 = modes(K, M, 1)[0][0]
     res = newmark(K, M, None, np.zeros((1001, s.n_free)), 1.0 / (f1 * 40), u0=u0)
-    energy = 0.5 * np.einsum("ni,ij,nj->n", res.v, Md, res.v) + 0.5 * np.einsum("ni,ij,nj->n", res.u, Kd, res.u)
+    energy = 0.5 * np.einsum("ni,ij,nj->n", res.v, Md, res.v) + 0.5 * np.einsum(
+        "ni,ij,nj->n", res.u, Kd, res.u
+    )
     assert rel(energy, np.full_like(energy, energy[0])) < 1e-6
     assert np.abs(res.u).max() > 0.5 * np.abs(u0).max()
 

@@ -73,6 +73,7 @@ __all__ = [
     "shear_factor_circle",
     "shear_factor_rectangle",
     "static",
+    "stiffness_local",
     "stiffness_proportional",
     "stresses",
     "transform_series",

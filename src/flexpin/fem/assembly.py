@@ -168,7 +168,10 @@ def assemble_geometric(structure: FrameStructure, axial_force_n: ArrayLike) -> s
             f"assemble_geometric: axial_force_n must be ({structure.n_elements},), got {n.shape}"
         )
     local = np.array(
-        [geometric_stiffness_local(L, f, structure.planar) for L, f in zip(structure.lengths_m, n)]
+        [
+            geometric_stiffness_local(L, f, structure.planar)
+            for L, f in zip(structure.lengths_m, n, strict=True)
+        ]
     )
     kg = _to_global(structure, local, np.asarray(structure.element_axes)[None])[0]
     return _reduce(structure, _scatter_full(structure, kg, structure.element_dofs).tocsr())

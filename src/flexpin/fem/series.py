@@ -66,10 +66,14 @@ def _interp(A: Array, n: int, s: int) -> Array:
 def _step_operators(Ms: Array, Cs: Array, Ks: Array, f: Array, h: float, n: int, s: int):
     """Per step: H = G [M | C], g = G f with G = (K + 2/h C + 4/h^2 M)^-1 at the step end."""
     c0, c2 = 4.0 / h**2, 2.0 / h
+    if s == 1:  # step j ends at sample j + 1: build at the samples, then shift by one
+        G = np.linalg.inv(Ks + c2 * Cs + c0 * Ms)
+        H = G @ np.concatenate(np.broadcast_arrays(Ms, Cs), axis=2)
+        g = np.einsum("nij,nj->ni", np.broadcast_to(G, (n, *G.shape[1:])), f)
+        return np.broadcast_to(np.roll(H, -1, axis=0), (n, *H.shape[1:])), np.roll(g, -1, axis=0)
     Me, Ce, Ke, fe = _interp(Ms, n, s), _interp(Cs, n, s), _interp(Ks, n, s), _interp(f, n, s)
     G = np.linalg.inv(Ke + c2 * Ce + c0 * Me)
-    MC = np.concatenate(np.broadcast_arrays(Me, Ce), axis=2)
-    H = G @ MC
+    H = G @ np.concatenate(np.broadcast_arrays(Me, Ce), axis=2)
     g = np.einsum("nij,nj->ni", np.broadcast_to(G, (len(fe), *G.shape[1:])), fe)
     return np.broadcast_to(H, (n * s, *H.shape[1:])), g
 
@@ -150,11 +154,14 @@ def transient_series(
     """Newmark average acceleration through ``cycles`` periods of the sampled periodic system.
 
     Args:
-        M, C, K: (N, nf, nf) stacks at t_k = k T / N (or (nf, nf) constants; C may be ``None``).
+        M: (N, nf, nf) mass stack at t_k = k T / N, or one (nf, nf) matrix.
+        C: Damping, same shapes, or ``None``.
+        K: Stiffness, same shapes.
         F: (N, nf) loads at the samples.
         period_s: T [s].
         cycles: Number of periods to march.
-        u0, v0: (nf,) state at t = 0 (default rest); a_0 from equilibrium.
+        u0: (nf,) displacement at t = 0 (default 0); a_0 from equilibrium.
+        v0: (nf,) velocity at t = 0 (default 0).
         substeps: Newmark steps per sample interval (matrices and loads linear in time between samples).
 
     Returns:
@@ -181,12 +188,14 @@ def periodic_series(
     F: ArrayLike,
     period_s: float,
     substeps: int = 1,
-    refine: int = 3,
+    refine: int = 2,
 ) -> SeriesResult:
     """Steady periodic response of the sampled time-periodic system by shooting on the Newmark map.
 
     Args:
-        M, C, K: (N, nf, nf) stacks at t_k = k T / N (or constants; C may be ``None``), damped.
+        M: (N, nf, nf) mass stack at t_k = k T / N, or one (nf, nf) matrix.
+        C: Damping, same shapes, or ``None`` (then no unique orbit at a resonance).
+        K: Stiffness, same shapes.
         F: (N, nf) loads at the samples.
         period_s: T [s].
         substeps: Newmark steps per sample interval.
@@ -222,7 +231,7 @@ def periodic_series(
             uz, vz, _ = _run(H, g, h, s, n * s, z[:nf], z[nf:], a0, keep=False)
             r = np.concatenate([uz[-1], vz[-1]]) - z
             z = z - sla.lu_solve(lu, r)
-            if np.abs(r[:nf]).max() <= 1e-13 * np.abs(z[:nf]).max():
+            if np.abs(r[:nf]).max() <= 1e-12 * np.abs(z[:nf]).max():
                 break
     except (np.linalg.LinAlgError, ValueError):
         z = np.full(2 * nf, np.nan)

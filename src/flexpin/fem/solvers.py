@@ -281,7 +281,8 @@ def periodic(
     exactly the periodic orbit of :func:`newmark` with step h (the Nyquist harmonic of u is then 0).
 
     Args:
-        K, M: (nf, nf) stiffness and mass.
+        K: (nf, nf) stiffness.
+        M: (nf, nf) mass.
         C: (nf, nf) damping, or ``None``.
         F: (N, nf) loads at the samples [N, N m].
         period_s: T [s].
@@ -335,11 +336,13 @@ def newmark(
     v_{n+1} = 2/h (u_{n+1} - u_n) - v_n, a_{n+1} = 4/h^2 (u_{n+1} - u_n) - 4/h v_n - a_n.
 
     Args:
-        K, M: (nf, nf) stiffness and mass.
+        K: (nf, nf) stiffness.
+        M: (nf, nf) mass.
         C: (nf, nf) damping, or ``None``.
         F: (steps + 1, nf) loads at t_n = n h.
         dt_s: h [s].
-        u0, v0: (nf,) initial state (default rest).
+        u0: (nf,) initial displacement (default 0).
+        v0: (nf,) initial velocity (default 0).
 
     Returns:
         u, v, a at the steps + 1 instants.

@@ -85,8 +85,9 @@ class RotationalSpring:
 
 
 def default_axes(nodes_m: Array, elements: Array, planar: bool) -> Array:
-    """Element frames (ne, 3, 3) from the nodes: x from node i to j; planar z = global z;
-    spatial y = normalize(Z x x) (or Y when x is along Z), z = x cross y.
+    """Element frames (ne, 3, 3) from the nodes: x from node i to j.
+
+    Planar: z = global z, y = z x x. Spatial: y = normalize(Z x x) (Y when x is along Z), z = x cross y.
     """
     d = nodes_m[elements[:, 1]] - nodes_m[elements[:, 0]]
     length = np.linalg.norm(d, axis=1)
@@ -189,10 +190,13 @@ class FrameStructure:
         put(self, "body_masses", _readonly(bodies))
         put(self, "clamped", tuple(int(c) for c in self.clamped))
         opts = {"planar": self.planar}
-        k = [stiffness_local(p, L, timoshenko=self.timoshenko, **opts) for p, L in zip(props, lengths)]
+        k = [
+            stiffness_local(p, L, timoshenko=self.timoshenko, **opts)
+            for p, L in zip(props, lengths, strict=True)
+        ]
         m = [
             mass_local(p, L, lumped=self.lumped, rotary_inertia=self.rotary_inertia, **opts)
-            for p, L in zip(props, lengths)
+            for p, L in zip(props, lengths, strict=True)
         ]
         put(self, "k_local", _readonly(np.array(k)))
         put(self, "m_local", _readonly(np.array(m)))
