@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
@@ -65,10 +66,14 @@ def _interp(A: Array, n: int, s: int) -> Array:
 def _step_operators(Ms: Array, Cs: Array, Ks: Array, f: Array, h: float, n: int, s: int):
     """Per step: H = G [M | C], g = G f with G = (K + 2/h C + 4/h^2 M)^-1 at the step end."""
     c0, c2 = 4.0 / h**2, 2.0 / h
+    if s == 1:  # step j ends at sample j + 1: build at the samples, then shift by one
+        G = np.linalg.inv(Ks + c2 * Cs + c0 * Ms)
+        H = G @ np.concatenate(np.broadcast_arrays(Ms, Cs), axis=2)
+        g = np.einsum("nij,nj->ni", np.broadcast_to(G, (n, *G.shape[1:])), f)
+        return np.broadcast_to(np.roll(H, -1, axis=0), (n, *H.shape[1:])), np.roll(g, -1, axis=0)
     Me, Ce, Ke, fe = _interp(Ms, n, s), _interp(Cs, n, s), _interp(Ks, n, s), _interp(f, n, s)
     G = np.linalg.inv(Ke + c2 * Ce + c0 * Me)
-    MC = np.concatenate(np.broadcast_arrays(Me, Ce), axis=2)
-    H = G @ MC
+    H = G @ np.concatenate(np.broadcast_arrays(Me, Ce), axis=2)
     g = np.einsum("nij,nj->ni", np.broadcast_to(G, (len(fe), *G.shape[1:])), fe)
     return np.broadcast_to(H, (n * s, *H.shape[1:])), g
 
@@ -77,8 +82,11 @@ def _initial_acc(Ms: Array, Cs: Array, Ks: Array, f0: Array, u0: Array, v0: Arra
     return np.linalg.solve(Ms[0], f0 - Cs[0] @ v0 - Ks[0] @ u0)
 
 
-def _run(H: Array, g: Array, h: float, s: int, steps: int, u: Array, v: Array, a: Array):
-    """March ``steps`` Newmark steps from (u, v, a); keep every s-th state. u may be (nf,) or (nf, m)."""
+def _run(H: Array, g: Array, h: float, s: int, steps: int, u: Array, v: Array, a: Array, keep: bool = True):
+    """March ``steps`` Newmark steps from (u, v, a); keep every s-th state (or only the last).
+
+    A 1-D u is a state (loads included); a 2-D u is a block of columns of the linear part.
+    """
     c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
     nper = len(H)
     keep_u, keep_v, keep_a = [u], [v], [a]
@@ -90,10 +98,12 @@ def _run(H: Array, g: Array, h: float, s: int, steps: int, u: Array, v: Array, a
         vn = c2 * (un - u) - v
         a = c0 * (un - u) - c1 * v - a
         u, v = un, vn
-        if (j + 1) % s == 0:
+        if keep and (j + 1) % s == 0:
             keep_u.append(u)
             keep_v.append(v)
             keep_a.append(a)
+    if not keep:
+        return u[None], v[None], a[None]
     return np.array(keep_u), np.array(keep_v), np.array(keep_a)
 
 
@@ -144,11 +154,14 @@ def transient_series(
     """Newmark average acceleration through ``cycles`` periods of the sampled periodic system.
 
     Args:
-        M, C, K: (N, nf, nf) stacks at t_k = k T / N (or (nf, nf) constants; C may be ``None``).
+        M: (N, nf, nf) mass stack at t_k = k T / N, or one (nf, nf) matrix.
+        C: Damping, same shapes, or ``None``.
+        K: Stiffness, same shapes.
         F: (N, nf) loads at the samples.
         period_s: T [s].
         cycles: Number of periods to march.
-        u0, v0: (nf,) state at t = 0 (default rest); a_0 from equilibrium.
+        u0: (nf,) displacement at t = 0 (default 0); a_0 from equilibrium.
+        v0: (nf,) velocity at t = 0 (default 0).
         substeps: Newmark steps per sample interval (matrices and loads linear in time between samples).
 
     Returns:
@@ -175,14 +188,18 @@ def periodic_series(
     F: ArrayLike,
     period_s: float,
     substeps: int = 1,
+    refine: int = 2,
 ) -> SeriesResult:
     """Steady periodic response of the sampled time-periodic system by shooting on the Newmark map.
 
     Args:
-        M, C, K: (N, nf, nf) stacks at t_k = k T / N (or constants; C may be ``None``), damped.
+        M: (N, nf, nf) mass stack at t_k = k T / N, or one (nf, nf) matrix.
+        C: Damping, same shapes, or ``None`` (then no unique orbit at a resonance).
+        K: Stiffness, same shapes.
         F: (N, nf) loads at the samples.
         period_s: T [s].
         substeps: Newmark steps per sample interval.
+        refine: At most this many iterative-refinement sweeps of the fixed point (one period each).
 
     Returns:
         u, v, a at the N samples of the periodic orbit.
@@ -202,17 +219,26 @@ def periodic_series(
     Ub = np.concatenate([eye, zero], axis=1)
     Vb = np.concatenate([zero, eye], axis=1)
     Ab = -m0_inv @ np.concatenate([Ks[0], Cs[0]], axis=1)
-    Ul, Vl, Al = _run(H, g, h, s, n * s, Ub, Vb, Ab)
-    up, vp, ap = _run(H, g, h, s, n * s, np.zeros(nf), np.zeros(nf), m0_inv @ f[0])
+    Ul, Vl, _ = _run(H, g, h, s, n * s, Ub, Vb, Ab, keep=False)
+    up, vp, _ = _run(H, g, h, s, n * s, np.zeros(nf), np.zeros(nf), m0_inv @ f[0], keep=False)
     Phi = np.concatenate([Ul[-1], Vl[-1]], axis=0)
     p = np.concatenate([up[-1], vp[-1]])
     try:
-        z = np.linalg.solve(Phi - np.eye(2 * nf), -p)
-    except np.linalg.LinAlgError:
+        lu = sla.lu_factor(Phi - np.eye(2 * nf), check_finite=True)
+        z = sla.lu_solve(lu, -p)
+        for _ in range(refine):  # iterative refinement with the true map: z -= (Phi - I)^-1 (x_N(z) - z)
+            a0 = _initial_acc(Ms, Cs, Ks, f[0], z[:nf], z[nf:])
+            uz, vz, _ = _run(H, g, h, s, n * s, z[:nf], z[nf:], a0, keep=False)
+            r = np.concatenate([uz[-1], vz[-1]]) - z
+            z = z - sla.lu_solve(lu, r)
+            if np.abs(r[:nf]).max() <= 1e-12 * np.abs(z[:nf]).max():
+                break
+    except (np.linalg.LinAlgError, ValueError):
         z = np.full(2 * nf, np.nan)
     if not np.all(np.isfinite(z)):
         raise ModelError("periodic_series: the one-period map has an eigenvalue 1 (undamped resonance)")
-    u = up[:-1] + np.einsum("kim,m->ki", Ul[:-1], z)
-    v = vp[:-1] + np.einsum("kim,m->ki", Vl[:-1], z)
-    a = ap[:-1] + np.einsum("kim,m->ki", Al[:-1], z)
+    # march the orbit once from the fixed point (superposing the propagated columns would lose digits
+    # to the large accelerations of the stiff modes)
+    u0, v0 = z[:nf], z[nf:]
+    u, v, a = _run(H, g, h, s, (n - 1) * s, u0, v0, _initial_acc(Ms, Cs, Ks, f[0], u0, v0))
     return SeriesResult(np.arange(n) * period_s / n, u, v, a)
