@@ -7,6 +7,7 @@ Each ``resolve_*`` returns the typed, frozen spec and the resolved table (defaul
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
@@ -35,6 +36,7 @@ KIND_KEYS = {
     "circle": ("center_m", "radius_m", "normal", "start_direction"),
     "line": ("start_m", "end_m", "normal"),
     "waypoints": ("points_m", "normal"),
+    "seed_inp": ("file", "normal"),
 }
 COMMON_TRAJ = ("kind", "speed_cpm", "samples", "orientation")
 
@@ -61,13 +63,14 @@ class TrajectorySpec:
     """The task path of the end frame.
 
     Attributes:
-        kind: ``circle``, ``line`` or ``waypoints``.
+        kind: ``circle``, ``line``, ``waypoints`` or ``seed_inp`` (the seed paper's File 1 format).
         period_s: T = 60 / speed_cpm [s].
         samples: Samples per period of the output.
         orientation: ``free`` (only the position is prescribed).
         center_m, radius_m, normal, start_direction: Circle (normal and start direction unit, orthogonal).
         start_m, end_m: Line ends [m] (p = mid + (start - mid) cos(2 pi t / T)).
         points_m: (n, 3) waypoints of a closed periodic spline [m].
+        inp: The samples read from a ``seed_inp`` file (path, rates and payload).
     """
 
     kind: str
@@ -81,6 +84,7 @@ class TrajectorySpec:
     start_m: NDArray[np.float64] | None = None
     end_m: NDArray[np.float64] | None = None
     points_m: NDArray[np.float64] | None = None
+    inp: Any = None
 
 
 @dataclass(frozen=True)
@@ -174,11 +178,46 @@ def _unit(v: list[float]) -> NDArray[np.float64]:
     return a / np.linalg.norm(a)
 
 
-def resolve_trajectory(t: dict[str, Any]) -> tuple[TrajectorySpec, dict[str, Any]]:
-    """Validate [trajectory]."""
+def _resolve_seed_inp(t: dict[str, Any], base: Path) -> tuple[TrajectorySpec, dict[str, Any]]:
+    """Validate a ``seed_inp`` trajectory: the path, its rates and the payload come from the file."""
+    from flexpin.seed_inp import read_seed_inp
+
+    ck.check_keys(t, ("kind", "samples", "orientation") + KIND_KEYS["seed_inp"], "trajectory")
+    if "file" not in t:
+        raise StudyError("trajectory.file is required for kind 'seed_inp'", key="trajectory.file")
+    name = ck.string(t["file"], "trajectory.file")
+    inp = read_seed_inp(base / name)
+    samples = ck.integer(t.get("samples", len(inp.time_s)), "trajectory.samples", 4)
+    orientation = ck.choice(t.get("orientation", "free"), "trajectory.orientation", ("free",))
+    normal = ck.vector(t.get("normal", [0.0, 0.0, 1.0]), "trajectory.normal", nonzero=True)
+    raw = {
+        "kind": "seed_inp",
+        "file": name,
+        "speed_cpm": 60.0 / inp.period_s,
+        "samples": samples,
+        "orientation": orientation,
+        "normal": normal,
+    }
+    spec = TrajectorySpec(
+        kind="seed_inp",
+        period_s=inp.period_s,
+        samples=samples,
+        orientation=orientation,
+        normal=_ro(_unit(normal)),
+        inp=inp,
+    )
+    return spec, raw
+
+
+def resolve_trajectory(t: dict[str, Any], base: Path | None = None) -> tuple[TrajectorySpec, dict[str, Any]]:
+    """Validate [trajectory]; ``base`` is the folder that a ``seed_inp`` file is relative to."""
     if "kind" not in t:
-        raise StudyError("trajectory.kind is required (circle | line | waypoints)", key="trajectory.kind")
+        raise StudyError(
+            "trajectory.kind is required (circle | line | waypoints | seed_inp)", key="trajectory.kind"
+        )
     kind = ck.choice(t["kind"], "trajectory.kind", tuple(KIND_KEYS))
+    if kind == "seed_inp":
+        return _resolve_seed_inp(t, base if base is not None else Path.cwd())
     ck.check_keys(t, COMMON_TRAJ + KIND_KEYS[kind], "trajectory")
     speed = ck.number(t.get("speed_cpm", 600.0), "trajectory.speed_cpm")
     samples = ck.integer(t.get("samples", 32), "trajectory.samples", 4)

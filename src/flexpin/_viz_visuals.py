@@ -61,7 +61,10 @@ def resolve_mesh(
 
 
 def load_visual_model(
-    model: Any, urdf: str | os.PathLike[str], package_dirs: Sequence[str | os.PathLike[str]] = ()
+    model: Any,
+    urdf: str | os.PathLike[str],
+    package_dirs: Sequence[str | os.PathLike[str]] = (),
+    base_dir: str | os.PathLike[str] | None = None,
 ) -> Any:
     """Build the Pinocchio visual ``GeometryModel`` of a URDF, replacing missing meshes by boxes.
 
@@ -73,6 +76,7 @@ def load_visual_model(
         model: The ``pin.Model`` built from the same URDF.
         urdf: Path of the URDF file, or its XML text.
         package_dirs: Directories searched for ``package://`` meshes.
+        base_dir: Folder that relative mesh paths of XML text are relative to (default: the cwd).
 
     Returns:
         A ``pin.GeometryModel`` of the visuals.
@@ -84,7 +88,7 @@ def load_visual_model(
 
     text = str(urdf)
     if text.lstrip().startswith("<"):
-        xml, base_dir = text, Path.cwd()
+        xml, base_dir = text, Path(base_dir) if base_dir is not None else Path.cwd()
     else:
         path = Path(text)
         try:

@@ -121,7 +121,9 @@ def resolved_study(study: Study, arm: ArmModel) -> dict[str, Any]:
     return raw
 
 
-def _rigid_stage(study: Study, arm: ArmModel, n: int, timing: dict[str, float]) -> tuple[TaskPath, RigidMotion]:
+def _rigid_stage(
+    study: Study, arm: ArmModel, n: int, timing: dict[str, float]
+) -> tuple[TaskPath, RigidMotion]:
     """Task path, IK and RNEA at n samples per period (times added to ``timing``)."""
     t0 = time.perf_counter()
     path = sample_path(study.trajectory, study.payload, n)
@@ -140,7 +142,7 @@ def steps_per_period(study: Study, first_frequency_hz: float) -> int:
 
     ``analysis.steps_per_period`` when given (it must be a multiple of ``trajectory.samples``);
     ``quasistatic``: the output samples; otherwise the smallest ``samples * 2^k`` with at least 256 steps
-    and at least 40 steps per period of the first arm mode.
+    and at least 64 steps per period of the first arm mode.
     """
     n_out = study.trajectory.samples
     given = study.analysis.steps_per_period
@@ -153,7 +155,7 @@ def steps_per_period(study: Study, first_frequency_hz: float) -> int:
         return int(given)
     if study.analysis.method == "quasistatic":
         return n_out
-    need = max(256.0, 40.0 * first_frequency_hz * study.trajectory.period_s)
+    need = max(256.0, 64.0 * first_frequency_hz * study.trajectory.period_s)
     n = n_out
     while n < need:
         n *= 2
@@ -191,8 +193,10 @@ def analyze(study: Study) -> Result:
     timing["robot"] = time.perf_counter() - t0
     n_out = study.trajectory.samples
     path, rigid = _rigid_stage(study, arm, n_out, timing)
-    options = {"joint_stiffness_nm_rad": dict(study.joint_stiffness_nm_rad),
-               "timoshenko": study.analysis.timoshenko}
+    options = {
+        "joint_stiffness_nm_rad": dict(study.joint_stiffness_nm_rad),
+        "timoshenko": study.analysis.timoshenko,
+    }
     t0 = time.perf_counter()
     structure = build_structure(arm, rigid, **options)
     n_int = steps_per_period(study, float(fem.modes(structure.K[0], structure.M[0], 1)[0][0]))
@@ -204,8 +208,16 @@ def analyze(study: Study) -> Result:
         timing["structure"] += time.perf_counter() - t0
     t0 = time.perf_counter()
     a = study.analysis
-    response = elastic_response(structure, rigid, path.period_s, a.method, a.damping_ratio, a.modes, a.cycles,
-                                geometric_stiffness=a.geometric_stiffness)
+    response = elastic_response(
+        structure,
+        rigid,
+        path.period_s,
+        a.method,
+        a.damping_ratio,
+        a.modes,
+        a.cycles,
+        geometric_stiffness=a.geometric_stiffness,
+    )
     timing["solve"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     out = slice(None, None, n_int // n_out)
@@ -241,3 +253,28 @@ def analyze(study: Study) -> Result:
         elastic=response,
         stride=n_int // n_out,
     )
+
+
+def natural_frequencies(study: Study) -> dict[str, Any]:
+    """Natural frequencies of the arm frozen at the path's first sample, and of each link alone.
+
+    Args:
+        study: The validated study.
+
+    Returns:
+        ``{"arm_frequencies_hz": [...], "links": {name: {"first_frequency_hz": f}}}`` (ascending).
+    """
+    timing: dict[str, float] = {}
+    arm = build_arm(study)
+    _, rigid = _rigid_stage(study, arm, study.trajectory.samples, timing)
+    structure = build_structure(arm, rigid, dict(study.joint_stiffness_nm_rad), study.analysis.timoshenko)
+    K, M = structure.K[0], structure.M[0]
+    freqs, _ = fem.modes(K, M, min(study.analysis.modes, K.shape[0]))
+    return {
+        "schema": "flexpin.modes/1",
+        "arm_frequencies_hz": [float(f) for f in freqs],
+        "links": {
+            mesh.name: {"first_frequency_hz": link_frequency_hz(structure, k)}
+            for k, mesh in enumerate(structure.links)
+        },
+    }

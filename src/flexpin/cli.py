@@ -1,4 +1,4 @@
-"""Command line: ``flexpin run [STUDY] [--set KEY=VALUE ...] [--json OUT] [--debug]``.
+"""Command line: ``flexpin run | sweep | modes | animate | seed-study`` (see docs/cli.md).
 
 Exit codes: 0 success; 2 user error (one line ``flexpin: error: ...`` on stderr, nothing written);
 1 internal error (a traceback only with ``--debug``). Subcommands live in ``COMMANDS``.
@@ -7,9 +7,11 @@ Exit codes: 0 success; 2 user error (one line ``flexpin: error: ...`` on stderr,
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import traceback
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -25,8 +27,51 @@ def _overrides(items: Sequence[str]) -> dict[str, Any]:
     return dict(parse_assignment(item) for item in items)
 
 
+def _print_summary(study: Any, result: Any) -> None:
+    print(
+        f"flexpin run: {study.path}  ({result.time_s.size} samples, period {result.path.period_s:g} s, "
+        f"method {study.analysis.method})"
+    )
+    if result.max_abs_deviation_m is not None:
+        print(
+            f"  deviation: max {result.max_abs_deviation_m * 1e3:.4g} mm, "
+            f"rms {result.rms_deviation_m * 1e3:.4g} mm"
+        )
+        freqs = ", ".join(f"{f:.4g}" for f in result.arm_frequencies_hz[:3])
+        print(f"  arm frequencies: {freqs} Hz")
+        for name, link in (result.links or {}).items():
+            print(
+                f"  link {name:>8}: alone {link['first_frequency_hz']:8.4g} Hz, max stress "
+                f"{link['max_stress_pa'] / 1e6:8.4g} MPa, max tip deflection "
+                f"{link['max_tip_deflection_m'] * 1e3:.4g} mm"
+            )
+    for i, name in enumerate(result.joint_names):
+        w = result.joint_wrench[name]
+        print(
+            f"  joint {name:>8}: peak |tau| = {np.abs(result.tau_nm[:, i]).max():10.4g} N m   "
+            f"peak joint force = {np.linalg.norm(w[:, :3], axis=1).max():10.4g} N"
+        )
+    print(f"  equilibrium residual: {result.equilibrium_residual:.3g}")
+    for text in result.warnings:
+        print(f"  warning: {text}")
+    print("  timing_s: " + ", ".join(f"{k} {v:.3f}" for k, v in result.timing_s.items()))
+
+
+def _output_dir(path: str) -> Path:
+    from flexpin.errors import OutputError
+
+    folder = Path(path)
+    if folder.exists() and not folder.is_dir():
+        raise OutputError(f"output directory {path!r} is a file")
+    if not folder.parent.is_dir():
+        raise OutputError(f"output directory {str(folder.parent)!r} does not exist")
+    if not os.access(folder if folder.exists() else folder.parent, os.W_OK):
+        raise OutputError(f"output directory {path!r} is not writable")
+    return folder
+
+
 def cmd_run(args: argparse.Namespace) -> int:
-    """Run one study and print its summary; write the result file with ``--json``."""
+    """Run one study and print its summary; write the result file with ``--json``, figures with ``--plots``."""
     from flexpin.analysis import analyze
     from flexpin.io import check_output_path, write_json
     from flexpin.study import load_study
@@ -34,24 +79,157 @@ def cmd_run(args: argparse.Namespace) -> int:
     study = load_study(args.study, _overrides(args.set))
     if args.json:
         check_output_path(args.json)
+    plots = _output_dir(args.plots) if args.plots else None
     result = analyze(study)
     if args.json:
         write_json(args.json, result.to_json_dict())
-    print(f"flexpin run: {study.path}  ({result.time_s.size} samples, period {result.path.period_s:g} s)")  # type: ignore[union-attr]
-    for i, name in enumerate(result.joint_names):
-        w = result.joint_wrench[name]
-        print(
-            f"  joint {name:>10}: peak |tau| = {np.abs(result.tau_nm[:, i]).max():10.4g} N m   "
-            f"peak joint force = {np.linalg.norm(w[:, :3], axis=1).max():10.4g} N"
-        )
-    print(f"  equilibrium residual: {result.equilibrium_residual:.3g}")
-    print("  timing_s: " + ", ".join(f"{k} {v:.3f}" for k, v in result.timing_s.items()))
+    if plots is not None:
+        from flexpin.plots import write_plots
+
+        plots.mkdir(exist_ok=True)
+        written = write_plots(result, plots)
+    _print_summary(study, result)
     if args.json:
         print(f"  wrote {args.json}")
+    if plots is not None:
+        print(f"  wrote {len(written)} figures to {plots}")
     return 0
 
 
-COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {"run": cmd_run}
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Run a study over a grid of values; write the sweep file, a CSV and a plot."""
+    from flexpin.io import check_output_path, write_json
+    from flexpin.sweep import parse_vary, run_sweep, sweep_csv
+
+    varies = [parse_vary(v) for v in args.vary]
+    for out in (args.json, args.csv, args.plot):
+        if out:
+            check_output_path(out)
+    progress = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        def progress(it: Any, n: int) -> Any:
+            return tqdm(it, total=n, desc="sweep", unit="run", file=sys.stderr)
+
+    sweep = run_sweep(args.study, varies, _overrides(args.set), workers=args.workers, progress=progress)
+    if args.json:
+        write_json(args.json, sweep)
+    if args.csv:
+        _atomic_text(args.csv, sweep_csv(sweep))
+    if args.plot:
+        from flexpin.plots import save_figure, sweep_plot
+
+        key = varies[0].key
+        ok = [r for r in sweep["runs"] if r["status"] == "ok"]
+        metrics = {m: np.array([r[m] for r in ok]) for m in ("max_abs_deviation_m", "rms_deviation_m")}
+        save_figure(sweep_plot(np.array([r[key] for r in ok]), metrics, key), args.plot)
+    failed = [r for r in sweep["runs"] if r["status"] != "ok"]
+    print(f"flexpin sweep: {len(sweep['runs'])} runs over {', '.join(sweep['varied'])}, {len(failed)} failed")
+    for row in sweep["runs"]:
+        point = ", ".join(f"{k}={row[k]:g}" for k in sweep["varied"])
+        if row["status"] == "ok":
+            print(f"  {point}: max deviation {row['max_abs_deviation_m'] * 1e3:.4g} mm")
+        else:
+            print(f"  {point}: {row['status']}")
+    return 0
+
+
+def _atomic_text(path: str, text: str) -> None:
+    target = Path(path)
+    tmp = target.with_name(f".{target.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, target)
+
+
+def cmd_modes(args: argparse.Namespace) -> int:
+    """Print the natural frequencies of the whole arm and of each link alone."""
+    from flexpin.analysis import natural_frequencies
+    from flexpin.io import check_output_path, write_json
+    from flexpin.study import load_study
+
+    study = load_study(args.study, _overrides(args.set))
+    if args.json:
+        check_output_path(args.json)
+    modes = natural_frequencies(study)
+    if args.json:
+        write_json(args.json, modes)
+    print("flexpin modes: the arm frozen at the first sample, base clamped")
+    for k, f in enumerate(modes["arm_frequencies_hz"]):
+        print(f"  arm mode {k + 1}: {f:10.4g} Hz")
+    for name, link in modes["links"].items():
+        print(f"  link {name} alone (clamped at its root): {link['first_frequency_hz']:10.4g} Hz")
+    return 0
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    """Animate the bending arm: a self-contained HTML page, or a live meshcat server."""
+    from flexpin.analysis import analyze
+    from flexpin.io import check_output_path
+    from flexpin.study import load_study
+    from flexpin.viz import animation_data, check_playback, serve, write_html
+
+    check_playback(args.scale, args.speed)
+    study = load_study(args.study, _overrides(args.set))
+    if args.html:
+        check_output_path(args.html)
+    result = analyze(study)
+    data = animation_data(result, title=f"{Path(str(study.path)).name}")
+    if args.html:
+        write_html(data, args.html, args.scale, args.speed)
+        print(f"flexpin animate: wrote {args.html} (deflection x{args.scale:g}, speed x{args.speed:g})")
+        if args.open:
+            import webbrowser
+
+            webbrowser.open(Path(args.html).resolve().as_uri())
+        return 0
+    try:
+        serve(data, args.scale, args.speed, port=args.port, open_browser=args.open)
+    except KeyboardInterrupt:
+        print("flexpin animate: stopped")
+    return 0
+
+
+def cmd_seed_study(args: argparse.Namespace) -> int:
+    """Re-create the seed paper's Figures 2, 3 and 4 (PNG) with their numbers (CSV)."""
+    from flexpin.seedstudy import seed_study
+
+    folder = _output_dir(args.out)
+    progress = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        def progress(it: Any, n: int) -> Any:
+            return tqdm(it, total=n, desc="seed study", unit="run", file=sys.stderr)
+
+    out = seed_study(folder, workers=args.workers, progress=progress)
+    print(f"flexpin seed-study: wrote figures and CSV files to {folder}")
+    for key, sweep in out.items():
+        if key == "figure2":
+            continue
+        best = [r["max_abs_deviation_m"] for r in sweep["runs"] if r["status"] == "ok"]
+        print(f"  {key}: max deviation {min(best) * 1e3:.4g} to {max(best) * 1e3:.4g} mm")
+    return 0
+
+
+COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
+    "run": cmd_run,
+    "sweep": cmd_sweep,
+    "modes": cmd_modes,
+    "animate": cmd_animate,
+    "seed-study": cmd_seed_study,
+}
+
+
+def _study_args(p: argparse.ArgumentParser, optional: bool) -> None:
+    if optional:
+        p.add_argument(
+            "study", nargs="?", default=None, help="study file (default: the embedded seed circle)"
+        )
+    else:
+        p.add_argument("study", help="study file")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a study key")
+    p.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -61,10 +239,38 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="analyse one study")
-    run.add_argument("study", nargs="?", default=None, help="study file (default: the embedded seed circle)")
-    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a study key")
+    _study_args(run, optional=True)
     run.add_argument("--json", metavar="OUT", help="write the result file")
-    run.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
+    run.add_argument("--plots", metavar="DIR", help="write figures (path, deviation, torques, links) to DIR")
+    sweep = sub.add_parser("sweep", help="run a study over a grid of key values")
+    _study_args(sweep, optional=False)
+    sweep.add_argument(
+        "--vary",
+        action="append",
+        required=True,
+        metavar="KEY=START:STOP:COUNT",
+        help="a varied key (repeat for a grid)",
+    )
+    sweep.add_argument("--workers", type=int, default=1, metavar="N", help="worker processes (default 1)")
+    sweep.add_argument("--json", metavar="OUT", help="write the sweep file")
+    sweep.add_argument("--csv", metavar="OUT", help="write the runs as CSV")
+    sweep.add_argument("--plot", metavar="FILE", help="plot the deviation against the first varied key (PNG)")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    modes = sub.add_parser("modes", help="natural frequencies of the arm and of each link")
+    _study_args(modes, optional=True)
+    modes.add_argument("--json", metavar="OUT", help="write the frequencies as JSON")
+    anim = sub.add_parser("animate", help="animate the bending arm in the browser (meshcat)")
+    _study_args(anim, optional=True)
+    anim.add_argument("--html", metavar="OUT", help="write one self-contained HTML page instead of serving")
+    anim.add_argument("--scale", type=float, default=100.0, help="deflection magnification (default 100)")
+    anim.add_argument("--speed", type=float, default=1.0, help="playback speed, 1 = real time (default 1)")
+    anim.add_argument("--port", type=int, default=None, help="web port of the live server (default 7000)")
+    anim.add_argument("--open", action="store_true", help="open the page in a browser")
+    seed = sub.add_parser("seed-study", help="re-create the seed paper's Figures 2-4")
+    seed.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    seed.add_argument("--workers", type=int, default=1, metavar="N", help="worker processes (default 1)")
+    seed.add_argument("--quiet", action="store_true", help="no progress bar")
+    seed.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
     return parser
 
 

@@ -23,7 +23,9 @@ from flexpin.structure import ArmStructure
 __all__ = [
     "ElasticResponse",
     "elastic_response",
+    "corotational_damping",
     "equilibrium_residual",
+    "link_diagrams",
     "link_frequency_hz",
     "resonance_warnings",
     "with_geometric_stiffness",
@@ -164,6 +166,73 @@ def resonance_warnings(structure: ArmStructure, period_s: float, arm_frequencies
     return out
 
 
+def link_diagrams(
+    structure: ArmStructure, response: ElasticResponse, sample: int
+) -> dict[str, dict[str, Any]]:
+    """Internal forces along each flexible link at one sample, at both ends of every element.
+
+    Section forces on the positive face (axial N > 0 in tension); in 3D the shear and bending moment
+    are the magnitudes of their two components.
+
+    Returns:
+        Per link: ``s_m`` (distance from the link's root), ``axial_n``, ``shear_n``, ``moment_nm``,
+        ``stress_pa`` (the element's largest extreme-fibre stress), arrays of length 2 n_el.
+    """
+    sec = fem.section_forces(response.end_forces[sample])  # (ne, 2, dpn)
+    out: dict[str, dict[str, Any]] = {}
+    for mesh in structure.links:
+        f = sec[mesh.elements]  # (n_el, 2, dpn)
+        if structure.planar:
+            shear, moment = f[..., 1], f[..., 2]
+        else:
+            shear = np.hypot(f[..., 1], f[..., 2])
+            moment = np.hypot(f[..., 4], f[..., 5])
+        s = np.stack([mesh.s_m[:-1], mesh.s_m[1:]], axis=1)
+        stress = np.repeat(response.stress_pa[sample, mesh.elements][:, None], 2, axis=1)
+        out[mesh.name] = {
+            "s_m": s.ravel(),
+            "axial_n": f[..., 0].ravel(),
+            "shear_n": shear.ravel(),
+            "moment_nm": moment.ravel(),
+            "stress_pa": stress.ravel(),
+        }
+    return out
+
+
+def corotational_damping(structure: ArmStructure, beta: float) -> FloatArray:
+    """The correction that makes stiffness-proportional damping act on strain rates only.
+
+    An element's deformation rate is d/dt (T u) = T (u' - W u), W = blockdiag([omega]x) with omega the
+    angular velocity of its link: a deflected link that merely rotates deforms at no rate. The damping
+    force beta T^T K_loc d/dt(T u) = beta K u' + G u, G = -beta sum_e T^T K_loc W_loc T (W_loc: omega in
+    the element frame). Without G, beta K u' would damp the rigid rotation of every deflection through
+    the axial stiffness and create large spurious axial forces.
+
+    Returns:
+        (N, nf, nf) G, to be added to K(t) in the dynamic solvers (not in the quasi-static check).
+    """
+    if beta == 0.0:
+        return np.zeros_like(structure.K)
+    frame = structure.frame
+    w_loc = np.einsum("neji,nej->nei", structure.element_axes, structure.element_omega)  # axes^T omega
+    n, ne = w_loc.shape[:2]
+    dpn = frame.dpn
+    W = np.zeros((n, ne, 2 * dpn, 2 * dpn))
+    if frame.planar:
+        for node in range(2):
+            o = node * dpn
+            W[:, :, o, o + 1], W[:, :, o + 1, o] = -w_loc[..., 2], w_loc[..., 2]
+    else:
+        from flexpin.rigidfield import skew
+
+        S = skew(w_loc)
+        for block in range(4):
+            o = 3 * block
+            W[:, :, o : o + 3, o : o + 3] = S
+    local = np.einsum("eij,nejk->neik", frame.k_local, W)
+    return -beta * fem.transform_series(frame, local, structure.element_axes)
+
+
 def with_geometric_stiffness(structure: ArmStructure) -> ArmStructure:
     """The structure with K(t) + K_G(t), K_G from each element's quasi-static axial force N(t).
 
@@ -210,13 +279,14 @@ def elastic_response(
     freqs, _ = fem.modes(K0, M0, min(modes, K0.shape[0]))
     beta = 2.0 * damping_ratio / (2.0 * np.pi * float(freqs[0]))
     C = beta * structure.K
+    K = structure.K + corotational_damping(structure, beta)
     if method == "quasistatic":
         u = fem.quasistatic_series(structure.K, structure.F).u
     elif method == "periodic":
-        u = fem.periodic_series(structure.M, C, structure.K, structure.F, period_s).u
+        u = fem.periodic_series(structure.M, C, K, structure.F, period_s).u
     elif method == "transient":
-        u = fem.transient_series(structure.M, C, structure.K, structure.F, period_s, cycles).u
-        u = u[-structure.F.shape[0]:]
+        u = fem.transient_series(structure.M, C, K, structure.F, period_s, cycles).u
+        u = u[-structure.F.shape[0] :]
     else:  # validated by the study; kept as a guard for library callers
         raise ValueError(f"unknown analysis method {method!r}")
     ends = fem.end_forces(structure.frame, u, structure.element_axes, structure.element_loads)

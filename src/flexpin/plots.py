@@ -193,11 +193,15 @@ def write_plots(result: Any, directory: str | os.PathLike[str], scale: float = 1
     Returns:
         The PNG files written: ``path.png``, ``deviation.png``, ``torques.png``, ``links.png``.
     """
+    from flexpin.elastic import link_diagrams
+
     out = Path(directory)
+    worst = int(np.argmax(np.abs(result.deviation_m)))
+    diagrams = link_diagrams(result.structure, result.elastic, worst * result.stride)
     figures = {
         "path.png": path_overlay(result.rigid_path_m, result.flexible_path_m, scale),
         "deviation.png": deviation_plot(result.time_s, result.deviation_m),
         "torques.png": torque_plot(result.time_s, result.tau_nm, result.joint_names),
-        "links.png": link_diagram_plot(result.link_diagrams, float(result.time_s[result.worst_sample])),
+        "links.png": link_diagram_plot(diagrams, float(result.time_s[worst])),
     }
     return [save_figure(fig, out / name) for name, fig in figures.items()]

@@ -23,8 +23,13 @@ __all__ = ["SEED_SWEEPS", "seed_study_path", "seed_study"]
 
 #: (name, study key, values, axis label, factor from key unit to axis unit)
 SEED_SWEEPS: tuple[tuple[str, str, tuple[float, ...], str, float], ...] = (
-    ("area", "section.area_m2", tuple(float(a) * 1e-6 for a in np.linspace(300, 1200, 10)),
-     "cross-section area [mm^2]", 1e6),
+    (
+        "area",
+        "section.area_m2",
+        tuple(float(a) * 1e-6 for a in np.linspace(300, 1200, 10)),
+        "cross-section area [mm^2]",
+        1e6,
+    ),
     ("ratio", "geometry.length_ratio", tuple(float(r) for r in np.linspace(0.75, 2.0, 6)), "l3 / l2", 1.0),
     ("speed", "trajectory.speed_cpm", tuple(float(n) for n in np.linspace(60, 1200, 11)), "speed [cpm]", 1.0),
 )
@@ -67,8 +72,9 @@ def seed_study(
         out["figure2"][area_mm2] = (np.asarray(r.rigid_path_m), np.asarray(r.flexible_path_m))
     for case in ("circle", "line"):
         for name, key, values, _, _ in sweeps:
-            out[f"{case}_{name}"] = run_sweep(seed_study_path(case), [Vary(key, values)], workers=workers,
-                                              progress=progress)
+            out[f"{case}_{name}"] = run_sweep(
+                seed_study_path(case), [Vary(key, values)], workers=workers, progress=progress
+            )
     if out_dir is not None:
         _write_outputs(Path(out_dir), out, tuple(sweeps))
     return out

@@ -69,6 +69,7 @@ class ArmStructure:
         world_to_fe: (3, 3) rotation from world to FE coordinates (planar arms: FE z = plane normal).
         node_positions_m: (N, n_nodes, 3) rigid positions of the nodes, world frame [m].
         element_axes: (N, n_el, 3, 3) element axes in FE coordinates (columns x, y, z).
+        element_omega: (N, n_el, 3) angular velocity of each element's link, FE coordinates [rad/s].
         element_loads: (N, n_el, 2 dpn) consistent element loads in element frames [N, N m].
         nodal_loads: (N, n_nodes, dpn) loads applied at nodes, FE coordinates [N, N m].
         body_masses: (N, n_bodies, 6, 6) rigid bodies' spatial inertia about their node, FE coordinates.
@@ -86,6 +87,7 @@ class ArmStructure:
     world_to_fe: FloatArray
     node_positions_m: FloatArray
     element_axes: FloatArray
+    element_omega: FloatArray
     element_loads: FloatArray
     nodal_loads: FloatArray
     body_masses: FloatArray
@@ -241,6 +243,7 @@ def build_structure(
     elements: list[tuple[int, int]] = []
     props: list[fem.BeamProperties] = []
     axes_series: list[FloatArray] = []  # (N, 3, 3) FE coordinates, one per element
+    omega_series: list[FloatArray] = []  # (N, 3) FE coordinates, one per element
     loads: list[FloatArray] = []  # (N, 2 dpn), one per element
     springs: list[fem.RotationalSpring] = []
     meshes: list[LinkMesh] = []
@@ -324,6 +327,7 @@ def build_structure(
             elements.append((nodes[k], nodes[k + 1]))
             props.append(prop)
             axes_series.append(frame)
+            omega_series.append(rigid.omega_world[:, i] @ P.T)
             loads.append(f_el[:, k])
         first_el = len(elements) - n_el
         cuts.append((i, first_el))
@@ -413,6 +417,7 @@ def build_structure(
         world_to_fe=P,
         node_positions_m=node_world,
         element_axes=element_axes,
+        element_omega=np.stack(omega_series, axis=1),
         element_loads=element_loads,
         nodal_loads=nodal,
         body_masses=bodies,

@@ -258,8 +258,14 @@ def parse_study(
         raise StudyError(
             "the study needs a [trajectory] table (kind = circle | line | waypoints)", key="trajectory"
         )
-    trajectory, raw["trajectory"] = resolve_trajectory(ck.table(t["trajectory"], "trajectory"))
-    payload, raw["payload"] = resolve_payload(ck.table(t.get("payload", {}), "payload"))
+    trajectory, raw["trajectory"] = resolve_trajectory(ck.table(t["trajectory"], "trajectory"), base)
+    if trajectory.kind == "seed_inp" and "payload" in t:
+        raise StudyError(
+            "payload: with trajectory.kind = 'seed_inp' the payload comes from the file; remove [payload]",
+            key="payload",
+        )
+    default_payload = {"kind": "none"} if trajectory.kind == "seed_inp" else {}
+    payload, raw["payload"] = resolve_payload(ck.table(t.get("payload", default_payload), "payload"))
     ik, raw["ik"] = resolve_ik(ck.table(t.get("ik", {}), "ik"))
     analysis, raw["analysis"] = resolve_analysis(ck.table(t.get("analysis", {}), "analysis"))
     _check_finite(raw, "")

@@ -95,6 +95,17 @@ def _kinematics(spec: TrajectorySpec, t: NDArray[np.float64]) -> tuple[NDArray[n
         v = r * w * (-s * e1 + c * e2)
         a = -r * w**2 * radial
         return p, v, a, radial, r * w
+    if spec.kind == "seed_inp":
+        from flexpin.seed_inp import resample
+
+        inp = spec.inp
+        p, v, a = (resample(x, t.size) for x in (inp.position_m, inp.velocity_m_s, inp.acceleration_m_s2))
+        dev = np.cross(v, n)
+        size = np.linalg.norm(dev, axis=1)
+        for k in np.flatnonzero(size < 1e-9 * max(float(size.max()), 1e-300)):  # at rest: keep the last
+            dev[k] = dev[k - 1]
+            size[k] = size[k - 1]
+        return p, v, a, dev / size[:, None], float(np.max(np.linalg.norm(v, axis=1)))
     if spec.kind == "line":
         start, end = np.asarray(spec.start_m), np.asarray(spec.end_m)
         mid, half = (start + end) / 2, (start - end) / 2
@@ -176,4 +187,8 @@ def sample_path(trajectory: TrajectorySpec, payload: PayloadSpec, n_samples: int
     t = np.arange(int(n_samples)) * trajectory.period_s / int(n_samples)
     p, v, a, dev, scale = _kinematics(trajectory, t)
     F, M = payload_force(payload, v, float(scale))
+    if trajectory.kind == "seed_inp":  # the file's force inputs are the payload
+        from flexpin.seed_inp import resample
+
+        F = resample(trajectory.inp.payload_force_n, t.size)
     return TaskPath(trajectory.kind, t, trajectory.period_s, p, v, a, F, M, dev)

@@ -31,6 +31,7 @@ from flexpin.errors import ModelError, OutputError, StudyError
 __all__ = [
     "LinkDeformation",
     "AnimationData",
+    "animation_data",
     "MissingMeshWarning",
     "load_visual_model",
     "check_playback",
@@ -170,6 +171,42 @@ class AnimationData:
         kind = f"period {self.period_s} s" if self.period_s is not None else "transient"
         names = ", ".join(link.name for link in self.links)
         return f"AnimationData({self.time_s.size} samples, {kind}, flexible links: {names or 'none'})"
+
+
+def animation_data(result: Any, title: str = "") -> AnimationData:
+    """The :class:`AnimationData` of an analysis result (its output samples, one period).
+
+    Args:
+        result: A :class:`flexpin.analysis.Result` with its flexible part.
+        title: Shown in the legend.
+
+    Returns:
+        Nodes, displacements and stresses of every flexible link, the paths, the joint motion and
+        the URDF visuals.
+    """
+    arm, structure, elastic = result.arm, result.structure, result.elastic
+    out = slice(None, None, result.stride)
+    links = tuple(
+        LinkDeformation(
+            name=mesh.name,
+            nodes_rigid_m=structure.node_positions_m[out][:, mesh.nodes],
+            displacement_m=elastic.translation_m[out][:, mesh.nodes],
+            stress_pa=elastic.stress_pa[out][:, mesh.elements],
+        )
+        for mesh in structure.links
+    )
+    visual = load_visual_model(arm.model, arm.urdf_xml, base_dir=Path(arm.urdf_path).parent)
+    return AnimationData(
+        time_s=result.time_s,
+        q=result.q_rad,
+        model=arm.model,
+        visual_model=visual,
+        links=links,
+        rigid_path_m=result.rigid_path_m,
+        flexible_path_m=result.flexible_path_m,
+        period_s=float(result.path.period_s),
+        title=title,
+    )
 
 
 def check_playback(scale: float, speed: float) -> tuple[float, float]:

@@ -208,7 +208,7 @@ def periodic_series(
         ModelError: the monodromy has an eigenvalue 1 (an undamped resonance): no unique orbit.
     """
     f, Ks, Ms, Cs, n, nf = _inputs(M, C, K, F, period_s, substeps)
-    check_regular(Ks[0], where="periodic_series")
+    check_regular(0.5 * (Ks[0] + Ks[0].T), where="periodic_series")  # K may carry a non-symmetric part
     s = int(substeps)
     h = period_s / (n * s)
     H, g = _step_operators(Ms, Cs, Ks, f, h, n, s)
