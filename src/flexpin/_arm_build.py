@@ -41,7 +41,7 @@ def plane_normal(model: Any) -> NDArray[np.float64] | None:
     import pinocchio as pin
 
     data = model.createData()
-    J = pin.computeJointJacobians(model, data, pin.neutral(model))
+    J = np.asarray(pin.computeJointJacobians(model, data, pin.neutral(model))).reshape(6, model.nv)
     axes = J[3:, :].T
     if np.any(np.linalg.norm(axes, axis=1) < 0.5):
         return None

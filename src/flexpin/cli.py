@@ -71,7 +71,7 @@ def _output_dir(path: str) -> Path:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    """Run one study and print its summary; write the result file with ``--json``, figures with ``--plots``."""
+    """Run one study and print its summary; ``--json`` writes the result file, ``--plots`` figures."""
     from flexpin.analysis import analyze
     from flexpin.io import check_output_path, write_json
     from flexpin.study import load_study

@@ -24,6 +24,7 @@ __all__ = [
     "ElasticResponse",
     "elastic_response",
     "corotational_damping",
+    "cut_wrenches",
     "equilibrium_residual",
     "link_diagrams",
     "link_frequency_hz",
@@ -95,10 +96,12 @@ def _cut_wrenches_world(structure: ArmStructure, end_forces: FloatArray) -> Floa
     return np.stack(out, axis=1)
 
 
-def equilibrium_residual(structure: ArmStructure, rigid: Any) -> float:
-    """Max relative difference between the quasi-static cut wrenches and RNEA's joint wrenches.
+def cut_wrenches(structure: ArmStructure, rigid: Any) -> tuple[FloatArray, FloatArray]:
+    """Quasi-static internal wrench at the cut past each flexible link's root joint, and RNEA's.
 
-    Forces and moments are scaled separately by their largest magnitude over samples and joints.
+    Both (N, n_links, 6), world axes, (force, moment about the link's root node); the first is the
+    force the upstream structure exerts on the link's subtree under K u = f, the second Pinocchio's
+    ``data.f`` of the link's joint transported to the same point.
     """
     u = fem.quasistatic_series(structure.K, structure.F).u
     ends = fem.end_forces(structure.frame, u, structure.element_axes, structure.element_loads)
@@ -110,19 +113,27 @@ def equilibrium_residual(structure: ArmStructure, rigid: Any) -> float:
         moment = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[:, j, 3:])
         lever = rigid.position_joint_m[:, j] - structure.node_positions_m[:, structure.links[b].nodes[0]]
         ref.append(np.concatenate([force, moment + np.cross(lever, force)], axis=1))
-    ref_w = np.stack(ref, axis=1)
-    if structure.planar:  # a planar structure carries only in-plane force and the normal moment
+    return cut, np.stack(ref, axis=1)
+
+
+def equilibrium_residual(structure: ArmStructure, rigid: Any) -> float:
+    """Max relative difference between the quasi-static cut wrenches and RNEA's joint wrenches.
+
+    Forces and moments are scaled separately by their largest magnitude over samples and joints; a
+    planar structure is compared on what it carries (in-plane force, moment about the normal).
+    """
+    cut, ref = cut_wrenches(structure, rigid)
+    if structure.planar:
         P = structure.world_to_fe
-        proj = np.concatenate([ref_w[..., :3] @ P.T, ref_w[..., 3:] @ P.T], axis=-1)
-        mine = np.concatenate([cut[..., :3] @ P.T, cut[..., 3:] @ P.T], axis=-1)
-        ref_w, cut = proj[..., [0, 1, 5]], mine[..., [0, 1, 5]]
+        ref = np.concatenate([ref[..., :3] @ P.T, ref[..., 3:] @ P.T], axis=-1)[..., [0, 1, 5]]
+        cut = np.concatenate([cut[..., :3] @ P.T, cut[..., 3:] @ P.T], axis=-1)[..., [0, 1, 5]]
         groups = [slice(0, 2), slice(2, 3)]
     else:
         groups = [slice(0, 3), slice(3, 6)]
     worst = 0.0
     for g in groups:
-        scale = max(float(np.max(np.linalg.norm(ref_w[..., g], axis=-1))), 1e-300)
-        worst = max(worst, float(np.max(np.linalg.norm(cut[..., g] - ref_w[..., g], axis=-1))) / scale)
+        scale = max(float(np.max(np.linalg.norm(ref[..., g], axis=-1))), 1e-300)
+        worst = max(worst, float(np.max(np.linalg.norm(cut[..., g] - ref[..., g], axis=-1))) / scale)
     return worst
 
 
@@ -159,9 +170,9 @@ def resonance_warnings(structure: ArmStructure, period_s: float, arm_frequencies
         for m, f_m in enumerate(arm_frequencies_hz):
             if abs(f_k - f_m) <= 0.2 * f_m:
                 out.append(
-                    f"resonance: harmonic {k + 1} of the motion ({f_k:.1f} Hz, {share:.0%} of the largest load "
-                    f"harmonic) lies within {abs(f_k - f_m) / f_m:.0%} of arm mode {m + 1} ({f_m:.1f} Hz); "
-                    "the response depends strongly on the damping"
+                    f"resonance: harmonic {k + 1} of the motion ({f_k:.1f} Hz, {share:.0%} of the largest "
+                    f"load harmonic) lies within {abs(f_k - f_m) / f_m:.0%} of arm mode {m + 1} "
+                    f"({f_m:.1f} Hz); the response depends strongly on the damping"
                 )
     return out
 
