@@ -25,11 +25,9 @@ def test_run_writes_a_contract_result(tmp_path, capsys):
     assert "peak |tau|" in text and "equilibrium residual" in text
     data = json.loads(out.read_text())
     assert data["study"]["section"]["area_m2"] == 1050e-6
-    assert "flexible_path_m" not in data
+    assert len(data["flexible_path_m"]) == len(data["time_s"])
     if CHECK.exists():
-        proc = subprocess.run(
-            [sys.executable, str(CHECK), str(out), "--rigid-only"], capture_output=True, text=True
-        )
+        proc = subprocess.run([sys.executable, str(CHECK), str(out)], capture_output=True, text=True)
         assert proc.returncode == 0, proc.stdout
 
 

@@ -5,7 +5,7 @@ import pinocchio as pin
 import pytest
 
 from conftest import EXAMPLES
-from flexpin.analysis import analyze
+from flexpin.analysis import analyze_rigid as analyze
 from flexpin.study import load_study
 
 L1, LC1, M1, I1 = 0.3, 0.15, 1.5, 0.01125

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from conftest import EXAMPLES, three_link_study
-from flexpin.analysis import analyze
+from flexpin.analysis import analyze_rigid as analyze
 from flexpin.kinematics import solve_ik
 from flexpin.robot import build_arm
 from flexpin.study import load_study

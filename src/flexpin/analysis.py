@@ -28,7 +28,15 @@ from flexpin.structure import ArmStructure, build_structure
 from flexpin.study import Study
 from flexpin.trajectory import TaskPath, sample_path
 
-__all__ = ["Result", "analyze", "SCHEMA", "resolved_study"]
+__all__ = [
+    "Result",
+    "analyze",
+    "analyze_rigid",
+    "natural_frequencies",
+    "steps_per_period",
+    "SCHEMA",
+    "resolved_study",
+]
 
 SCHEMA = "flexpin.result/1"
 #: Fields kept on the Result for later stages but not written to the result file.
@@ -252,6 +260,39 @@ def analyze(study: Study) -> Result:
         structure=structure,
         elastic=response,
         stride=n_int // n_out,
+    )
+
+
+def analyze_rigid(study: Study) -> Result:
+    """The rigid stages only (arm, path, IK, RNEA) at the output samples; the flexible fields stay None.
+
+    Args:
+        study: The validated study.
+
+    Returns:
+        A result with the rigid fields of the contract (``check_result.py --rigid-only``).
+    """
+    timing: dict[str, float] = {}
+    t0 = time.perf_counter()
+    arm = build_arm(study)
+    timing["robot"] = time.perf_counter() - t0
+    path, rigid = _rigid_stage(study, arm, study.trajectory.samples, timing)
+    names = arm.joint_names
+    return Result(
+        study=resolved_study(study, arm),
+        time_s=path.time_s,
+        joint_names=names,
+        q_rad=rigid.q,
+        v_rad_s=rigid.v,
+        a_rad_s2=rigid.a,
+        tau_nm=rigid.tau,
+        joint_wrench={name: rigid.wrench_in_joint[:, i + 1] for i, name in enumerate(names)},
+        rigid_path_m=rigid.end_position_m,
+        equilibrium_residual=rigid.equilibrium_residual,
+        timing_s=timing,
+        arm=arm,
+        path=path,
+        rigid=rigid,
     )
 
 

@@ -119,10 +119,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         _atomic_text(args.csv, sweep_csv(sweep))
     if args.plot:
         from flexpin.plots import save_figure, sweep_plot
+        from flexpin.sweep import SCALAR_METRICS
 
         key = varies[0].key
         ok = [r for r in sweep["runs"] if r["status"] == "ok"]
-        metrics = {m: np.array([r[m] for r in ok]) for m in ("max_abs_deviation_m", "rms_deviation_m")}
+        metrics = {m: np.array([r[m] for r in ok]) for m in SCALAR_METRICS}
         save_figure(sweep_plot(np.array([r[key] for r in ok]), metrics, key), args.plot)
     failed = [r for r in sweep["runs"] if r["status"] != "ok"]
     print(f"flexpin sweep: {len(sweep['runs'])} runs over {', '.join(sweep['varied'])}, {len(failed)} failed")
@@ -254,7 +255,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--workers", type=int, default=1, metavar="N", help="worker processes (default 1)")
     sweep.add_argument("--json", metavar="OUT", help="write the sweep file")
     sweep.add_argument("--csv", metavar="OUT", help="write the runs as CSV")
-    sweep.add_argument("--plot", metavar="FILE", help="plot the deviation against the first varied key (PNG)")
+    sweep.add_argument("--plot", metavar="FILE", help="plot each metric against the first varied key (PNG)")
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     modes = sub.add_parser("modes", help="natural frequencies of the arm and of each link")
     _study_args(modes, optional=True)

@@ -147,15 +147,15 @@ def link_diagram_plot(diagrams: Mapping[str, Mapping[str, FloatArray]], time_s: 
 
 
 def sweep_plot(values: FloatArray, metrics: Mapping[str, FloatArray], key: str) -> Figure:
-    """Each scalar metric of a sweep against the varied key (metrics in metres are drawn in mm)."""
-    fig = _figure(6.4, 4.0)
-    ax = fig.add_subplot()
-    for name, series in metrics.items():
-        factor, unit = (1e3, "mm") if name.endswith("_m") else (1.0, "")
-        ax.plot(values, np.asarray(series) * factor, "o-", ms=4, label=f"{name} [{unit}]" if unit else name)
-    ax.set_xlabel(key)
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best")
+    """Each scalar metric of a sweep against the varied key, one panel each (metres drawn in mm)."""
+    fig = _figure(6.4, 1.9 * max(len(metrics), 1) + 0.6)
+    axes = fig.subplots(len(metrics), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, (name, series) in zip(axes, metrics.items(), strict=True):
+        factor, label = (1e3, name[:-2] + " [mm]") if name.endswith("_m") else (1.0, name)
+        ax.plot(values, np.asarray(series, dtype=float) * factor, "o-", ms=4)
+        ax.set_ylabel(label, fontsize=8)
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel(key)
     return fig
 
 

@@ -152,6 +152,17 @@ def beam_properties(beam, planar_swap: bool = False) -> fem.BeamProperties:
     )
 
 
+def _psd_part(inertia: FloatArray) -> FloatArray:
+    """The positive semi-definite part of symmetric (..., 6, 6) matrices (negative eigenvalues cut).
+
+    A URDF inertia minus the uniform beam's can be indefinite (a first moment with no mass of its own);
+    its loads enter exactly, its mass matrix only where it is physical.
+    """
+    sym = 0.5 * (inertia + np.swapaxes(inertia, -1, -2))
+    w, V = np.linalg.eigh(sym)
+    return (V * np.clip(w, 0.0, None)[..., None, :]) @ np.swapaxes(V, -1, -2)
+
+
 def _unit_load_maps(length_m: float, planar: bool) -> tuple[FloatArray, FloatArray]:
     """Linear maps from end values of q (force/length) and m (moment/length) to element loads.
 
@@ -354,7 +365,7 @@ def build_structure(
                 about, v_node, rigid.omega_world[:, i], acc[:, k] - g_world, rigid.alpha_world[:, i]
             )
             body_nodes.append(nodes[k])
-            body_series.append(about)
+            body_series.append(_psd_part(about))
             body_loads.append((nodes[k], wrench, b))
         prev_end, prev_child = nodes[-1], beam.child_joint_id
 
