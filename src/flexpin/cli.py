@@ -137,10 +137,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _atomic_text(path: str, text: str) -> None:
-    target = Path(path)
-    tmp = target.with_name(f".{target.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, target)
+    from flexpin.io import write_text
+
+    write_text(path, text)
 
 
 def cmd_modes(args: argparse.Namespace) -> int:

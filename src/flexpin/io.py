@@ -1,4 +1,10 @@
-"""Result files: deterministic, atomic JSON writing (no NaN), and output-path checks."""
+"""Result files: one atomic writer for every output (JSON, CSV, PNG, HTML), deterministic JSON, path checks.
+
+Every file flexpin writes goes through :func:`atomic_write`: the bytes go to a temporary file in the
+target's directory, which is flushed, synced and renamed over the target (``os.replace``, atomic on
+POSIX). A failure or an interruption (``KeyboardInterrupt``, ``SystemExit`` from a signal) removes the
+temporary file and leaves an existing target byte-identical.
+"""
 
 from __future__ import annotations
 
@@ -6,14 +12,15 @@ import json
 import math
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
 from flexpin.errors import OutputError
 
-__all__ = ["write_json", "check_output_path", "to_plain"]
+__all__ = ["atomic_write", "write_json", "write_text", "json_text", "check_output_path", "to_plain"]
 
 
 def to_plain(x: Any, where: str = "") -> Any:
@@ -43,8 +50,11 @@ def to_plain(x: Any, where: str = "") -> Any:
     raise OutputError(f"cannot write a {type(x).__name__} at {where or 'top level'} as JSON")
 
 
-def check_output_path(path: str | Path) -> Path:
+def check_output_path(path: str | os.PathLike[str]) -> Path:
     """Check that ``path`` can be written: its directory exists and is writable, it is not a directory.
+
+    Writability is probed by creating (and removing) a temporary file in the directory, so the check
+    also holds for read-only file systems and for the superuser.
 
     Raises:
         OutputError: Missing or unwritable directory, or the path is a directory.
@@ -52,19 +62,82 @@ def check_output_path(path: str | Path) -> Path:
     p = Path(path)
     parent = p.parent if str(p.parent) else Path(".")
     if p.is_dir():
-        raise OutputError(f"output {str(p)!r} is a directory")
+        raise OutputError(f"output {str(p)!r} is a directory; give a file name")
     if not parent.is_dir():
-        raise OutputError(f"output directory {str(parent)!r} does not exist")
+        raise OutputError(f"output directory {str(parent)!r} of {str(p)!r} does not exist")
     if not os.access(parent, os.W_OK):
-        raise OutputError(f"output directory {str(parent)!r} is not writable")
+        raise OutputError(f"output directory {str(parent)!r} of {str(p)!r} is not writable")
+    try:
+        with tempfile.TemporaryFile(dir=parent, prefix=f".{p.name}.", suffix=".probe"):
+            pass
+    except OSError as exc:
+        raise OutputError(
+            f"output directory {str(parent)!r} of {str(p)!r} is not writable: {exc.strerror or exc}"
+        ) from None
     return p
 
 
-def write_json(path: str | Path, data: dict[str, Any]) -> Path:
-    """Write ``data`` as JSON atomically (temporary file in the same directory, then ``os.replace``).
+def atomic_write(path: str | os.PathLike[str], content: str | bytes | Callable[[IO[bytes]], None]) -> Path:
+    """Write ``content`` to ``path`` atomically: temporary file in the same directory, then rename.
 
-    Keys keep their insertion order (stable for a given producer); floats are written with full
-    precision; NaN and infinity are refused, and then nothing is written.
+    The file gets the usual permissions (``0o666`` minus the umask), not ``mkstemp``'s private ``0o600``.
+    On any exception, including ``KeyboardInterrupt`` and ``SystemExit``, the temporary file is removed
+    and an existing ``path`` is left untouched.
+
+    Args:
+        path: The destination.
+        content: Text (written as UTF-8), bytes, or a function that writes into a binary stream
+            (e.g. ``lambda f: fig.savefig(f, format="png")``).
+
+    Returns:
+        The path written.
+
+    Raises:
+        OutputError: The directory is missing or unwritable, or the write fails (disk full, ...).
+    """
+    target = check_output_path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    tmp: str | None = None
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
+        with os.fdopen(fd, "wb") as stream:
+            if callable(content):
+                content(stream)
+            else:
+                stream.write(content.encode("utf-8") if isinstance(content, str) else content)
+            stream.flush()
+            os.fsync(stream.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, target)
+        tmp = None
+    except OSError as exc:
+        raise OutputError(f"cannot write {str(target)!r}: {exc.strerror or exc}") from None
+    finally:
+        if tmp is not None and os.path.exists(tmp):
+            os.unlink(tmp)
+    return target
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write text (UTF-8) atomically; see :func:`atomic_write`."""
+    return atomic_write(path, text)
+
+
+def json_text(data: dict[str, Any]) -> str:
+    """The JSON text flexpin writes: keys in insertion order, full float precision, no NaN, one newline.
+
+    The same data always gives the same text (``json`` writes floats with ``repr``, the shortest
+    round-tripping form), so a deterministic producer gives byte-identical files.
+    """
+    return json.dumps(to_plain(data), indent=1, allow_nan=False) + "\n"
+
+
+def write_json(path: str | os.PathLike[str], data: dict[str, Any]) -> Path:
+    """Write ``data`` as JSON atomically (:func:`json_text`, :func:`atomic_write`).
+
+    NaN and infinity are refused before anything is written.
 
     Args:
         path: The output file.
@@ -73,15 +146,5 @@ def write_json(path: str | Path, data: dict[str, Any]) -> Path:
     Returns:
         The path written.
     """
-    p = check_output_path(path)
-    text = json.dumps(to_plain(data), indent=1, allow_nan=False) + "\n"
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent if str(p.parent) else ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, p)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return p
+    check_output_path(path)
+    return atomic_write(path, json_text(data))

@@ -41,9 +41,9 @@ def seed_study_path(case: str) -> Path:
 
 
 def _write(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    from flexpin.io import write_text
+
+    write_text(path, text)
 
 
 def seed_study(

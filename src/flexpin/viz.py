@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -299,21 +298,12 @@ def write_html(
         raise OutputError(f"cannot write the animation to {out}: directory {out.parent} does not exist")
     vis, _ = build_animation(data, scale, speed)
     html = static_html(vis.window.commands, title=data.title or "flexpin animation")
-    tmp_name = None
+    from flexpin.io import atomic_write
+
     try:
-        with tempfile.NamedTemporaryFile(
-            "w", encoding="utf-8", dir=out.parent, prefix=f".{out.name}.", suffix=".tmp", delete=False
-        ) as tmp:
-            tmp_name = tmp.name
-            tmp.write(html)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp_name, 0o666 & ~umask)  # a normal file, not mkstemp's private 0600
-        os.replace(tmp_name, out)
-    except OSError as exc:
-        if tmp_name is not None and os.path.exists(tmp_name):
-            os.unlink(tmp_name)
-        raise OutputError(f"cannot write the animation to {out}: {exc.strerror or exc}") from exc
+        atomic_write(out, html)
+    except OutputError as exc:
+        raise OutputError(f"cannot write the animation to {out}: {exc}") from None
     return out
 
 
