@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flexpin import _urdf_edit as ue
+from flexpin._robot_checks import check_end_downstream, check_topology
 from flexpin.errors import FrameNotFound, RobotError, StudyError
 from flexpin.robot import ArmModel, LinkBeam, _pin_model, beam_inertia, link_segments
 from flexpin.study import Study
@@ -62,6 +63,7 @@ def build(study: Study) -> ArmModel:
 
     where = str(study.urdf_path)
     urdf = ue.load_urdf(study.urdf_path)
+    check_topology(urdf, where)
     model0 = _pin_model(ue.to_xml(urdf), where)
     _check_serial(model0, where)
     end_id = _end_frame_id(model0, study.end_frame)
@@ -79,10 +81,13 @@ def build(study: Study) -> ArmModel:
         flexible = [k for k in segs if length[k] > 1e-12]
     else:
         flexible = list(study.flexible)
+        check_end_downstream(model0, end_id, [(k, segs[k]["joint_id"]) for k in flexible if k in segs])
         for k in flexible:
             if k not in segs or length[k] <= 1e-12:
                 raise StudyError(
-                    f"links.flexible: link {k!r} has no beam (zero-length segment)", "links.flexible"
+                    f"links.flexible: link {k!r} has no beam (zero-length segment from its joint to its "
+                    f"child joint or to robot.end_frame {study.end_frame!r})",
+                    "links.flexible",
                 )
     flexible.sort(key=lambda k: segs[k]["joint_id"])
     if len({segs[k]["joint_id"] for k in flexible}) != len(flexible):

@@ -1,13 +1,16 @@
 """Command line: ``flexpin run | sweep | modes | animate | seed-study`` (see docs/cli.md).
 
 Exit codes: 0 success; 2 user error (one line ``flexpin: error: ...`` on stderr, nothing written);
-1 internal error (a traceback only with ``--debug``). Subcommands live in ``COMMANDS``.
+1 internal error (a traceback only with ``--debug``); 130 interrupted (SIGINT), 143 terminated
+(SIGTERM): both unwind through the writers' cleanup, so no partial or temporary file is left.
+Subcommands live in ``COMMANDS``; the error catalogue is docs/errors.md.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import traceback
 from collections.abc import Callable, Sequence
@@ -82,7 +85,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     plots = _output_dir(args.plots) if args.plots else None
     result = analyze(study)
     if args.json:
-        write_json(args.json, result.to_json_dict())
+        data = result.to_json_dict()
+        if not args.timing:
+            data["timing_s"] = {}  # measured seconds vary run to run: the file stays reproducible
+        write_json(args.json, data)
     if plots is not None:
         from flexpin.plots import write_plots
 
@@ -242,6 +248,11 @@ def build_parser() -> argparse.ArgumentParser:
     _study_args(run, optional=True)
     run.add_argument("--json", metavar="OUT", help="write the result file")
     run.add_argument("--plots", metavar="DIR", help="write figures (path, deviation, torques, links) to DIR")
+    run.add_argument(
+        "--timing",
+        action="store_true",
+        help="write the measured timing_s into the result file (else {}: the file is reproducible)",
+    )
     sweep = sub.add_parser("sweep", help="run a study over a grid of key values")
     _study_args(sweep, optional=False)
     sweep.add_argument(
@@ -274,6 +285,34 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(SystemExit):
+    """Raised by the SIGTERM handler so that ``finally`` blocks and the writers' cleanup run."""
+
+
+def _on_sigterm(signum: int, frame: Any) -> None:
+    raise Terminated(128 + signum)
+
+
+def _install_signals() -> Any:
+    """SIGINT raises KeyboardInterrupt (Python's default), SIGTERM raises :class:`Terminated`.
+
+    Returns:
+        The previous handlers, to restore (``None`` outside the main thread, where nothing is installed).
+    """
+    try:
+        return (
+            signal.signal(signal.SIGINT, signal.default_int_handler),
+            signal.signal(signal.SIGTERM, _on_sigterm),
+        )
+    except ValueError:  # not the main thread (e.g. called from a worker thread)
+        return None
+
+
+def _one_line(text: str, limit: int = 400) -> str:
+    line = " ".join(str(text).split())
+    return line if len(line) <= limit else line[: limit - 3] + "..."
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``flexpin`` command; returns the exit code."""
     parser = build_parser()
@@ -281,16 +320,29 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code) if isinstance(exc.code, int) else 2
+    previous = _install_signals()
     try:
         return COMMANDS[args.command](args)
     except FlexpinError as exc:
-        print(f"flexpin: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        print(f"flexpin: error: {_one_line(str(exc))}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("flexpin: interrupted; no partial file was left", file=sys.stderr)
+        return 130
+    except Terminated as exc:
+        print("flexpin: terminated; no partial file was left", file=sys.stderr)
+        return int(exc.code) if isinstance(exc.code, int) else 143
     except Exception as exc:  # an internal error: a bug
         if getattr(args, "debug", False):
             traceback.print_exc()
         else:
             print(
-                f"flexpin: internal error: {type(exc).__name__}: {exc} (rerun with --debug)", file=sys.stderr
+                f"flexpin: internal error: {type(exc).__name__}: {_one_line(str(exc), 200)} "
+                "(a bug; rerun with --debug for the traceback)",
+                file=sys.stderr,
             )
         return 1
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous[0])
+            signal.signal(signal.SIGTERM, previous[1])

@@ -171,13 +171,34 @@ def load_study(path: str | Path | None = None, overrides: Mapping[str, Any] | No
         StudyError: Missing or unreadable file, TOML syntax error, invalid key or value.
     """
     file = Path(path) if path is not None else _default_path()
+    if file.is_dir():
+        raise StudyError(f"study file {str(file)!r} is a directory, not a file")
     if not file.is_file():
         raise StudyError(f"study file {str(file)!r} does not exist")
     try:
-        tables = tomllib.loads(file.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        text = file.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise StudyError(f"study file {str(file)!r} cannot be read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise StudyError(
+            f"study file {str(file)!r} is not UTF-8 text: {exc.reason} at byte {exc.start}"
+        ) from None
+    try:
+        tables = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
         raise StudyError(f"study file {str(file)!r} is not valid TOML: {exc}") from None
-    return parse_study(tables, file, overrides)
+    try:
+        return parse_study(tables, file, overrides)
+    except StudyError as exc:
+        raise StudyError(f"{_place(exc.key, file, overrides)}: {exc}", key=exc.key) from None
+
+
+def _place(key: str | None, file: Path, overrides: Mapping[str, Any] | None) -> str:
+    """Where a bad key came from: the ``--set`` override that wrote it, or the study file."""
+    for k in overrides or {}:
+        if key is not None and (key == k or key.startswith(k + ".") or k.startswith(key + ".")):
+            return f"--set {k}"
+    return f"study file {str(file)!r}"
 
 
 def parse_study(
