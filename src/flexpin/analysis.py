@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flexpin import fem
+from flexpin._limits import check_memory
 from flexpin.deflection import deviation
 from flexpin.dynamics import RigidMotion, rigid_motion
 from flexpin.elastic import ElasticResponse, elastic_response, link_frequency_hz, resonance_warnings
@@ -200,6 +201,7 @@ def analyze(study: Study) -> Result:
     arm = build_arm(study)
     timing["robot"] = time.perf_counter() - t0
     n_out = study.trajectory.samples
+    check_memory(arm, n_out)
     path, rigid = _rigid_stage(study, arm, n_out, timing)
     options = {
         "joint_stiffness_nm_rad": dict(study.joint_stiffness_nm_rad),
@@ -210,6 +212,7 @@ def analyze(study: Study) -> Result:
     n_int = steps_per_period(study, float(fem.modes(structure.K[0], structure.M[0], 1)[0][0]))
     timing["structure"] = time.perf_counter() - t0
     if n_int != n_out:
+        check_memory(arm, n_int, "analysis.steps_per_period")
         path, rigid = _rigid_stage(study, arm, n_int, timing)
         t0 = time.perf_counter()
         structure = build_structure(arm, rigid, **options)
@@ -307,6 +310,7 @@ def natural_frequencies(study: Study) -> dict[str, Any]:
     """
     timing: dict[str, float] = {}
     arm = build_arm(study)
+    check_memory(arm, study.trajectory.samples)
     _, rigid = _rigid_stage(study, arm, study.trajectory.samples, timing)
     structure = build_structure(arm, rigid, dict(study.joint_stiffness_nm_rad), study.analysis.timoshenko)
     K, M = structure.K[0], structure.M[0]
