@@ -32,7 +32,7 @@ class MissingMeshWarning(UserWarning):
 
 
 def resolve_mesh(
-    filename: str, base_dir: Path, package_dirs: Sequence[str | os.PathLike[str]]
+    filename: str, base_dir: Path, package_dirs: Sequence[str | os.PathLike[str]], where: str = "mesh"
 ) -> Path | None:
     """Find a URDF mesh file: ``package://pkg/rest`` in ``package_dirs``, ``file://``, or relative paths.
 
@@ -40,24 +40,18 @@ def resolve_mesh(
         filename: The URDF ``<mesh filename=...>``.
         base_dir: Directory of the URDF file (relative names are relative to it).
         package_dirs: Directories that hold ROS packages (``DIR/pkg/rest``), also tried as ``DIR/rest``.
+        where: What refers to the mesh (for messages).
 
     Returns:
         The existing file, or ``None``.
+
+    Raises:
+        RobotError: The name resolves outside the URDF's folder tree or the named package
+            (path traversal; see :mod:`flexpin._safety`).
     """
-    if filename.startswith("package://"):
-        rest = filename[len("package://") :]
-        package, _, inner = rest.partition("/")
-        for d in package_dirs:
-            for candidate in (Path(d) / package / inner, Path(d) / inner):
-                if candidate.is_file():
-                    return candidate.resolve()
-        return None
-    if filename.startswith("file://"):
-        filename = filename[len("file://") :]
-    candidate = Path(filename)
-    if not candidate.is_absolute():
-        candidate = base_dir / candidate
-    return candidate.resolve() if candidate.is_file() else None
+    from flexpin._safety import resolve_mesh_path
+
+    return resolve_mesh_path(filename, base_dir, package_dirs, where)
 
 
 def load_visual_model(
@@ -106,7 +100,7 @@ def load_visual_model(
             if mesh is None:
                 continue
             filename = mesh.get("filename", "")
-            found = resolve_mesh(filename, base_dir, package_dirs)
+            found = resolve_mesh(filename, base_dir, package_dirs, f"mesh of link {link.get('name')!r}")
             if found is not None and found.suffix.lower() in _MESH_SUFFIXES:
                 mesh.set("filename", str(found))
                 continue
