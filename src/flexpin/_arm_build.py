@@ -18,7 +18,9 @@ __all__ = ["build", "plane_normal"]
 
 def _end_frame_id(model: Any, name: str) -> int:
     if not model.existFrame(name):
-        raise FrameNotFound(name, [f.name for f in model.frames if f.name != "universe"])
+        raise FrameNotFound(
+            name, [f.name for f in model.frames if f.name != "universe"], key="robot.end_frame"
+        )
     return int(model.getFrameId(name))
 
 
@@ -68,13 +70,15 @@ def build(study: Study) -> ArmModel:
     _check_serial(model0, where)
     end_id = _end_frame_id(model0, study.end_frame)
     link_names = [li.name for li in urdf.robot.links]
-    for name in list(study.link_overrides) + list(study.link_lengths_m) + list(study.flexible or ()):
-        if name not in link_names:
-            raise FrameNotFound(name, link_names, what="link")
+    named = {"links": study.link_overrides, "geometry.link_lengths_m": study.link_lengths_m}
+    for key, names in (*named.items(), ("links.flexible", study.flexible or ())):
+        for name in names:
+            if name not in link_names:
+                raise FrameNotFound(name, link_names, what="link", key=key)
     joint_names = tuple(model0.names[1:])
     for name in study.joint_stiffness_nm_rad:
         if name not in joint_names:
-            raise FrameNotFound(name, joint_names, what="joint")
+            raise FrameNotFound(name, joint_names, what="joint", key="joints.stiffness_nm_rad")
     segs = link_segments(model0, urdf, end_id, study.link_overrides)
     length = {k: float(np.linalg.norm(s["end"] - s["start"])) for k, s in segs.items()}
     if study.flexible is None:

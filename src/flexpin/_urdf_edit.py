@@ -34,6 +34,18 @@ def load_urdf(path: Path) -> Any:
 
     if not path.is_file():
         raise RobotError(f"URDF file {str(path)!r} does not exist")
+    import logging
+    import xml.etree.ElementTree as ET
+
+    try:
+        ET.parse(path)  # the XML parser's message names line and column
+    except ET.ParseError as exc:
+        raise RobotError(f"malformed URDF {str(path)!r}: XML error: {exc}") from None
+    except OSError as exc:
+        raise RobotError(f"URDF file {str(path)!r} cannot be read: {exc.strerror or exc}") from None
+    log = logging.getLogger("yourdfpy")
+    level = log.level
+    log.setLevel(logging.CRITICAL)  # its parse errors become our one-line RobotError, not log noise
     try:
         urdf = yourdfpy.URDF.load(
             str(path), build_scene_graph=False, load_meshes=False, build_collision_scene_graph=False
@@ -42,6 +54,8 @@ def load_urdf(path: Path) -> Any:
         raise RobotError(
             f"malformed URDF {str(path)!r}: {type(exc).__name__}: {exc}".splitlines()[0]
         ) from None
+    finally:
+        log.setLevel(level)
     if urdf.robot is None or not urdf.robot.links:
         raise RobotError(f"malformed URDF {str(path)!r}: no links")
     return urdf

@@ -51,14 +51,17 @@ class FrameNotFound(RobotError):
     Attributes:
         name: The name that was asked for.
         valid: The names that exist.
+        key: The study key that named it (e.g. ``"robot.end_frame"``), or ``None``.
     """
 
-    def __init__(self, name: str, valid: Iterable[str], what: str = "frame") -> None:
+    def __init__(self, name: str, valid: Iterable[str], what: str = "frame", key: str | None = None) -> None:
         self.name = name
         self.valid = tuple(valid)
+        self.key = key
         hint = nearest(name, self.valid)
         tip = f" (did you mean {hint!r}?)" if hint else ""
-        super().__init__(f"unknown {what} {name!r}{tip}; the model has: {', '.join(self.valid)}")
+        where = f"{key}: " if key else ""
+        super().__init__(f"{where}unknown {what} {name!r}{tip}; the model has: {', '.join(self.valid)}")
 
 
 class Unreachable(FlexpinError):

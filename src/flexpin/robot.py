@@ -155,7 +155,7 @@ def link_segments(
             if name is None:
                 continue
             if not model.existFrame(name):
-                raise FrameNotFound(name, [f.name for f in model.frames])
+                raise FrameNotFound(name, [f.name for f in model.frames], key=f"links.{link.name}.{key}")
             f = model.frames[model.getFrameId(name)]
             if f.parentJoint != jid:
                 raise StudyError(

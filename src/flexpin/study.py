@@ -190,15 +190,15 @@ def load_study(path: str | Path | None = None, overrides: Mapping[str, Any] | No
     try:
         return parse_study(tables, file, overrides)
     except StudyError as exc:
-        raise StudyError(f"{_place(exc.key, file, overrides)}: {exc}", key=exc.key) from None
+        raise StudyError(f"{exc} ({_place(exc.key, file, overrides)})", key=exc.key) from None
 
 
 def _place(key: str | None, file: Path, overrides: Mapping[str, Any] | None) -> str:
     """Where a bad key came from: the ``--set`` override that wrote it, or the study file."""
     for k in overrides or {}:
         if key is not None and (key == k or key.startswith(k + ".") or k.startswith(key + ".")):
-            return f"--set {k}"
-    return f"study file {str(file)!r}"
+            return f"from --set {k}"
+    return f"in study file {str(file)!r}"
 
 
 def parse_study(
