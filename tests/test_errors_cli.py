@@ -32,7 +32,8 @@ CASES: dict[str, tuple[str, list[str], str]] = {
     "unknown key": (
         "study file",
         ["run", "{tmp}/typo.toml"],
-        r"unknown study key 'trajectory.radius'; did you mean 'trajectory.radius_m'.*\(in study file '.*typo.toml'\)",
+        r"unknown study key 'trajectory.radius'; did you mean 'trajectory.radius_m'"
+        r".*\(in study file '.*typo.toml'\)",
     ),
     "unknown --set key": (
         "study file",

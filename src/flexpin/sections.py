@@ -134,7 +134,7 @@ def make_section(table: Mapping[str, Any], where: str = "section") -> Section:
         StudyError: Unknown shape or key, missing or non-physical value.
     """
     shape = table.get("shape", "square")
-    if shape not in SECTION_KEYS:
+    if not isinstance(shape, str) or shape not in SECTION_KEYS:
         raise StudyError(
             f"{where}.shape must be one of {', '.join(SECTION_KEYS)}, got {shape!r}", key=f"{where}.shape"
         )
