@@ -62,6 +62,7 @@ def build(study: Study) -> ArmModel:
 
     where = str(study.urdf_path)
     urdf = ue.load_urdf(study.urdf_path)
+    frozen = ue.freeze_off_chain(urdf, study.end_frame)
     model0 = _pin_model(ue.to_xml(urdf), where)
     _check_serial(model0, where)
     end_id = _end_frame_id(model0, study.end_frame)
@@ -75,8 +76,9 @@ def build(study: Study) -> ArmModel:
             raise FrameNotFound(name, joint_names, what="joint")
     segs = link_segments(model0, urdf, end_id, study.link_overrides)
     length = {k: float(np.linalg.norm(s["end"] - s["start"])) for k, s in segs.items()}
+    moving_children = {j.child for j in urdf.robot.joints if j.type != "fixed"}
     if study.flexible is None:
-        flexible = [k for k in segs if length[k] > 1e-12]
+        flexible = [k for k in segs if length[k] > 1e-12 and k in moving_children]
     else:
         flexible = list(study.flexible)
         for k in flexible:
@@ -200,4 +202,7 @@ def build(study: Study) -> ArmModel:
         tuple(beams),
         np.asarray(study.gravity_m_s2, dtype=float),
         plane_normal(model),
+        package_dirs=tuple(study.package_dirs),
+        frozen_joints=frozen,
+        rigid_links=tuple(k for k in segs if k in moving_children and length[k] <= 1e-12),
     )

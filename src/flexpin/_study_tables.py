@@ -36,7 +36,7 @@ KIND_KEYS = {
     "line": ("start_m", "end_m", "normal"),
     "waypoints": ("points_m", "normal"),
 }
-COMMON_TRAJ = ("kind", "speed_cpm", "samples", "orientation")
+COMMON_TRAJ = ("kind", "speed_cpm", "samples", "orientation", "orientation_rpy_rad")
 
 
 def _ro(x: Any) -> NDArray[np.float64]:
@@ -64,7 +64,11 @@ class TrajectorySpec:
         kind: ``circle``, ``line`` or ``waypoints``.
         period_s: T = 60 / speed_cpm [s].
         samples: Samples per period of the output.
-        orientation: ``free`` (only the position is prescribed).
+        orientation: ``free`` (only the position is prescribed) or ``fixed`` (the end frame keeps one
+            orientation: ``orientation_rpy_rad`` if given, else its orientation at the initial
+            configuration).
+        orientation_rpy_rad: (3,) roll, pitch, yaw [rad] of the held orientation (world frame,
+            ``R = Rz(yaw) Ry(pitch) Rx(roll)``), or ``None``.
         center_m, radius_m, normal, start_direction: Circle (normal and start direction unit, orthogonal).
         start_m, end_m: Line ends [m] (p = mid + (start - mid) cos(2 pi t / T)).
         points_m: (n, 3) waypoints of a closed periodic spline [m].
@@ -81,6 +85,7 @@ class TrajectorySpec:
     start_m: NDArray[np.float64] | None = None
     end_m: NDArray[np.float64] | None = None
     points_m: NDArray[np.float64] | None = None
+    orientation_rpy_rad: NDArray[np.float64] | None = None
 
 
 @dataclass(frozen=True)
@@ -183,17 +188,23 @@ def resolve_trajectory(t: dict[str, Any]) -> tuple[TrajectorySpec, dict[str, Any
     speed = ck.number(t.get("speed_cpm", 600.0), "trajectory.speed_cpm")
     samples = ck.integer(t.get("samples", 32), "trajectory.samples", 4)
     orientation = ck.choice(t.get("orientation", "free"), "trajectory.orientation", ("free", "fixed"))
-    if orientation == "fixed":
-        raise StudyError(
-            "trajectory.orientation = 'fixed' is not supported yet; use 'free'", "trajectory.orientation"
-        )
     raw: dict[str, Any] = {"kind": kind, "speed_cpm": speed, "samples": samples, "orientation": orientation}
+    rpy = None
+    if "orientation_rpy_rad" in t:
+        if orientation != "fixed":
+            raise StudyError(
+                "trajectory.orientation_rpy_rad needs trajectory.orientation = 'fixed'",
+                key="trajectory.orientation_rpy_rad",
+            )
+        rpy = ck.vector(t["orientation_rpy_rad"], "trajectory.orientation_rpy_rad")
+        raw["orientation_rpy_rad"] = rpy
     normal = ck.vector(t.get("normal", [0.0, 0.0, 1.0]), "trajectory.normal", nonzero=True)
     spec: dict[str, Any] = {
         "kind": kind,
         "period_s": 60.0 / speed,
         "samples": samples,
         "orientation": orientation,
+        "orientation_rpy_rad": None if rpy is None else _ro(rpy),
     }
     n = _unit(normal)
     if kind == "circle":

@@ -21,6 +21,7 @@ __all__ = [
     "beam_rotation",
     "stretched_inertia",
     "to_xml",
+    "freeze_off_chain",
 ]
 
 
@@ -146,3 +147,30 @@ def to_xml(urdf: Any) -> str:
     """Write the edited description as a URDF XML string."""
     xml = urdf.write_xml_string()
     return xml.decode() if isinstance(xml, bytes) else str(xml)
+
+
+def freeze_off_chain(urdf: Any, end_frame: str) -> tuple[str, ...]:
+    """Make every moving joint that is not between the root and ``end_frame`` fixed (in place).
+
+    Grippers and other branches beyond or beside the chain (the Panda's two finger joints) are welded
+    at their zero position, so the arm is serial. ``end_frame`` is a link or a joint name; if it is
+    neither (a frame Pinocchio makes up), nothing is changed.
+
+    Returns:
+        The names of the joints made fixed, in URDF order.
+    """
+    by_child = {j.child: j for j in urdf.robot.joints}
+    names = {j.name: j for j in urdf.robot.joints}
+    link = names[end_frame].child if end_frame in names else end_frame
+    if link not in {li.name for li in urdf.robot.links}:
+        return ()
+    chain: set[str] = set()
+    while link in by_child:
+        chain.add(by_child[link].name)
+        link = by_child[link].parent
+    frozen = []
+    for joint in urdf.robot.joints:
+        if joint.type != "fixed" and joint.name not in chain:
+            joint.type, joint.mimic, joint.limit, joint.axis = "fixed", None, None, None
+            frozen.append(joint.name)
+    return tuple(frozen)

@@ -67,7 +67,12 @@ class LinkBeam:
 
 @dataclass(frozen=True)
 class ArmModel:
-    """A serial arm: Pinocchio model (inertias per the mass mode), beams root to tip, plane if planar."""
+    """A serial arm: Pinocchio model (inertias per the mass mode), beams root to tip, plane if planar.
+
+    ``package_dirs``: where the URDF's ``package://`` meshes resolve; ``frozen_joints``: moving URDF
+    joints off the root-to-end-frame chain, welded at zero (e.g. gripper fingers); ``rigid_links``:
+    links of the chain whose beam segment has zero length (they stay rigid bodies).
+    """
 
     model: Any
     urdf_xml: str
@@ -78,6 +83,9 @@ class ArmModel:
     beams: tuple[LinkBeam, ...]
     gravity_m_s2: NDArray[np.float64]
     plane_normal: NDArray[np.float64] | None = field(default=None)
+    package_dirs: tuple[Path, ...] = ()
+    frozen_joints: tuple[str, ...] = ()
+    rigid_links: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "gravity_m_s2", _ro(self.gravity_m_s2, (3,), "ArmModel.gravity_m_s2"))
@@ -136,6 +144,8 @@ def link_segments(
             continue
         frame = model.frames[model.getFrameId(link.name, pin.BODY)]
         jid = frame.parentJoint
+        if jid == 0:
+            continue  # fixed to the world: part of the clamped base
         kids = [j for j in urdf.robot.joints if j.parent == link.name and j.name in moving]
         if len(kids) > 1:
             raise RobotError(

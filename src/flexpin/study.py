@@ -86,6 +86,8 @@ class Study:
         payload: The payload at the end frame.
         ik: Newton-Raphson options.
         analysis: Options of the elastic analysis (carried for the FE side).
+        package_dirs: Folders where ``package://`` mesh paths resolve (``robot.package_dirs``, then the
+            ``share`` folder of an ``example-robot-data:NAME`` robot).
     """
 
     raw: dict[str, Any]
@@ -107,6 +109,7 @@ class Study:
     payload: PayloadSpec
     ik: IKOptions
     analysis: AnalysisOptions
+    package_dirs: tuple[Path, ...] = ()
 
     def resolved(self) -> dict[str, Any]:
         """Return a deep copy of the resolved study tables."""
@@ -201,19 +204,28 @@ def parse_study(
     base = path.parent if path is not None else Path.cwd()
 
     robot = ck.table(t.get("robot", {}), "robot")
-    ck.check_keys(robot, ("urdf", "end_frame", "gravity_m_s2", "initial_q_rad"), "robot")
+    ck.check_keys(robot, ("urdf", "end_frame", "gravity_m_s2", "initial_q_rad", "package_dirs"), "robot")
     if "urdf" not in robot:
         raise StudyError(
-            "robot.urdf is required (path of the URDF, relative to the study file)", key="robot.urdf"
+            "robot.urdf is required (path of the URDF, relative to the study file, or "
+            "example-robot-data:NAME)",
+            key="robot.urdf",
         )
     urdf = ck.string(robot["urdf"], "robot.urdf")
-    urdf_path = (base / urdf).resolve()
-    if not urdf_path.is_file():
-        raise StudyError(f"robot.urdf: file {str(urdf_path)!r} does not exist", key="robot.urdf")
+    urdf_path, package_dirs = _urdf_location(urdf, base)
+    given_dirs = robot.get("package_dirs", [])
+    if not isinstance(given_dirs, list):
+        raise StudyError(
+            f"robot.package_dirs must be a list of paths, got {given_dirs!r}", "robot.package_dirs"
+        )
+    extra = [ck.string(d, "robot.package_dirs") for d in given_dirs]
+    package_dirs = tuple((base / d).resolve() for d in extra) + package_dirs
     end_frame = ck.string(robot.get("end_frame", "tip"), "robot.end_frame")
     gravity = ck.vector(robot.get("gravity_m_s2", [0.0, 0.0, 0.0]), "robot.gravity_m_s2")
     q0 = ck.vector(robot["initial_q_rad"], "robot.initial_q_rad", None) if "initial_q_rad" in robot else None
     raw["robot"] = {"urdf": urdf, "end_frame": end_frame, "gravity_m_s2": gravity}
+    if extra:
+        raw["robot"]["package_dirs"] = extra
     if q0 is not None:
         raw["robot"]["initial_q_rad"] = q0
 
@@ -283,7 +295,25 @@ def parse_study(
         payload=payload,
         ik=ik,
         analysis=analysis,
+        package_dirs=package_dirs,
     )
+
+
+def _urdf_location(urdf: str, base: Path) -> tuple[Path, tuple[Path, ...]]:
+    """URDF file and the ``package_dirs`` it needs: a path (relative to ``base``) or a registry name."""
+    from flexpin import robots_registry as reg
+    from flexpin.errors import RobotError
+
+    if reg.is_registry_name(urdf):
+        try:
+            path, share = reg.resolve_urdf(urdf)
+        except RobotError as exc:
+            raise StudyError(str(exc), key="robot.urdf") from None
+        return path, (share,)
+    path = (base / urdf).resolve()
+    if not path.is_file():
+        raise StudyError(f"robot.urdf: file {str(path)!r} does not exist", key="robot.urdf")
+    return path, ()
 
 
 def _check_finite(node: Any, where: str) -> None:
