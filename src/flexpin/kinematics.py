@@ -1,9 +1,18 @@
-"""Inverse kinematics of the end frame's position: Newton-Raphson, then joint rates and accelerations.
+"""Inverse kinematics of the end frame: damped Newton on task and posture rows; joint rates, accelerations.
 
-Position: ``q_{k+1} = q_k (+) J^+ (x - f(q_k))`` (``(+)`` = ``pin.integrate``), warm-started from the
-previous sample. Rates: ``v = J^+ xdot``; accelerations: ``a = J^+ (xddot - Jdot v)``, where ``Jdot v``
-is the end frame's classical acceleration at ``a = 0``. ``J`` is the position rows of the frame Jacobian
-(``LOCAL_WORLD_ALIGNED``); for a planar arm, only the two rows in its plane.
+Task error (world-aligned): ``e = [x - p(q); log3(R_des R(q)^T)]``; the orientation rows only when
+``orientation = "fixed"`` (the same zero set as ``pin.log6`` of the pose error, with the rows in fixed
+world directions so a planar arm keeps a constant row selection ``S``: its two in-plane position rows and,
+if fixed, the rotation about the plane normal). Redundant arms (``nv > m`` task rows) add the posture
+rows ``Z (q0 - q) = 0``: ``Z`` (``nv - m`` rows) spans the null space of the task Jacobian at the initial
+configuration ``q0`` (``robot.initial_q_rad``), so the null-space coordinates of ``q`` stay at their
+initial values and ``q(x)`` is a function of the task point (periodic paths give periodic joints).
+The augmented system ``A = [S J_t; Z]`` is square; each Newton step is damped least squares,
+``dq = (A^T A + lambda^2 I)^-1 A^T r``, ``lambda^2 = |r|^2`` (vanishing at convergence, so Newton's rate),
+warm-started from the previous sample. Rates and accelerations are the exact time derivatives of that
+``q(t)``: ``A v = [S [xdot; 0]; 0]``, ``A a = [S ([xddot; 0] - Jdot v); 0]``, with ``Jdot v`` the end
+frame's classical acceleration at ``a = 0`` (``LOCAL_WORLD_ALIGNED``). Joint limits of the model
+(URDF ``<limit>``) are checked at every sample.
 """
 
 from __future__ import annotations
@@ -19,7 +28,7 @@ from flexpin.robot import ArmModel
 from flexpin.study import IKOptions
 from flexpin.trajectory import TaskPath
 
-__all__ = ["JointMotion", "solve_ik", "reach", "RESIDUAL_M", "SINGULAR_RATIO"]
+__all__ = ["JointMotion", "solve_ik", "reach", "posture_rows", "check_limits", "RESIDUAL_M", "SINGULAR_RATIO"]
 
 #: Newton stops only when the position residual is below this [m] (times max(1, reach)).
 RESIDUAL_M = 1e-12
@@ -82,13 +91,58 @@ def reach(arm: ArmModel, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], f
     return np.array(pts[0]), float(lengths.sum()), inner
 
 
-def _fk(arm: ArmModel, data: Any, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def _task_rows(arm: ArmModel, fixed: bool) -> NDArray[np.float64]:
+    """Row selection ``S`` (m, 6) of the 6D world-aligned task error ``[position; rotation]``."""
+    P = _rows(arm)
+    if not fixed:
+        return np.hstack([P, np.zeros((P.shape[0], 3))])
+    ang = np.eye(3) if arm.plane_normal is None else np.asarray(arm.plane_normal)[None, :]
+    return np.block([[P, np.zeros((P.shape[0], 3))], [np.zeros((ang.shape[0], 3)), ang]])
+
+
+def posture_rows(J_task: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rows ``Z`` (nv - m, nv): an orthonormal basis of the null space of ``J_task`` (m, nv) (SVD)."""
+    m, nv = J_task.shape
+    return np.linalg.svd(J_task)[2][m:]
+
+
+def _pose(arm: ArmModel, data: Any, q: NDArray[np.float64]) -> tuple[Any, NDArray[np.float64]]:
     import pinocchio as pin
 
+    pin.framesForwardKinematics(arm.model, data, q)
+    J = pin.computeFrameJacobian(arm.model, data, q, arm.end_frame_id, pin.LOCAL_WORLD_ALIGNED)
+    return data.oMf[arm.end_frame_id], np.array(J)
+
+
+def _error(
+    oMf: Any, J: NDArray[np.float64], x: NDArray[np.float64], R_des: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """6D error ``[x - p; log3(R_des R^T)]`` and its Newton matrix ``[J_lin; Jlog3 J_ang]``."""
+    import pinocchio as pin
+
+    R_err = R_des @ oMf.rotation.T
+    e = np.concatenate([x - oMf.translation, pin.log3(R_err)])
+    Jt = np.vstack([J[:3], pin.Jlog3(R_err) @ J[3:]])
+    return e, Jt
+
+
+def check_limits(arm: ArmModel, q: NDArray[np.float64], k: int, x: NDArray[np.float64]) -> None:
+    """Raise :class:`Unreachable` naming the joint, sample and limit if ``q`` leaves the model's limits."""
     model = arm.model
-    pin.framesForwardKinematics(model, data, q)
-    J = pin.computeFrameJacobian(model, data, q, arm.end_frame_id, pin.LOCAL_WORLD_ALIGNED)[:3]
-    return np.array(data.oMf[arm.end_frame_id].translation), J
+    for j in range(1, model.njoints):
+        if model.joints[j].nq != 1:
+            continue  # continuous joints (cos, sin) have no limit
+        i = model.joints[j].idx_q
+        lo, hi = float(model.lowerPositionLimit[i]), float(model.upperPositionLimit[i])
+        if not (lo - 1e-9 <= q[i] <= hi + 1e-9):
+            pt = ", ".join(f"{c:.6g}" for c in x)
+            raise Unreachable(
+                f"sample {k}: the path point ({pt}) m needs joint {model.names[j]!r} at "
+                f"{q[i]:.6g} rad, beyond its limit [{lo:.6g}, {hi:.6g}] rad; move the path or change "
+                "robot.initial_q_rad (the posture the arm keeps)",
+                k,
+                x,
+            )
 
 
 def solve_ik(arm: ArmModel, path: TaskPath, options: IKOptions, initial_q: Any = None) -> JointMotion:
@@ -96,29 +150,39 @@ def solve_ik(arm: ArmModel, path: TaskPath, options: IKOptions, initial_q: Any =
 
     Args:
         arm: The arm.
-        path: The task path.
+        path: The task path (``path.orientation`` ``"fixed"`` adds the orientation rows).
         options: Step tolerance [rad] and iteration bounds (the seed's 0.001 rad, 5..20); Newton keeps
-            going past the step tolerance until the position residual is below ``RESIDUAL_M``.
-        initial_q: Guess for the first sample (nq values); ``None`` = the model's neutral configuration.
+            going past the step tolerance until the residual is below ``RESIDUAL_M``.
+        initial_q: Initial configuration ``q0`` (nq values): first guess, posture of a redundant arm
+            and, without ``path.rotation_world``, the held orientation; ``None`` = the neutral one.
 
     Returns:
         The joint motion.
 
     Raises:
-        Unreachable: A point is outside the reach (or off a planar arm's plane).
-        Singular: The Jacobian is singular at a sample.
+        Unreachable: A point is outside the reach (or off a planar arm's plane), or beyond a joint limit.
+        Singular: The augmented Jacobian is singular at a sample, or the task has more rows than joints.
         IKNotConverged: Newton did not converge.
     """
     import pinocchio as pin
 
     model, data = arm.model, arm.model.createData()
-    q = pin.neutral(model) if initial_q is None else np.asarray(initial_q, dtype=float).copy()
-    P = _rows(arm)
+    q0 = pin.neutral(model) if initial_q is None else np.asarray(initial_q, dtype=float).copy()
+    q = q0.copy()
+    fixed = path.orientation == "fixed"
+    S = _task_rows(arm, fixed)
+    oMf0, J0 = _pose(arm, data, q0)
+    R_des = np.asarray(path.rotation_world) if path.rotation_world is not None else np.array(oMf0.rotation)
+    if S.shape[0] > model.nv:
+        raise Singular(
+            f"the task has {S.shape[0]} rows (position{' and orientation' if fixed else ''}) but the arm "
+            f"has only {model.nv} joints; use trajectory.orientation = 'free'",
+            0,
+        )
+    Z = posture_rows(S @ J0)
     base, outer, inner = reach(arm, q)
     scale = max(1.0, outer)
-    offset = None
-    if arm.plane_normal is not None:
-        offset = float(np.dot(arm.plane_normal, _fk(arm, data, q)[0]))
+    offset = None if arm.plane_normal is None else float(np.dot(arm.plane_normal, oMf0.translation))
     n = path.time_s.size
     Q, V, A, iters = (
         np.zeros((n, model.nq)),
@@ -145,45 +209,45 @@ def solve_ik(arm: ArmModel, path: TaskPath, options: IKOptions, initial_q: Any =
                 k,
                 x,
             )
-        step = np.inf
-        it = 0
+        step, it = np.inf, 0
         while True:
-            p, J = _fk(arm, data, q)
-            r = P @ (x - p)
-            if (
-                it >= options.min_iterations
-                and step < options.tolerance_rad
-                and np.linalg.norm(r) < RESIDUAL_M * scale
-            ):
+            oMf, J = _pose(arm, data, q)
+            e, Jt = _error(oMf, J, x, R_des)
+            r = np.concatenate([S @ e, Z @ (q0 - q)])
+            res = float(np.linalg.norm(r))
+            if it >= options.min_iterations and step < options.tolerance_rad and res < RESIDUAL_M * scale:
                 break
             limit = options.max_iterations + (POLISH_STEPS if step < options.tolerance_rad else 0)
             if it >= limit or not np.all(np.isfinite(q)):
                 break
-            dq = np.linalg.lstsq(P @ J, r, rcond=None)[0]
+            Aug = np.vstack([S @ Jt, Z])
+            dq = np.linalg.solve(Aug.T @ Aug + res**2 * np.eye(model.nv), Aug.T @ r)
             q = pin.integrate(model, q, dq)
             step = float(np.max(np.abs(dq)))
             it += 1
-        p, J = _fk(arm, data, q)
-        Jr = P @ J
-        sv = np.linalg.svd(Jr, compute_uv=False)
+        oMf, J = _pose(arm, data, q)
+        Aug = np.vstack([S @ J, Z])
+        sv = np.linalg.svd(Aug, compute_uv=False)
         if not np.all(np.isfinite(q)) or sv[-1] < SINGULAR_RATIO * sv[0]:
             raise Singular(
                 f"sample {k}: point ({pt}) m is at (or too near) a singular configuration of the arm "
                 f"(sigma_min / sigma_max = {sv[-1] / sv[0]:.2g}); move the path away from it",
                 k,
             )
-        res = float(np.linalg.norm(P @ (x - p)))
+        e, _ = _error(oMf, J, x, R_des)
+        res = float(np.linalg.norm(S @ e))
         if res > 1e-9 * scale:
             raise IKNotConverged(
-                f"sample {k}: Newton-Raphson did not reach point ({pt}) m in {it} iterations "
-                f"(residual {res:.3g} m); raise ik.max_iterations or improve robot.initial_q_rad",
+                f"sample {k}: Newton did not reach point ({pt}) m in {it} iterations "
+                f"(residual {res:.3g}); raise ik.max_iterations or improve robot.initial_q_rad",
                 k,
             )
-        v = np.linalg.lstsq(Jr, P @ path.velocity_m_s[k], rcond=None)[0]
+        check_limits(arm, q, k, x)
+        zero = np.zeros(Z.shape[0])
+        v = np.linalg.solve(Aug, np.concatenate([S[:, :3] @ path.velocity_m_s[k], zero]))
         pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
-        drift = pin.getFrameClassicalAcceleration(
-            model, data, arm.end_frame_id, pin.LOCAL_WORLD_ALIGNED
-        ).linear
-        a = np.linalg.lstsq(Jr, P @ (path.acceleration_m_s2[k] - drift), rcond=None)[0]
+        drift = pin.getFrameClassicalAcceleration(model, data, arm.end_frame_id, pin.LOCAL_WORLD_ALIGNED)
+        rhs = S @ (np.concatenate([path.acceleration_m_s2[k], np.zeros(3)]) - drift.vector)
+        a = np.linalg.solve(Aug, np.concatenate([rhs, zero]))
         Q[k], V[k], A[k], iters[k] = q, v, a, it
     return JointMotion(path.time_s, Q, V, A, iters)

@@ -175,7 +175,7 @@ def link_segments(
             if attr == "start":
                 start = np.array(f.placement.translation)
             else:
-                end, child, child_id = np.array(f.placement.translation), None, None
+                end = np.array(f.placement.translation)  # the child joint (if any) stays attached
         out[link.name] = {
             "joint_id": jid,
             "child_joint": child,

@@ -9,6 +9,9 @@ Samples are ``t_k = k T / N`` (k = 0..N-1), ``T = 60 / speed_cpm``, ``phi = 2 pi
   the closed polygon's length).
 
 Derivatives are analytic (the spline's own). The payload acts at the end frame, world frame.
+Orientation ``fixed``: the end frame holds ``rotation_world`` (from ``orientation_rpy_rad``,
+``R = Rz(yaw) Ry(pitch) Rx(roll)``), or, when that is ``None``, its orientation at the initial
+configuration (set by :func:`flexpin.kinematics.solve_ik`); its angular velocity and acceleration are zero.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from numpy.typing import NDArray
 from flexpin.errors import StudyError
 from flexpin.study import PayloadSpec, TrajectorySpec
 
-__all__ = ["TaskPath", "sample_path", "payload_force"]
+__all__ = ["TaskPath", "sample_path", "payload_force", "rpy_matrix"]
 
 #: Relative speed below which an instant counts as one of zero velocity.
 ZERO_SPEED = 1e-12
@@ -46,6 +49,9 @@ class TaskPath:
         position_m, velocity_m_s, acceleration_m_s2: (N, 3) end-frame motion.
         payload_force_n, payload_moment_nm: (N, 3) payload at the end frame [N], [N m].
         deviation_direction: (N, 3) unit in-plane normal of the path (design.md, "Deviation").
+        orientation: ``"free"`` (position only) or ``"fixed"`` (one orientation held all along).
+        rotation_world: (3, 3) the held orientation (columns: end-frame axes in the world frame), or
+            ``None`` (fixed: the end frame's orientation at the initial configuration).
     """
 
     kind: str
@@ -57,8 +63,17 @@ class TaskPath:
     payload_force_n: NDArray[np.float64]
     payload_moment_nm: NDArray[np.float64]
     deviation_direction: NDArray[np.float64]
+    orientation: str = "free"
+    rotation_world: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
+        if self.orientation not in ("free", "fixed"):
+            raise ValueError(f"TaskPath.orientation: expected 'free' or 'fixed', got {self.orientation!r}")
+        if self.rotation_world is not None:
+            R = _ro(self.rotation_world, (3, 3), "rotation_world")
+            if np.abs(R.T @ R - np.eye(3)).max() > 1e-9 or np.linalg.det(R) < 0:
+                raise ValueError("TaskPath.rotation_world: not a rotation matrix")
+            object.__setattr__(self, "rotation_world", R)
         n = np.shape(self.time_s)[0]
         object.__setattr__(self, "time_s", _ro(self.time_s, (n,), "time_s"))
         for name in (
@@ -176,4 +191,16 @@ def sample_path(trajectory: TrajectorySpec, payload: PayloadSpec, n_samples: int
     t = np.arange(int(n_samples)) * trajectory.period_s / int(n_samples)
     p, v, a, dev, scale = _kinematics(trajectory, t)
     F, M = payload_force(payload, v, float(scale))
-    return TaskPath(trajectory.kind, t, trajectory.period_s, p, v, a, F, M, dev)
+    rpy = trajectory.orientation_rpy_rad
+    R = None if rpy is None else rpy_matrix(np.asarray(rpy, dtype=float))
+    return TaskPath(trajectory.kind, t, trajectory.period_s, p, v, a, F, M, dev, trajectory.orientation, R)
+
+
+def rpy_matrix(rpy_rad: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` of roll, pitch, yaw [rad] (the URDF convention)."""
+    r, p, y = (float(x) for x in rpy_rad)
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return Rz @ Ry @ Rx
