@@ -1,0 +1,184 @@
+"""Real arms, rigid side: UR5 and Panda (example-robot-data) torques against pin.rnea called directly,
+FK(IK) with the orientation held, finite-difference rates of a redundant arm, posture, joint limits."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from conftest import DATA, EXAMPLES, three_link_study
+from flexpin import robots_registry as reg
+from flexpin.analysis import analyze
+from flexpin.errors import RobotError, Singular, StudyError, Unreachable
+from flexpin.kinematics import posture_rows, solve_ik
+from flexpin.robot import build_arm
+from flexpin.study import load_study
+from flexpin.trajectory import TaskPath, sample_path
+
+ARMS = {"ur5_line": (), "panda_circle": ("panda_finger_joint1", "panda_finger_joint2")}
+
+
+def direct_model(study, locked):
+    """The robot as Pinocchio builds it from the untouched URDF, fingers locked at zero."""
+    model = pin.buildModelFromUrdf(str(study.urdf_path))
+    if locked:
+        model = pin.buildReducedModel(model, [model.getJointId(j) for j in locked], pin.neutral(model))
+    model.gravity = pin.Motion(np.array(study.gravity_m_s2), np.zeros(3))
+    return model
+
+
+@pytest.mark.parametrize("case", list(ARMS))
+def test_rigid_torques_equal_rnea_called_directly(case):
+    """tau = rnea(q, v, a) - J^T [F; M], J the end frame's LOCAL_WORLD_ALIGNED Jacobian (URDF inertias)."""
+    study = load_study(EXAMPLES / f"{case}.toml", {"links.mass": "urdf"})
+    res = analyze(study)
+    model = direct_model(study, ARMS[case])
+    data = model.createData()
+    fid = model.getFrameId(study.end_frame)
+    for k in range(res.time_s.size):
+        q, v, a = res.q_rad[k], res.v_rad_s[k], res.a_rad_s2[k]
+        J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
+        w = np.concatenate([res.path.payload_force_n[k], res.path.payload_moment_nm[k]])
+        tau = pin.rnea(model, data, q, v, a) - J.T @ w
+        assert np.abs(tau - res.tau_nm[k]).max() < 1e-9 * np.abs(tau).max()
+    assert np.abs(res.tau_nm).max() > 1.0  # gravity and payload load the arm
+
+
+@pytest.mark.parametrize("case", list(ARMS))
+def test_fk_of_ik_holds_position_and_orientation(case):
+    res = analyze(load_study(EXAMPLES / f"{case}.toml"))
+    arm, path = res.arm, res.path
+    data = arm.model.createData()
+    R_held = path.rotation_world
+    if R_held is None:
+        pin.framesForwardKinematics(arm.model, data, np.array(res.study["robot"]["initial_q_rad"]))
+        R_held = data.oMf[arm.end_frame_id].rotation.copy()
+    for k, q in enumerate(res.q_rad):
+        pin.framesForwardKinematics(arm.model, data, q)
+        oMf = data.oMf[arm.end_frame_id]
+        assert np.linalg.norm(oMf.translation - path.position_m[k]) < 1e-10
+        assert np.linalg.norm(pin.log3(R_held.T @ oMf.rotation)) < 1e-10
+    assert res.arm.frozen_joints == ARMS[case]
+
+
+@pytest.mark.parametrize("case", list(ARMS))
+def test_rates_are_the_time_derivatives_of_q(case):
+    """Central differences of q(t) and v(t) match v and a: O(h^2) = 1e-5 relative at 1200 samples."""
+    study = load_study(EXAMPLES / f"{case}.toml")
+    arm = build_arm(study)
+    n = 1200
+    path = sample_path(study.trajectory, study.payload, n)
+    j = solve_ik(arm, path, study.ik, study.initial_q_rad)
+    h = path.period_s / n
+    v_fd = (np.roll(j.q, -1, 0) - np.roll(j.q, 1, 0)) / (2 * h)
+    a_fd = (np.roll(j.v, -1, 0) - np.roll(j.v, 1, 0)) / (2 * h)
+    assert np.abs(v_fd - j.v).max() < 1e-4 * np.abs(j.v).max()
+    assert np.abs(a_fd - j.a).max() < 1e-4 * np.abs(j.a).max()
+
+
+def twice(path):
+    """The same task path over two periods."""
+    t = np.concatenate([path.time_s, path.time_s + path.period_s])
+    fields = [np.vstack([x, x]) for x in (path.position_m, path.velocity_m_s, path.acceleration_m_s2)]
+    loads = [
+        np.vstack([x, x]) for x in (path.payload_force_n, path.payload_moment_nm, path.deviation_direction)
+    ]
+    return TaskPath(path.kind, t, path.period_s, *fields, *loads, path.orientation, path.rotation_world)
+
+
+def test_redundant_posture_keeps_null_space_coordinates_and_periodicity():
+    """Panda (7 joints, 6 task rows): Z (q - q0) = 0 at every sample and q after one period = q(0)."""
+    study = load_study(EXAMPLES / "panda_circle.toml")
+    arm = build_arm(study)
+    path = twice(sample_path(study.trajectory, study.payload, 24))
+    j = solve_ik(arm, path, study.ik, study.initial_q_rad)
+    q0 = np.array(study.initial_q_rad)
+    data = arm.model.createData()
+    J0 = pin.computeFrameJacobian(arm.model, data, q0, arm.end_frame_id, pin.LOCAL_WORLD_ALIGNED)
+    Z = posture_rows(J0)
+    assert Z.shape == (1, 7)
+    assert np.abs((j.q - q0) @ Z.T).max() < 1e-10
+    assert np.abs(j.q[24:] - j.q[:24]).max() < 1e-10
+    assert np.abs(j.q - q0).max() > 0.1  # the arm does move
+
+
+def test_planar_redundant_arm_posture(tmp_path):
+    res = analyze(load_study(three_link_study(tmp_path)))
+    q0 = np.array(res.study["robot"]["initial_q_rad"])
+    data = res.arm.model.createData()
+    J0 = pin.computeFrameJacobian(res.arm.model, data, q0, res.arm.end_frame_id, pin.LOCAL_WORLD_ALIGNED)
+    Z = posture_rows(J0[:2])
+    assert np.abs((res.q_rad - q0) @ Z.T).max() < 1e-10
+
+
+def test_joint_limit_error_names_joint_sample_and_limit(tmp_path):
+    text = (DATA / "three_link.urdf").read_text()
+    narrow = text.replace('lower="-6.3" upper="6.3"', 'lower="-6.3" upper="0.3"', 1)
+    assert narrow != text
+    urdf = tmp_path / "narrow.urdf"
+    urdf.write_text(narrow)
+    free = analyze(load_study(three_link_study(tmp_path)))
+    first = int(np.argmax(free.q_rad[:, 0] > 0.3 + 1e-9))
+    assert free.q_rad[first, 0] > 0.3  # the path does need q1 beyond 0.3 rad
+    study = load_study(three_link_study(tmp_path), {"robot.urdf": str(urdf)})
+    with pytest.raises(
+        Unreachable, match=r"joint 'q1' at [0-9.]+ rad, beyond its limit \[-6\.3, 0\.3\]"
+    ) as err:
+        analyze(study)
+    assert err.value.sample == first and f"sample {first}:" in str(err.value)
+
+
+def test_fixed_orientation_needs_enough_joints(seed_files):
+    with pytest.raises(Singular, match="3 rows .* only 2 joints"):
+        analyze(load_study(seed_files["circle"], {"trajectory.orientation": "fixed"}))
+
+
+def test_fixed_orientation_on_a_planar_redundant_arm(tmp_path):
+    """3R planar arm, 3 task rows (x, y, angle): the tool angle stays at its initial value."""
+    res = analyze(load_study(three_link_study(tmp_path), {"trajectory.orientation": "fixed"}))
+    assert np.abs(res.rigid_path_m - res.path.position_m).max() < 1e-10
+    assert np.ptp(res.q_rad.sum(axis=1)) < 1e-10
+    assert abs(res.q_rad[0].sum() - 1.9) < 1e-10
+
+
+def test_orientation_rpy_needs_fixed(seed_files):
+    with pytest.raises(StudyError, match="orientation_rpy_rad needs"):
+        load_study(seed_files["circle"], {"trajectory.orientation_rpy_rad": [0.0, 0.0, 1.0]})
+
+
+def test_registry_names_and_hints(monkeypatch):
+    urdf, share = reg.resolve_urdf("example-robot-data:ur5")
+    assert urdf.name == "ur5_robot.urdf" and (share / "example-robot-data" / "robots").is_dir()
+    with pytest.raises(RobotError, match="did you mean example-robot-data:panda"):
+        reg.resolve_urdf("example-robot-data:pandas")
+    from importlib import metadata
+
+    def missing(name):
+        raise metadata.PackageNotFoundError(name)
+
+    monkeypatch.setattr(metadata, "distribution", missing)
+    with pytest.raises(StudyError, match="pip install example-robot-data"):
+        load_study(EXAMPLES / "ur5_line.toml")
+
+
+def test_panda_links_and_frame_overrides():
+    """Zero-length links stay rigid; from_frame/to_frame set the segment between two frames of a body."""
+    study = load_study(
+        EXAMPLES / "panda_circle.toml",
+        {
+            "links.flexible": ["panda_link2", "panda_link4", "panda_link7"],
+            "links.panda_link7.from_frame": "panda_link8",
+            "links.panda_link7.to_frame": "panda_hand_tcp",
+        },
+    )
+    arm = build_arm(study)
+    assert arm.rigid_links == ("panda_link1", "panda_link5")
+    model = pin.buildModelFromUrdf(str(study.urdf_path))
+    a = model.frames[model.getFrameId("panda_link8")].placement.translation
+    b = model.frames[model.getFrameId("panda_hand_tcp")].placement.translation
+    beam = arm.beams[-1]
+    assert beam.name == "panda_link7"
+    assert np.allclose(beam.start_in_joint_m, a) and np.allclose(beam.end_in_joint_m, b)
+    assert abs(beam.length_m - np.linalg.norm(b - a)) < 1e-12 and beam.length_m > 0.1
+    assert np.allclose(beam.rotation_beam_in_joint[:, 0], (b - a) / np.linalg.norm(b - a))
+    with pytest.raises(StudyError, match="not on the body"):
+        build_arm(load_study(EXAMPLES / "panda_circle.toml", {"links.panda_link4.to_frame": "panda_hand"}))
