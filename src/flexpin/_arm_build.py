@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -12,7 +13,7 @@ from flexpin.errors import FrameNotFound, RobotError, StudyError
 from flexpin.robot import ArmModel, LinkBeam, _pin_model, beam_inertia, link_segments
 from flexpin.study import Study
 
-__all__ = ["build", "plane_normal"]
+__all__ = ["build", "plane_normal", "props", "select_flexible", "make_beams"]
 
 
 def _end_frame_id(model: Any, name: str) -> int:
@@ -56,6 +57,83 @@ def _beam_frame(seg: dict[str, Any]) -> NDArray[np.float64]:
     return ue.beam_rotation(d, np.array(seg["link_placement"].rotation))
 
 
+def props(study: Study, name: str) -> tuple[Any, Any, int]:
+    """Material, section and element count of a link, after its overrides."""
+    ov = study.link_overrides.get(name)
+    return (
+        (ov.material if ov and ov.material else study.material),
+        (ov.section if ov and ov.section else study.section),
+        (ov.elements if ov and ov.elements else study.elements),
+    )
+
+
+def select_flexible(
+    study: Study, segs: dict[str, dict[str, Any]]
+) -> tuple[dict[str, float], list[str], tuple[str, ...]]:
+    """Segment lengths, the flexible links root to tip, and the moving links with zero-length segments."""
+    length = {k: float(np.linalg.norm(s["end"] - s["start"])) for k, s in segs.items()}
+    on_joint = [k for k, seg in segs.items() if seg["on_joint"]]
+    if study.flexible is None:
+        flexible = [k for k in on_joint if length[k] > 1e-12]
+    else:
+        flexible = list(study.flexible)
+        for k in flexible:
+            if k not in segs or length[k] <= 1e-12:
+                raise StudyError(
+                    f"links.flexible: link {k!r} has no beam (zero-length segment)", "links.flexible"
+                )
+    flexible.sort(key=lambda k: segs[k]["joint_id"])
+    if len({segs[k]["joint_id"] for k in flexible}) != len(flexible):
+        raise StudyError("links.flexible: two flexible links ride on the same joint", key="links.flexible")
+    return length, flexible, tuple(k for k in on_joint if length[k] <= 1e-12)
+
+
+def make_beams(
+    study: Study,
+    model: Any,
+    segs: dict[str, dict[str, Any]],
+    flexible: list[str],
+    link_mass: Callable[[str], float],
+) -> list[LinkBeam]:
+    """The :class:`LinkBeam` of each flexible link of the final model (mass per the mass mode)."""
+    import pinocchio as pin
+
+    beams = []
+    for name in flexible:
+        seg = segs[name]
+        mat, sec, n_el = props(study, name)
+        L = float(np.linalg.norm(seg["end"] - seg["start"]))
+        R = _beam_frame(seg)
+        if study.mass_mode == "section":
+            mu = mat.density_kg_m3 * sec.area_m2
+        else:
+            m_link = link_mass(name)
+            if m_link <= 0.0:
+                raise StudyError(f"links.mass = 'urdf' but link {name!r} has no mass", "links.mass")
+            mu = m_link / L
+        m, c, Ic = beam_inertia(mu, L, sec, seg["start"], R)
+        Y_beam = pin.Inertia(m, c, Ic).matrix()
+        remainder = model.inertias[seg["joint_id"]].matrix() - Y_beam
+        remainder[np.abs(remainder) < 1e-14 * max(1.0, np.abs(Y_beam).max())] = 0.0
+        beams.append(
+            LinkBeam(
+                name,
+                int(seg["joint_id"]),
+                seg["start"],
+                seg["end"],
+                R,
+                L,
+                mat,
+                sec,
+                n_el,
+                mu,
+                seg["child_joint_id"],
+                remainder,
+            )
+        )
+    return beams
+
+
 def build(study: Study) -> ArmModel:
     """Build the :class:`ArmModel` of a study (see :func:`flexpin.robot.build_arm`)."""
     import pinocchio as pin
@@ -75,20 +153,7 @@ def build(study: Study) -> ArmModel:
         if name not in joint_names:
             raise FrameNotFound(name, joint_names, what="joint")
     segs = link_segments(model0, urdf, end_id, study.link_overrides)
-    length = {k: float(np.linalg.norm(s["end"] - s["start"])) for k, s in segs.items()}
-    moving_children = {j.child for j in urdf.robot.joints if j.type != "fixed"}
-    if study.flexible is None:
-        flexible = [k for k in segs if length[k] > 1e-12 and k in moving_children]
-    else:
-        flexible = list(study.flexible)
-        for k in flexible:
-            if k not in segs or length[k] <= 1e-12:
-                raise StudyError(
-                    f"links.flexible: link {k!r} has no beam (zero-length segment)", "links.flexible"
-                )
-    flexible.sort(key=lambda k: segs[k]["joint_id"])
-    if len({segs[k]["joint_id"] for k in flexible}) != len(flexible):
-        raise StudyError("links.flexible: two flexible links ride on the same joint", key="links.flexible")
+    length, flexible, rigid = select_flexible(study, segs)
 
     targets = dict(study.link_lengths_m)
     if study.length_ratio is not None:
@@ -125,21 +190,13 @@ def build(study: Study) -> ArmModel:
             study.mass_mode,
         )
 
-    def props(name: str) -> tuple[Any, Any, int]:
-        ov = study.link_overrides.get(name)
-        return (
-            (ov.material if ov and ov.material else study.material),
-            (ov.section if ov and ov.section else study.section),
-            (ov.elements if ov and ov.elements else study.elements),
-        )
-
     if study.mass_mode == "section" or targets:
         model1 = _pin_model(ue.to_xml(urdf), where)
         segs = link_segments(model1, urdf, _end_frame_id(model1, study.end_frame), study.link_overrides)
     if study.mass_mode == "section":
         for name in flexible:
             seg = segs[name]
-            mat, sec, _ = props(name)
+            mat, sec, _ = props(study, name)
             L = float(np.linalg.norm(seg["end"] - seg["start"]))
             inv = seg["link_placement"].inverse()
             R = inv.rotation @ _beam_frame(seg)
@@ -156,42 +213,12 @@ def build(study: Study) -> ArmModel:
             f"{model.nq} ({', '.join(joint_names)})",
             key="robot.initial_q_rad",
         )
-    beams = []
-    for name in flexible:
-        seg = segs[name]
-        mat, sec, n_el = props(name)
-        L = float(np.linalg.norm(seg["end"] - seg["start"]))
-        R = _beam_frame(seg)
-        if study.mass_mode == "section":
-            mu = mat.density_kg_m3 * sec.area_m2
-        else:
-            lk = next(li for li in urdf.robot.links if li.name == name)
-            m_link = float(lk.inertial.mass) if lk.inertial is not None else 0.0
-            if m_link <= 0.0:
-                raise StudyError(
-                    f"links.mass = 'urdf' but link {name!r} has no mass in the URDF", "links.mass"
-                )
-            mu = m_link / L
-        m, c, Ic = beam_inertia(mu, L, sec, seg["start"], R)
-        Y_beam = pin.Inertia(m, c, Ic).matrix()
-        remainder = model.inertias[seg["joint_id"]].matrix() - Y_beam
-        remainder[np.abs(remainder) < 1e-14 * max(1.0, np.abs(Y_beam).max())] = 0.0
-        beams.append(
-            LinkBeam(
-                name,
-                int(seg["joint_id"]),
-                seg["start"],
-                seg["end"],
-                R,
-                L,
-                mat,
-                sec,
-                n_el,
-                mu,
-                seg["child_joint_id"],
-                remainder,
-            )
-        )
+
+    def urdf_mass(name: str) -> float:
+        lk = next(li for li in urdf.robot.links if li.name == name)
+        return float(lk.inertial.mass) if lk.inertial is not None else 0.0
+
+    beams = make_beams(study, model, segs, flexible, urdf_mass)
     return ArmModel(
         model,
         xml,
@@ -204,5 +231,5 @@ def build(study: Study) -> ArmModel:
         plane_normal(model),
         package_dirs=tuple(study.package_dirs),
         frozen_joints=frozen,
-        rigid_links=tuple(k for k in segs if k in moving_children and length[k] <= 1e-12),
+        rigid_links=rigid,
     )

@@ -71,7 +71,8 @@ class ArmModel:
 
     ``package_dirs``: where the URDF's ``package://`` meshes resolve; ``frozen_joints``: moving URDF
     joints off the root-to-end-frame chain, welded at zero (e.g. gripper fingers); ``rigid_links``:
-    links of the chain whose beam segment has zero length (they stay rigid bodies).
+    links of the chain whose beam segment has zero length (they stay rigid bodies); ``visual_model``:
+    the ``pin.GeometryModel`` given with a user's model (``None``: load it from the URDF when needed).
     """
 
     model: Any
@@ -86,6 +87,7 @@ class ArmModel:
     package_dirs: tuple[Path, ...] = ()
     frozen_joints: tuple[str, ...] = ()
     rigid_links: tuple[str, ...] = ()
+    visual_model: Any = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "gravity_m_s2", _ro(self.gravity_m_s2, (3,), "ArmModel.gravity_m_s2"))
@@ -129,37 +131,45 @@ def _pin_model(xml: str, where: str) -> Any:
 def link_segments(
     model: Any, urdf: Any, end_frame_id: int, overrides: Mapping[str, Any]
 ) -> dict[str, dict[str, Any]]:
-    """Beam segment of every URDF link with a parent joint, in its Pinocchio joint's frame.
+    """Beam segment of every link that moves (a Pinocchio BODY frame on a moving joint), joint frame.
+
+    The segment runs from the link frame's origin to its child joint's origin (a moving joint whose
+    parent frame is the link), else to the end frame if it rides on the same joint, else it has zero
+    length; ``from_frame`` / ``to_frame`` overrides replace either end by a frame of the same body.
+    Only the Pinocchio model is read (``urdf`` is accepted for compatibility and ignored), so the
+    same function serves arms built from a URDF and from a user's ``pin.Model``.
 
     Returns:
         link name -> {joint_id, child_joint (name or None), child_joint_id, start, end (joint frame),
-        link_placement (pin.SE3 of the link in the joint frame)}.
+        link_placement (pin.SE3 of the link in the joint frame), on_joint (the link is the body of a
+        moving joint, not welded to one)}.
     """
     import pinocchio as pin
 
-    moving = {j.name for j in urdf.robot.joints if j.type != "fixed"}
+    del urdf
     out: dict[str, dict[str, Any]] = {}
-    for link in urdf.robot.links:
-        if not any(j.child == link.name for j in urdf.robot.joints):
-            continue
-        frame = model.frames[model.getFrameId(link.name, pin.BODY)]
+    for fid, frame in enumerate(model.frames):
+        if frame.type != pin.FrameType.BODY or frame.parentJoint == 0:
+            continue  # only moving links; links fixed to the world are the clamped base
         jid = frame.parentJoint
-        if jid == 0:
-            continue  # fixed to the world: part of the clamped base
-        kids = [j for j in urdf.robot.joints if j.parent == link.name and j.name in moving]
+        kids = [
+            f.name
+            for f in model.frames
+            if f.type == pin.FrameType.JOINT and f.parentFrame == fid and model.getJointId(f.name) != jid
+        ]
         if len(kids) > 1:
             raise RobotError(
-                f"link {link.name!r} has {len(kids)} moving child joints: flexpin needs a serial arm"
+                f"link {frame.name!r} has {len(kids)} moving child joints: flexpin needs a serial arm"
             )
         start = np.array(frame.placement.translation)
-        child, child_id = (kids[0].name, model.getJointId(kids[0].name)) if kids else (None, None)
+        child, child_id = (kids[0], int(model.getJointId(kids[0]))) if kids else (None, None)
         if child_id is not None:
             end = np.array(model.jointPlacements[child_id].translation)
         elif model.frames[end_frame_id].parentJoint == jid:
             end = np.array(model.frames[end_frame_id].placement.translation)
         else:
             end = start.copy()
-        ov = overrides.get(link.name)
+        ov = overrides.get(frame.name)
         for key, attr in (("from_frame", "start"), ("to_frame", "end")):
             name = getattr(ov, key, None) if ov is not None else None
             if name is None:
@@ -169,29 +179,36 @@ def link_segments(
             f = model.frames[model.getFrameId(name)]
             if f.parentJoint != jid:
                 raise StudyError(
-                    f"links.{link.name}.{key}: frame {name!r} is not on the body of {link.name!r}",
-                    key=f"links.{link.name}.{key}",
+                    f"links.{frame.name}.{key}: frame {name!r} is not on the body of {frame.name!r}",
+                    key=f"links.{frame.name}.{key}",
                 )
             if attr == "start":
                 start = np.array(f.placement.translation)
             else:
                 end = np.array(f.placement.translation)  # the child joint (if any) stays attached
-        out[link.name] = {
+        out[frame.name] = {
             "joint_id": jid,
             "child_joint": child,
             "child_joint_id": child_id,
             "start": start,
             "end": end,
             "link_placement": frame.placement,
+            "on_joint": model.frames[frame.parentFrame].type == pin.FrameType.JOINT,
         }
     return out
 
 
-def build_arm(study: Study) -> ArmModel:
+def build_arm(study: Study, model: Any = None, visual_model: Any = None) -> ArmModel:
     """Build the arm of a study: load the URDF, apply length edits and the mass mode, find the beams.
+
+    With ``model`` (a ``pin.Model``, e.g. from ``pin.buildModelsFromUrdf`` or a ``RobotWrapper``'s
+    ``.model``) the arm uses that model's kinematics and inertias instead of reading ``robot.urdf``
+    (copied; joints off the chain to the end frame are locked at neutral; ``geometry`` edits refused).
 
     Args:
         study: The validated study.
+        model: Optional Pinocchio model to use instead of the study's URDF.
+        visual_model: Optional visual ``pin.GeometryModel`` of ``model`` (kept for the animation).
 
     Returns:
         The arm model.
@@ -201,6 +218,10 @@ def build_arm(study: Study) -> ArmModel:
         FrameNotFound: Unknown end frame, link or joint name.
         StudyError: Inconsistent lengths or initial configuration.
     """
+    if model is not None:
+        from flexpin._model_build import build_from_model
+
+        return build_from_model(study, model, visual_model)
     from flexpin._arm_build import build
 
     return build(study)
