@@ -182,3 +182,62 @@ def test_panda_links_and_frame_overrides():
     assert np.allclose(beam.rotation_beam_in_joint[:, 0], (b - a) / np.linalg.norm(b - a))
     with pytest.raises(StudyError, match="not on the body"):
         build_arm(load_study(EXAMPLES / "panda_circle.toml", {"links.panda_link4.to_frame": "panda_hand"}))
+
+
+@pytest.mark.parametrize("case", list(ARMS))
+@pytest.mark.parametrize("mode", ["urdf", "section"])
+def test_arm_from_a_user_pin_model_equals_the_urdf_arm(case, mode):
+    """build_arm(study, model=...) on pin.buildModelsFromUrdf gives the same inertias and beams."""
+    study = load_study(EXAMPLES / f"{case}.toml", {"links.mass": mode})
+    a1 = build_arm(study)
+    dirs = [str(d) for d in study.package_dirs]
+    model, _, visual = pin.buildModelsFromUrdf(str(study.urdf_path), package_dirs=dirs)
+    nj0 = model.njoints
+    a2 = build_arm(study, model=model, visual_model=visual)
+    assert model.njoints == nj0  # the user's model is not changed
+    assert a2.frozen_joints == a1.frozen_joints and a2.rigid_links == a1.rigid_links
+    for j in range(a1.model.njoints):
+        assert np.abs(a1.model.inertias[j].matrix() - a2.model.inertias[j].matrix()).max() < 1e-12
+    for b1, b2 in zip(a1.beams, a2.beams, strict=True):
+        assert (b1.name, b1.joint_id, b1.child_joint_id) == (b2.name, b2.joint_id, b2.child_joint_id)
+        assert abs(b1.mass_per_length_kg_m - b2.mass_per_length_kg_m) < 1e-12
+        assert np.abs(b1.remainder_inertia_in_joint - b2.remainder_inertia_in_joint).max() < 1e-12
+    if mode == "section":  # the tube's mass rho A L, not the URDF's
+        b = a2.beams[0]
+        tube = b.material.density_kg_m3 * b.section.area_m2 * b.length_m
+        assert abs(a2.model.inertias[b.joint_id].mass - tube) < 1e-12
+        assert abs(model.inertias[b.joint_id].mass - tube) > 0.05
+    assert a2.visual_model.ngeoms > 0
+
+
+def test_model_path_refuses_length_edits():
+    study = load_study(EXAMPLES / "ur5_line.toml", {"geometry.link_lengths_m": {"forearm_link": 0.5}})
+    model = pin.buildModelFromUrdf(str(study.urdf_path))
+    with pytest.raises(StudyError, match="cannot apply to a given pin.Model"):
+        build_arm(study, model=model)
+
+
+def test_with_pinocchio_example_and_joint_wrench_force():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("with_pinocchio", EXAMPLES / "with_pinocchio.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out = mod.main()
+    assert out["tau_vs_user_rnea_nm"] < 1e-9 * out["max_tau_nm"]
+    assert out["equilibrium_residual"] < 1e-10
+    # the shoulder lift joint carries the arm's weight and the payload: its force is at least the payload
+    assert np.linalg.norm(out["shoulder_force_n"]) > 29.43
+
+
+def test_joint_wrench_force_reads_the_result(seed_files):
+    from flexpin.errors import FrameNotFound
+    from flexpin.wrenches import joint_wrench_force, joint_wrench_forces
+
+    res = analyze(load_study(seed_files["circle"]))
+    f = joint_wrench_force(res, "j3", 5)
+    assert isinstance(f, pin.Force)
+    assert np.array_equal(f.vector, res.joint_wrench["j3"][5])
+    assert len(joint_wrench_forces(res.to_json_dict(), "j2")) == res.time_s.size
+    with pytest.raises(FrameNotFound, match="did you mean 'j3'"):
+        joint_wrench_force(res, "j33")
