@@ -17,6 +17,7 @@ configuration (set by :func:`flexpin.kinematics.solve_ik`); its angular velocity
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -94,7 +95,7 @@ def _unit_rows(x: NDArray[np.float64]) -> NDArray[np.float64]:
     return x / np.linalg.norm(x, axis=1, keepdims=True)
 
 
-def _kinematics(spec: TrajectorySpec, t: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+def _kinematics(spec: TrajectorySpec, t: NDArray[np.float64]) -> tuple[Any, ...]:
     """Return p, v, a, deviation direction and the speed scale of the path."""
     T = spec.period_s
     w = 2 * np.pi / T
