@@ -241,3 +241,24 @@ def test_joint_wrench_force_reads_the_result(seed_files):
     assert len(joint_wrench_forces(res.to_json_dict(), "j2")) == res.time_s.size
     with pytest.raises(FrameNotFound, match="did you mean 'j3'"):
         joint_wrench_force(res, "j33")
+
+
+@pytest.mark.parametrize("case", list(ARMS))
+def test_rigid_side_is_invariant_under_a_moved_base(case):
+    """Robot, path, gravity and payload moved alike: the same q, tau and joint wrenches."""
+    from arms_helpers import BASE, moved_model, moved_study
+    from flexpin.dynamics import rigid_motion
+
+    study, moved = moved_study(EXAMPLES / f"{case}.toml")
+    out = []
+    for st, transform in ((study, None), (moved, BASE)):
+        model = pin.buildModelFromUrdf(str(st.urdf_path))
+        arm = build_arm(st, model=model if transform is None else moved_model(model, transform))
+        path = sample_path(st.trajectory, st.payload, 16)
+        joints = solve_ik(arm, path, st.ik, st.initial_q_rad)
+        out.append((joints, rigid_motion(arm, path, joints)))
+    (j1, r1), (j2, r2) = out
+    assert np.abs(j1.q - j2.q).max() < 1e-9
+    assert np.abs(r1.tau - r2.tau).max() < 1e-9 * np.abs(r1.tau).max()
+    assert np.abs(r1.wrench_in_joint - r2.wrench_in_joint).max() < 1e-9 * np.abs(r1.wrench_in_joint).max()
+    assert np.abs(r2.end_position_m - (r1.end_position_m @ BASE.rotation.T + BASE.translation)).max() < 1e-10

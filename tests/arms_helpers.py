@@ -1,0 +1,44 @@
+"""Helpers of the real-arm tests: mount a robot and its study on a rotated, shifted base."""
+
+import numpy as np
+import pinocchio as pin
+
+from flexpin.study import load_study
+from flexpin.trajectory import rpy_matrix
+
+#: The base pose used by the invariance tests: a rotation about a skew axis and a shift.
+BASE = pin.SE3(pin.exp3(np.array([0.3, -0.5, 0.8])), np.array([0.7, -0.2, 0.35]))
+
+
+def moved_model(model, base=BASE):
+    """A copy of ``model`` mounted on ``base``: the first joint and every frame on the universe move."""
+    out = pin.Model(model)
+    out.jointPlacements[1] = base * out.jointPlacements[1]
+    for f in out.frames:
+        if f.parentJoint == 0 and f.name != "universe":
+            f.placement = base * f.placement
+    return out
+
+
+def moved_study(path, base=BASE, overrides=None):
+    """The study of ``path`` with its path, orientation, gravity and payload moved with the base."""
+    study = load_study(path, overrides)
+    R, t = base.rotation, base.translation
+    raw = study.resolved()
+    tr, ov = raw["trajectory"], dict(overrides or {})
+    for key in ("center_m", "start_m", "end_m"):
+        if key in tr:
+            ov[f"trajectory.{key}"] = (R @ np.array(tr[key]) + t).tolist()
+    for key in ("normal", "start_direction"):
+        if key in tr:
+            ov[f"trajectory.{key}"] = (R @ np.array(tr[key])).tolist()
+    if "points_m" in tr:
+        ov["trajectory.points_m"] = [(R @ np.array(p) + t).tolist() for p in tr["points_m"]]
+    if "orientation_rpy_rad" in tr:
+        held = R @ rpy_matrix(np.array(tr["orientation_rpy_rad"]))
+        ov["trajectory.orientation_rpy_rad"] = pin.rpy.matrixToRpy(held).tolist()
+    ov["robot.gravity_m_s2"] = (R @ np.array(raw["robot"]["gravity_m_s2"])).tolist()
+    if raw["payload"]["kind"] == "constant":
+        ov["payload.force_n"] = (R @ np.array(raw["payload"]["force_n"])).tolist()
+        ov["payload.moment_nm"] = (R @ np.array(raw["payload"]["moment_nm"])).tolist()
+    return study, load_study(path, ov)
