@@ -42,3 +42,42 @@ def moved_study(path, base=BASE, overrides=None):
         ov["payload.force_n"] = (R @ np.array(raw["payload"]["force_n"])).tolist()
         ov["payload.moment_nm"] = (R @ np.array(raw["payload"]["moment_nm"])).tolist()
     return study, load_study(path, ov)
+
+
+L1_M, L2_M, TUBE_D_M, TUBE_WALL_M, PAYLOAD_N = 0.5, 0.4, 0.03, 0.003, 5.0
+
+
+def l_arm_study(tmp_path, data_dir):
+    """The L-shaped two-link arm held (almost) still under gravity -z: a 1 nm circle at 1e-4 cpm."""
+    text = f"""
+[robot]
+urdf = "{(data_dir / "l_arm.urdf").as_posix()}"
+end_frame = "tip"
+gravity_m_s2 = [0.0, 0.0, -9.81]
+initial_q_rad = [0.0, 0.0]
+[material]
+youngs_modulus_pa = 70e9
+density_kg_m3 = 2700.0
+poisson_ratio = 0.33
+[section]
+shape = "tube"
+outer_diameter_m = {TUBE_D_M}
+wall_m = {TUBE_WALL_M}
+[links]
+flexible = ["link1", "link2"]
+elements = 8
+[trajectory]
+kind = "circle"
+center_m = [{L1_M - 1e-9}, {L2_M}, 0.0]
+radius_m = 1e-9
+speed_cpm = 1e-4
+samples = 4
+[payload]
+kind = "constant"
+force_n = [0.0, 0.0, {-PAYLOAD_N}]
+[analysis]
+method = "quasistatic"
+"""
+    path = tmp_path / "l_arm.toml"
+    path.write_text(text)
+    return path

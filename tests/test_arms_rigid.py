@@ -262,3 +262,19 @@ def test_rigid_side_is_invariant_under_a_moved_base(case):
     assert np.abs(r1.tau - r2.tau).max() < 1e-9 * np.abs(r1.tau).max()
     assert np.abs(r1.wrench_in_joint - r2.wrench_in_joint).max() < 1e-9 * np.abs(r1.wrench_in_joint).max()
     assert np.abs(r2.end_position_m - (r1.end_position_m @ BASE.rotation.T + BASE.translation)).max() < 1e-10
+
+
+def test_l_arm_joint_wrenches_by_hand(tmp_path):
+    """Statics of the L arm: the wrench through j1 carries both weights and the payload (by hand)."""
+    from arms_helpers import L1_M, L2_M, PAYLOAD_N, TUBE_D_M, TUBE_WALL_M, l_arm_study
+
+    res = analyze(load_study(l_arm_study(tmp_path, DATA)))
+    mu = 2700.0 * np.pi / 4 * (TUBE_D_M**2 - (TUBE_D_M - 2 * TUBE_WALL_M) ** 2)
+    W1, W2 = mu * 9.81 * L1_M, mu * 9.81 * L2_M
+    f1 = res.joint_wrench["j1"][0]
+    # force of the base on the arm: up, the whole weight; moment about the base: r x F of the loads
+    mx = W2 * L2_M / 2 + PAYLOAD_N * L2_M
+    my = -(W1 * L1_M / 2 + (W2 + PAYLOAD_N) * L1_M)
+    expected = np.array([0.0, 0.0, W1 + W2 + PAYLOAD_N, mx, my, 0.0])
+    assert np.abs(f1 - expected).max() < 1e-9 * np.abs(expected).max()
+    assert np.abs(res.tau_nm).max() < 1e-9  # gravity along the joint axes: no motor torque
