@@ -7,7 +7,7 @@ import pytest
 
 from conftest import DATA, EXAMPLES, three_link_study
 from flexpin import robots_registry as reg
-from flexpin.analysis import analyze
+from flexpin.analysis import analyze_rigid as analyze
 from flexpin.errors import RobotError, Singular, StudyError, Unreachable
 from flexpin.kinematics import posture_rows, solve_ik
 from flexpin.robot import build_arm
@@ -112,17 +112,15 @@ def test_planar_redundant_arm_posture(tmp_path):
 
 def test_joint_limit_error_names_joint_sample_and_limit(tmp_path):
     text = (DATA / "three_link.urdf").read_text()
-    narrow = text.replace('lower="-6.3" upper="6.3"', 'lower="-6.3" upper="0.3"', 1)
+    narrow = text.replace('lower="-6.3" upper="6.3"', 'lower="-1.0" upper="0.3"', 1)
     assert narrow != text
     urdf = tmp_path / "narrow.urdf"
     urdf.write_text(narrow)
     free = analyze(load_study(three_link_study(tmp_path)))
-    first = int(np.argmax(free.q_rad[:, 0] > 0.3 + 1e-9))
+    first = int(np.argmax((free.q_rad[:, 0] > 0.3 + 1e-9) | (free.q_rad[:, 0] < -1.0 - 1e-9)))
     assert free.q_rad[first, 0] > 0.3  # the path does need q1 beyond 0.3 rad
     study = load_study(three_link_study(tmp_path), {"robot.urdf": str(urdf)})
-    with pytest.raises(
-        Unreachable, match=r"joint 'q1' at [0-9.]+ rad, beyond its limit \[-6\.3, 0\.3\]"
-    ) as err:
+    with pytest.raises(Unreachable, match=r"joint 'q1' at [0-9.]+ rad, beyond its limit \[-1, 0\.3\]") as err:
         analyze(study)
     assert err.value.sample == first and f"sample {first}:" in str(err.value)
 

@@ -127,13 +127,19 @@ def _error(
 
 
 def check_limits(arm: ArmModel, q: NDArray[np.float64], k: int, x: NDArray[np.float64]) -> None:
-    """Raise :class:`Unreachable` naming the joint, sample and limit if ``q`` leaves the model's limits."""
+    """Raise :class:`Unreachable` naming the joint, sample and limit if ``q`` leaves the model's limits.
+
+    Revolute joints whose range spans a full turn or more (URDF +-2 pi, the seed arm, a spinning arm)
+    are not checked: every orientation of such a joint is in its range up to a whole turn.
+    """
     model = arm.model
     for j in range(1, model.njoints):
         if model.joints[j].nq != 1:
             continue  # continuous joints (cos, sin) have no limit
         i = model.joints[j].idx_q
         lo, hi = float(model.lowerPositionLimit[i]), float(model.upperPositionLimit[i])
+        if model.joints[j].shortname().startswith("JointModelR") and hi - lo >= 2 * np.pi - 1e-3:
+            continue  # a full turn or more: every angle is in range up to a turn (spinning arms)
         if not (lo - 1e-9 <= q[i] <= hi + 1e-9):
             pt = ", ".join(f"{c:.6g}" for c in x)
             raise Unreachable(

@@ -1,0 +1,316 @@
+"""Elastic response of the whole arm over one period of its motion.
+
+Solves M(t) u'' + C(t) u' + K(t) u = f(t) on the :class:`~flexpin.structure.ArmStructure` with the
+study's method (``periodic`` steady state, ``quasistatic`` K u = f per sample, or ``transient`` from rest
+over ``cycles`` periods, the last kept), with stiffness-proportional damping C = beta K(t), beta =
+2 zeta / omega_1, omega_1 the first arm mode at the first sample. Also checks the loads: the internal
+wrench of the quasi-static structure at the cut past each flexible link's root joint must equal the
+wrench RNEA says the joint transmits (Pinocchio ``data.f``), whatever the stiffness.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flexpin import fem
+from flexpin.deflection import end_deflection
+from flexpin.structure import ArmStructure
+
+__all__ = [
+    "ElasticResponse",
+    "elastic_response",
+    "corotational_damping",
+    "cut_wrenches",
+    "equilibrium_residual",
+    "link_diagrams",
+    "link_frequency_hz",
+    "resonance_warnings",
+    "with_geometric_stiffness",
+    "world_fields",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ElasticResponse:
+    """What the FE stage hands on (at the structure's N samples).
+
+    Attributes:
+        translation_m: (N, n_nodes, 3) elastic translation of every node, world axes [m].
+        rotation_rad: (N, n_nodes, 3) small elastic rotation of every node, world axes [rad].
+        end_deflection_m: (N, 3) elastic displacement of the end frame [m].
+        end_forces: (N, n_el, 2, dpn) forces the nodes exert on each element, element frame.
+        stress_pa: (N, n_el) largest extreme-fibre stress of each element [Pa].
+        arm_frequencies_hz: Natural frequencies of the arm frozen at the first sample [Hz].
+        damping_beta_s: The stiffness-proportional damping coefficient beta [s].
+        equilibrium_residual: Relative difference of the joint-cut wrenches from RNEA's.
+    """
+
+    translation_m: FloatArray
+    rotation_rad: FloatArray
+    end_deflection_m: FloatArray
+    end_forces: FloatArray = field(repr=False)
+    stress_pa: FloatArray = field(repr=False)
+    arm_frequencies_hz: FloatArray
+    damping_beta_s: float
+    equilibrium_residual: float
+
+
+def world_fields(structure: ArmStructure, u_free: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Nodal translations and rotations in world axes from free-dof vectors (N, nf)."""
+    full = fem.expand(structure.frame, u_free)  # (N, n, dpn) FE coordinates
+    P = structure.world_to_fe
+    if structure.planar:
+        zeros = np.zeros(full.shape[:2])
+        trans = np.stack([full[..., 0], full[..., 1], zeros], axis=-1)
+        rot = np.stack([zeros, zeros, full[..., 2]], axis=-1)
+    else:
+        trans, rot = full[..., :3], full[..., 3:]
+    return trans @ P, rot @ P  # FE -> world: v_world = P^T v_fe
+
+
+def _cut_wrenches_world(structure: ArmStructure, end_forces: FloatArray) -> FloatArray:
+    """(N, n_links, 6) wrench of the upstream structure on each link's subtree, about its root node."""
+    planar = structure.planar
+    out = []
+    for b, (_, e) in enumerate(structure.cuts):
+        f_loc = end_forces[:, e, 0]  # the node's force on the link's first element, element frame
+        axes = structure.element_axes[:, e]
+        if planar:
+            force = np.einsum("nij,nj->ni", axes[:, :, :2], f_loc[:, :2])
+            moment = np.zeros_like(force)
+            moment[:, 2] = f_loc[:, 2]
+            extra = structure.cut_loads[:, b]
+            force[:, :2] -= extra[:, :2]
+            moment[:, 2] -= extra[:, 2]
+        else:
+            force = np.einsum("nij,nj->ni", axes, f_loc[:, :3]) - structure.cut_loads[:, b, :3]
+            moment = np.einsum("nij,nj->ni", axes, f_loc[:, 3:]) - structure.cut_loads[:, b, 3:]
+        P = structure.world_to_fe
+        out.append(np.concatenate([force @ P, moment @ P], axis=1))
+    return np.stack(out, axis=1)
+
+
+def cut_wrenches(structure: ArmStructure, rigid: Any) -> tuple[FloatArray, FloatArray]:
+    """Quasi-static internal wrench at the cut past each flexible link's root joint, and RNEA's.
+
+    Both (N, n_links, 6), world axes, (force, moment about the link's root node); the first is the
+    force the upstream structure exerts on the link's subtree under K u = f, the second Pinocchio's
+    ``data.f`` of the link's joint transported to the same point.
+    """
+    u = fem.quasistatic_series(structure.K, structure.F).u
+    ends = fem.end_forces(structure.frame, u, structure.element_axes, structure.element_loads)
+    cut = _cut_wrenches_world(structure, ends)
+    ref = []
+    for b, (j, _) in enumerate(structure.cuts):
+        R = rigid.rotation_joint_to_world[:, j]
+        force = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[:, j, :3])
+        moment = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[:, j, 3:])
+        lever = rigid.position_joint_m[:, j] - structure.node_positions_m[:, structure.links[b].nodes[0]]
+        ref.append(np.concatenate([force, moment + np.cross(lever, force)], axis=1))
+    return cut, np.stack(ref, axis=1)
+
+
+def equilibrium_residual(structure: ArmStructure, rigid: Any) -> float:
+    """Max relative difference between the quasi-static cut wrenches and RNEA's joint wrenches.
+
+    Forces and moments are scaled separately by their largest magnitude over samples and joints; a
+    planar structure is compared on what it carries (in-plane force, moment about the normal).
+    """
+    cut, ref = cut_wrenches(structure, rigid)
+    if structure.planar:
+        P = structure.world_to_fe
+        ref = np.concatenate([ref[..., :3] @ P.T, ref[..., 3:] @ P.T], axis=-1)[..., [0, 1, 5]]
+        cut = np.concatenate([cut[..., :3] @ P.T, cut[..., 3:] @ P.T], axis=-1)[..., [0, 1, 5]]
+        groups = [slice(0, 2), slice(2, 3)]
+    else:
+        groups = [slice(0, 3), slice(3, 6)]
+    worst = 0.0
+    for g in groups:
+        scale = max(float(np.max(np.linalg.norm(ref[..., g], axis=-1))), 1e-300)
+        worst = max(worst, float(np.max(np.linalg.norm(cut[..., g] - ref[..., g], axis=-1))) / scale)
+    return worst
+
+
+def link_frequency_hz(structure: ArmStructure, link: int) -> float:
+    """First natural frequency of one flexible link alone, clamped at its root [Hz]."""
+    mesh = structure.links[link]
+    frame = structure.frame
+    nodes = frame.nodes_m[mesh.nodes]
+    local = np.arange(len(mesh.nodes))
+    alone = fem.FrameStructure(
+        nodes_m=nodes,
+        elements=np.stack([local[:-1], local[1:]], axis=1),
+        properties=tuple(frame.properties[e] for e in mesh.elements),
+        planar=frame.planar,
+        element_axes=frame.element_axes[mesh.elements],
+        clamped=(0,),
+        timoshenko=frame.timoshenko,
+    )
+    K, M = fem.assemble(alone)
+    freqs, _ = fem.modes(K, M, 1)
+    return float(freqs[0])
+
+
+def resonance_warnings(structure: ArmStructure, period_s: float, arm_frequencies_hz: FloatArray) -> list[str]:
+    """Harmonics of the load carrying > 1 % of the largest harmonic amplitude within 20 % of an arm mode."""
+    spectrum = np.fft.rfft(structure.F, axis=0)
+    amplitude = np.linalg.norm(spectrum, axis=1)[1:]
+    if amplitude.size == 0 or amplitude.max() == 0.0:
+        return []
+    out = []
+    for k in np.flatnonzero(amplitude > 0.01 * amplitude.max()):
+        f_k = (k + 1) / period_s
+        share = amplitude[k] / amplitude.max()
+        for m, f_m in enumerate(arm_frequencies_hz):
+            if abs(f_k - f_m) <= 0.2 * f_m:
+                out.append(
+                    f"resonance: harmonic {k + 1} of the motion ({f_k:.1f} Hz, {share:.0%} of the largest "
+                    f"load harmonic) lies within {abs(f_k - f_m) / f_m:.0%} of arm mode {m + 1} "
+                    f"({f_m:.1f} Hz); the response depends strongly on the damping"
+                )
+    return out
+
+
+def link_diagrams(
+    structure: ArmStructure, response: ElasticResponse, sample: int
+) -> dict[str, dict[str, Any]]:
+    """Internal forces along each flexible link at one sample, at both ends of every element.
+
+    Section forces on the positive face (axial N > 0 in tension); in 3D the shear and bending moment
+    are the magnitudes of their two components.
+
+    Returns:
+        Per link: ``s_m`` (distance from the link's root), ``axial_n``, ``shear_n``, ``moment_nm``,
+        ``stress_pa`` (the element's largest extreme-fibre stress), arrays of length 2 n_el.
+    """
+    sec = fem.section_forces(response.end_forces[sample])  # (ne, 2, dpn)
+    out: dict[str, dict[str, Any]] = {}
+    for mesh in structure.links:
+        f = sec[mesh.elements]  # (n_el, 2, dpn)
+        if structure.planar:
+            shear, moment = f[..., 1], f[..., 2]
+        else:
+            shear = np.hypot(f[..., 1], f[..., 2])
+            moment = np.hypot(f[..., 4], f[..., 5])
+        s = np.stack([mesh.s_m[:-1], mesh.s_m[1:]], axis=1)
+        stress = np.repeat(response.stress_pa[sample, mesh.elements][:, None], 2, axis=1)
+        out[mesh.name] = {
+            "s_m": s.ravel(),
+            "axial_n": f[..., 0].ravel(),
+            "shear_n": shear.ravel(),
+            "moment_nm": moment.ravel(),
+            "stress_pa": stress.ravel(),
+        }
+    return out
+
+
+def corotational_damping(structure: ArmStructure, beta: float) -> FloatArray:
+    """The correction that makes stiffness-proportional damping act on strain rates only.
+
+    An element's deformation rate is d/dt (T u) = T (u' - W u), W = blockdiag([omega]x) with omega the
+    angular velocity of its link: a deflected link that merely rotates deforms at no rate. The damping
+    force beta T^T K_loc d/dt(T u) = beta K u' + G u, G = -beta sum_e T^T K_loc W_loc T (W_loc: omega in
+    the element frame). Without G, beta K u' would damp the rigid rotation of every deflection through
+    the axial stiffness and create large spurious axial forces.
+
+    Returns:
+        (N, nf, nf) G, to be added to K(t) in the dynamic solvers (not in the quasi-static check).
+    """
+    if beta == 0.0:
+        return np.zeros_like(structure.K)
+    frame = structure.frame
+    w_loc = np.einsum("neji,nej->nei", structure.element_axes, structure.element_omega)  # axes^T omega
+    n, ne = w_loc.shape[:2]
+    dpn = frame.dpn
+    W = np.zeros((n, ne, 2 * dpn, 2 * dpn))
+    if frame.planar:
+        for node in range(2):
+            o = node * dpn
+            W[:, :, o, o + 1], W[:, :, o + 1, o] = -w_loc[..., 2], w_loc[..., 2]
+    else:
+        from flexpin.rigidfield import skew
+
+        S = skew(w_loc)
+        for block in range(4):
+            o = 3 * block
+            W[:, :, o : o + 3, o : o + 3] = S
+    local = np.einsum("eij,nejk->neik", frame.k_local, W)
+    return -beta * fem.transform_series(frame, local, structure.element_axes)
+
+
+def with_geometric_stiffness(structure: ArmStructure) -> ArmStructure:
+    """The structure with K(t) + K_G(t), K_G from each element's quasi-static axial force N(t).
+
+    N is the mean of the element's end section forces (tension positive); K_G is linear in N.
+    """
+    frame = structure.frame
+    u = fem.quasistatic_series(structure.K, structure.F).u
+    ends = fem.section_forces(fem.end_forces(frame, u, structure.element_axes, structure.element_loads))
+    axial = 0.5 * (ends[:, :, 0, 0] + ends[:, :, 1, 0])  # (N, ne)
+    unit = np.array([fem.geometric_stiffness_local(L, 1.0, frame.planar) for L in frame.lengths_m])
+    K_G = fem.transform_series(frame, axial[:, :, None, None] * unit[None], structure.element_axes)
+    return replace(structure, K=structure.K + K_G)
+
+
+def elastic_response(
+    structure: ArmStructure,
+    rigid: Any,
+    period_s: float,
+    method: str = "periodic",
+    damping_ratio: float = 0.02,
+    modes: int = 6,
+    cycles: int = 20,
+    geometric_stiffness: bool = False,
+) -> ElasticResponse:
+    """Solve the arm's elastic motion and recover what the result needs.
+
+    Args:
+        structure: The whole arm at N samples of one period.
+        rigid: The rigid motion at the same samples (for the equilibrium check).
+        period_s: The period T [s].
+        method: ``"periodic"``, ``"quasistatic"`` or ``"transient"``.
+        damping_ratio: zeta of the first arm mode.
+        modes: How many arm frequencies to report.
+        cycles: Periods of the transient from rest (the last is kept).
+        geometric_stiffness: Add the geometric stiffness of the quasi-static axial forces
+            (centrifugal stiffening of fast-spinning links).
+
+    Returns:
+        The :class:`ElasticResponse`.
+    """
+    if geometric_stiffness:
+        structure = with_geometric_stiffness(structure)
+    K0, M0 = structure.K[0], structure.M[0]
+    freqs, _ = fem.modes(K0, M0, min(modes, K0.shape[0]))
+    beta = 2.0 * damping_ratio / (2.0 * np.pi * float(freqs[0]))
+    C = beta * structure.K
+    K = structure.K + corotational_damping(structure, beta)
+    if method == "quasistatic":
+        u = fem.quasistatic_series(structure.K, structure.F).u
+    elif method == "periodic":
+        u = fem.periodic_series(structure.M, C, K, structure.F, period_s).u
+    elif method == "transient":
+        u = fem.transient_series(structure.M, C, K, structure.F, period_s, cycles).u
+        u = u[-structure.F.shape[0] :]
+    else:  # validated by the study; kept as a guard for library callers
+        raise ValueError(f"unknown analysis method {method!r}")
+    ends = fem.end_forces(structure.frame, u, structure.element_axes, structure.element_loads)
+    stress = fem.stresses(structure.frame, ends)
+    trans, rot = world_fields(structure, u)
+    end = end_deflection(trans[:, structure.end_node], rot[:, structure.end_node], structure.end_offset_m)
+    return ElasticResponse(
+        translation_m=trans,
+        rotation_rad=rot,
+        end_deflection_m=end,
+        end_forces=ends,
+        stress_pa=stress,
+        arm_frequencies_hz=np.asarray(freqs, dtype=float),
+        damping_beta_s=float(beta),
+        equilibrium_residual=equilibrium_residual(structure, rigid),
+    )
