@@ -11,7 +11,7 @@ but not written to the result file.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
@@ -129,6 +129,65 @@ def resolved_study(study: Study, arm: ArmModel) -> dict[str, Any]:
     return raw
 
 
+class _Cache:
+    """A small least-recently-used store of stage results, per process."""
+
+    def __init__(self, size: int = 8) -> None:
+        self.size, self.items = size, {}  # type: ignore[var-annotated]
+
+    def get(self, key: str) -> Any:
+        value = self.items.pop(key, None)
+        if value is not None:
+            self.items[key] = value
+        return value
+
+    def put(self, key: str, value: Any) -> Any:
+        self.items[key] = value
+        while len(self.items) > self.size:
+            self.items.pop(next(iter(self.items)))
+        return value
+
+
+_IK_CACHE, _RIGID_CACHE = _Cache(), _Cache()
+
+
+def _stage_key(study: Study, arm: ArmModel, n: int, inertial: bool) -> str:
+    """What the rigid stage depends on: the kinematics (and, for RNEA, the inertias), path, payload, n.
+
+    Sweep points that change neither (a stiffness-only change in mass mode "urdf", or, for the IK, any
+    change of section or material) reuse the stage's result. RNEA sees the Pinocchio inertias only; how
+    a link's inertia splits into beam and remainder (which the section sets in mode "urdf") enters just
+    the free-body check, which holds to round-off for any split.
+    """
+    import hashlib
+    import json
+
+    model = arm.model
+    h = hashlib.sha256()
+    for M in model.jointPlacements:
+        h.update(np.asarray(M.homogeneous).tobytes())
+    h.update(np.asarray(model.frames[arm.end_frame_id].placement.homogeneous).tobytes())
+    h.update(str([model.joints[j].shortname() for j in range(model.njoints)]).encode())
+    raw = study.raw
+    parts = {
+        "n": n,
+        "trajectory": raw["trajectory"],
+        "ik": raw["ik"],
+        "q0": study.initial_q_rad,
+        "end": arm.end_frame,
+        "lower": np.asarray(model.lowerPositionLimit).tolist(),
+        "upper": np.asarray(model.upperPositionLimit).tolist(),
+    }
+    if inertial:
+        for Y in model.inertias:
+            h.update(np.asarray(Y.matrix()).tobytes())
+        h.update(np.asarray(model.gravity.vector).tobytes())
+        h.update(repr([(b.name, b.joint_id, b.length_m) for b in arm.beams]).encode())
+        parts["payload"] = raw["payload"]
+    h.update(json.dumps(parts, sort_keys=True, default=str).encode())
+    return h.hexdigest()
+
+
 def _rigid_stage(
     study: Study, arm: ArmModel, n: int, timing: dict[str, float]
 ) -> tuple[TaskPath, RigidMotion]:
@@ -136,13 +195,47 @@ def _rigid_stage(
     t0 = time.perf_counter()
     path = sample_path(study.trajectory, study.payload, n)
     t1 = time.perf_counter()
-    joints = solve_ik(arm, path, study.ik, study.initial_q_rad)
+    key = _stage_key(study, arm, n, inertial=False)
+    joints = _IK_CACHE.get(key)
+    if joints is None:
+        joints = _IK_CACHE.put(key, solve_ik(arm, path, study.ik, study.initial_q_rad))
     t2 = time.perf_counter()
-    rigid = rigid_motion(arm, path, joints)
+    key = _stage_key(study, arm, n, inertial=True)
+    rigid = _RIGID_CACHE.get(key)
+    if rigid is None:
+        rigid = _RIGID_CACHE.put(key, rigid_motion(arm, path, joints))
     t3 = time.perf_counter()
     for key, dt in (("trajectory", t1 - t0), ("kinematics", t2 - t1), ("dynamics", t3 - t2)):
         timing[key] = timing.get(key, 0.0) + dt
     return path, rigid
+
+
+def _internal_steps(study: Study, arm: ArmModel, options: dict[str, Any], timing: dict[str, float]) -> int:
+    """The solver resolution; the automatic one needs the first arm mode at the first sample only."""
+    a = study.analysis
+    if a.steps_per_period is not None or a.method == "quasistatic":
+        return steps_per_period(study, 0.0)
+    t0 = time.perf_counter()
+    full = sample_path(study.trajectory, study.payload, study.trajectory.samples)
+    first = replace(
+        full,
+        **{
+            name: getattr(full, name)[:1]
+            for name in (
+                "time_s",
+                "position_m",
+                "velocity_m_s",
+                "acceleration_m_s2",
+                "payload_force_n",
+                "payload_moment_nm",
+                "deviation_direction",
+            )
+        },
+    )
+    rigid = rigid_motion(arm, first, solve_ik(arm, first, study.ik, study.initial_q_rad))
+    structure = build_structure(arm, rigid, **options)
+    timing["structure"] = time.perf_counter() - t0
+    return steps_per_period(study, float(fem.modes(structure.K[0], structure.M[0], 1)[0][0]))
 
 
 def steps_per_period(study: Study, first_frequency_hz: float) -> int:
@@ -200,20 +293,15 @@ def analyze(study: Study) -> Result:
     arm = build_arm(study)
     timing["robot"] = time.perf_counter() - t0
     n_out = study.trajectory.samples
-    path, rigid = _rigid_stage(study, arm, n_out, timing)
     options = {
         "joint_stiffness_nm_rad": dict(study.joint_stiffness_nm_rad),
         "timoshenko": study.analysis.timoshenko,
     }
+    n_int = _internal_steps(study, arm, options, timing)
+    path, rigid = _rigid_stage(study, arm, n_int, timing)
     t0 = time.perf_counter()
     structure = build_structure(arm, rigid, **options)
-    n_int = steps_per_period(study, float(fem.modes(structure.K[0], structure.M[0], 1)[0][0]))
-    timing["structure"] = time.perf_counter() - t0
-    if n_int != n_out:
-        path, rigid = _rigid_stage(study, arm, n_int, timing)
-        t0 = time.perf_counter()
-        structure = build_structure(arm, rigid, **options)
-        timing["structure"] += time.perf_counter() - t0
+    timing["structure"] = timing.get("structure", 0.0) + time.perf_counter() - t0
     t0 = time.perf_counter()
     a = study.analysis
     response = elastic_response(
@@ -225,6 +313,7 @@ def analyze(study: Study) -> Result:
         a.modes,
         a.cycles,
         geometric_stiffness=a.geometric_stiffness,
+        check_every=n_int // n_out,
     )
     timing["solve"] = time.perf_counter() - t0
     t0 = time.perf_counter()

@@ -14,9 +14,14 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
+# The analysis works on many small dense matrices: threaded BLAS only contends for the cores there
+# (measured: 2-3x slower on 2 cores); sweeps parallelise over processes instead. Set before numpy loads.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-from flexpin.errors import FlexpinError
+import numpy as np  # noqa: E402
+
+from flexpin.errors import FlexpinError  # noqa: E402
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
@@ -112,7 +117,21 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         def progress(it: Any, n: int) -> Any:
             return tqdm(it, total=n, desc="sweep", unit="run", file=sys.stderr)
 
-    sweep = run_sweep(args.study, varies, _overrides(args.set), workers=args.workers, progress=progress)
+    from flexpin.sweep import make_executor
+
+    executor, closer = make_executor(args.workers, args.scheduler)
+    try:
+        sweep = run_sweep(
+            args.study,
+            varies,
+            _overrides(args.set),
+            workers=args.workers or 1,
+            executor=executor,
+            progress=progress,
+        )
+    finally:
+        if closer is not None:
+            (closer.shutdown if hasattr(closer, "shutdown") else closer.close)()
     if args.json:
         write_json(args.json, sweep)
     if args.csv:
@@ -252,7 +271,19 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=START:STOP:COUNT",
         help="a varied key (repeat for a grid)",
     )
-    sweep.add_argument("--workers", type=int, default=1, metavar="N", help="worker processes (default 1)")
+    sweep.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="worker processes (default: all cores; 1 = in this process)",
+    )
+    sweep.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="run on Dask: a scheduler address, or 'local' for a LocalCluster (flexpin[dask])",
+    )
     sweep.add_argument("--json", metavar="OUT", help="write the sweep file")
     sweep.add_argument("--csv", metavar="OUT", help="write the runs as CSV")
     sweep.add_argument("--plot", metavar="FILE", help="plot each metric against the first varied key (PNG)")

@@ -11,12 +11,12 @@ inertia and the remainder inertia (or the whole Pinocchio body inertia of a link
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from flexpin.kinematics import JointMotion
+from flexpin.rigidfield import dalembert_wrench, rotate_inertia
 from flexpin.robot import ArmModel, LinkBeam
 from flexpin.trajectory import TaskPath
 
@@ -79,56 +79,60 @@ class RigidMotion:
         )
 
 
-def _rigid_body_wrench(Y: NDArray[np.float64], v: Any, a_minus_g: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``Y a + v x* (Y v)`` in the body frame (6,), Pinocchio order."""
-    import pinocchio as pin
-
-    h = pin.Force(Y @ v.vector)
-    return Y @ a_minus_g + v.cross(h).vector
-
-
 def body_load_world(
     beam: LinkBeam | None,
     Y_body: NDArray[np.float64],
     R: NDArray[np.float64],
-    v: Any,
-    a: Any,
+    v_origin: NDArray[np.float64],
+    omega: NDArray[np.float64],
+    a_origin: NDArray[np.float64],
+    alpha: NDArray[np.float64],
     g_world: NDArray[np.float64],
 ) -> NDArray[np.float64]:
-    """Rate of momentum minus gravity of the body of one joint, world frame, about the joint origin (6,).
+    """Rate of momentum minus gravity of the body of one joint, world frame, about the joint origin.
+
+    Vectorised over samples: every argument but ``beam``, ``Y_body`` and ``g_world`` has a leading
+    sample axis N (world-frame velocities and classical accelerations of the joint origin).
 
     Args:
         beam: The link's beam, or ``None`` (then the whole body inertia ``Y_body`` is rigid).
         Y_body: (6, 6) Pinocchio spatial inertia of the body (joint frame).
-        R: (3, 3) joint-to-world rotation.
-        v: ``pin.Motion`` spatial velocity (joint frame).
-        a: ``pin.Motion`` spatial acceleration without gravity (joint frame).
+        R: (N, 3, 3) joint-to-world rotations.
+        v_origin: (N, 3) velocity of the joint origin [m/s].
+        omega: (N, 3) angular velocity [rad/s].
+        a_origin: (N, 3) classical acceleration of the joint origin [m/s^2].
+        alpha: (N, 3) angular acceleration [rad/s^2].
         g_world: Gravity [m/s^2].
+
+    Returns:
+        (N, 6) wrench (force, moment about the joint origin).
     """
-    a_g = a.vector.copy()
-    a_g[:3] -= R.T @ g_world
+    a0 = a_origin - g_world
+    rigid_part = Y_body if beam is None else np.asarray(beam.remainder_inertia_in_joint)
+    Y = rotate_inertia(np.broadcast_to(rigid_part, (R.shape[0], 6, 6)), R)
+    out = -dalembert_wrench(Y, v_origin, omega, a0, alpha)
     if beam is None:
-        h = _rigid_body_wrench(Y_body, v, a_g)
-        return np.concatenate([R @ h[:3], R @ h[3:]])
-    h = _rigid_body_wrench(np.asarray(beam.remainder_inertia_in_joint), v, a_g)
-    F, M = R @ h[:3], R @ h[3:]
-    w, al = R @ v.angular, R @ a.angular
-    a0 = R @ (a.linear + np.cross(v.angular, v.linear)) - g_world
-    Rb = R @ beam.rotation_beam_in_joint
-    e = Rb[:, 0]
+        return out
     L, mu = beam.length_m, beam.mass_per_length_kg_m
-    r_m = R @ (np.asarray(beam.start_in_joint_m) + beam.length_m / 2 * beam.rotation_beam_in_joint[:, 0])
+    Rb = R @ beam.rotation_beam_in_joint
+    e = Rb[:, :, 0]
+    r_m = R @ (np.asarray(beam.start_in_joint_m) + L / 2 * beam.rotation_beam_in_joint[:, 0])
 
     def acc(r: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.cross(al, r) + np.cross(w, np.cross(w, r))
+        return np.cross(alpha, r) + np.cross(omega, np.cross(omega, r))
 
     a_m = a0 + acc(r_m)
-    F = F + mu * L * a_m
-    M = M + mu * L * np.cross(r_m, a_m) + mu * L**3 / 12 * np.cross(e, acc(e))
     sec = beam.section
-    It = Rb @ np.diag([mu / sec.area_m2 * (sec.iy_m4 + sec.iz_m4) * L, 0.0, 0.0]) @ Rb.T
-    M = M + It @ al + np.cross(w, It @ w)
-    return np.concatenate([F, M])
+    it = mu / sec.area_m2 * (sec.iy_m4 + sec.iz_m4) * L  # torsional inertia about the beam axis
+    w_e = np.einsum("ni,ni->n", omega, e)[:, None]
+    a_e = np.einsum("ni,ni->n", alpha, e)[:, None]
+    out[:, :3] += mu * L * a_m
+    out[:, 3:] += (
+        mu * L * np.cross(r_m, a_m)
+        + mu * L**3 / 12 * np.cross(e, acc(e))
+        + it * (a_e * e + np.cross(omega, w_e * e))
+    )
+    return out
 
 
 def rigid_motion(arm: ArmModel, path: TaskPath, joints: JointMotion) -> RigidMotion:
@@ -154,6 +158,8 @@ def rigid_motion(arm: ArmModel, path: TaskPath, joints: JointMotion) -> RigidMot
     out["end_position_m"] = np.zeros((n, 3))
     tau = np.zeros((n, model.nv))
     sums = np.zeros((n, nj, 6))
+    f_local, v_local, a_local = np.zeros((n, nj, 6)), np.zeros((n, nj, 6)), np.zeros((n, nj, 6))
+    fext = [pin.Force.Zero() for _ in range(nj)]
     g = np.asarray(arm.gravity_m_s2)
     for k in range(n):
         q, v, a = joints.q[k], joints.v[k], joints.a[k]
@@ -161,33 +167,48 @@ def rigid_motion(arm: ArmModel, path: TaskPath, joints: JointMotion) -> RigidMot
         Rj, oj = data.oMi[jend].rotation, data.oMi[jend].translation
         F, Mw = path.payload_force_n[k], path.payload_moment_nm[k]
         pe = data.oMf[fid].translation
-        fext = [pin.Force.Zero() for _ in range(nj)]
         fext[jend] = pin.Force(Rj.T @ F, Rj.T @ (Mw + np.cross(pe - oj, F)))
         tau[k] = pin.rnea(model, data, q, v, a, fext)
-        f = np.array([data.f[i].vector for i in range(nj)])
         pin.forwardKinematics(model, data, q, v, a)
-        pin.updateFramePlacements(model, data)
-        out["end_position_m"][k] = data.oMf[fid].translation
+        out["end_position_m"][k] = pe
         for i in range(1, nj):
-            R, o = data.oMi[i].rotation, data.oMi[i].translation
-            vi, ai = data.v[i], data.a[i]
-            out["wrench_in_joint"][k, i] = f[i]
-            out["rotation_joint_to_world"][k, i] = R
-            out["position_joint_m"][k, i] = o
-            out["omega_world"][k, i] = R @ vi.angular
-            out["alpha_world"][k, i] = R @ ai.angular
-            out["velocity_origin_world"][k, i] = R @ vi.linear
-            out["acceleration_origin_world"][k, i] = R @ (ai.linear + np.cross(vi.angular, vi.linear))
-            bal = np.concatenate([R @ f[i, :3], R @ f[i, 3:]])
-            if i == jend:
-                bal += np.concatenate([F, Mw + np.cross(pe - o, F)])
-            for c in range(i + 1, nj):
-                if model.parents[c] == i:
-                    Rc, oc = data.oMi[c].rotation, data.oMi[c].translation
-                    fc = Rc @ f[c, :3]
-                    bal -= np.concatenate([fc, Rc @ f[c, 3:] + np.cross(oc - o, fc)])
-            bal -= body_load_world(beams.get(i), model.inertias[i].matrix(), R, vi, ai, g)
-            sums[k, i] = bal
+            M_i = data.oMi[i]
+            f_local[k, i] = data.f[i].vector
+            out["rotation_joint_to_world"][k, i] = M_i.rotation
+            out["position_joint_m"][k, i] = M_i.translation
+            v_local[k, i] = data.v[i].vector
+            a_local[k, i] = data.a[i].vector
+    R_all = out["rotation_joint_to_world"]
+    out["wrench_in_joint"] = f_local
+    v_lin, v_ang = (np.einsum("nkij,nkj->nki", R_all, v_local[..., s]) for s in (slice(0, 3), slice(3, 6)))
+    a_lin, a_ang = (np.einsum("nkij,nkj->nki", R_all, a_local[..., s]) for s in (slice(0, 3), slice(3, 6)))
+    out["omega_world"], out["alpha_world"], out["velocity_origin_world"] = v_ang, a_ang, v_lin
+    out["acceleration_origin_world"] = a_lin + np.cross(v_ang, v_lin)
+    # free-body check of every body: what its parent and children apply, the payload, its inertia
+    f_world = np.einsum("nkij,nkj->nki", R_all, f_local[..., :3])
+    m_world = np.einsum("nkij,nkj->nki", R_all, f_local[..., 3:])
+    o_all = out["position_joint_m"]
+    Fp, Mp = path.payload_force_n, path.payload_moment_nm
+    for i in range(1, nj):
+        bal = np.concatenate([f_world[:, i], m_world[:, i]], axis=1)
+        if i == jend:
+            lever = out["end_position_m"] - o_all[:, i]
+            bal += np.concatenate([Fp, Mp + np.cross(lever, Fp)], axis=1)
+        for c in range(i + 1, nj):
+            if model.parents[c] == i:
+                lever = o_all[:, c] - o_all[:, i]
+                bal -= np.concatenate([f_world[:, c], m_world[:, c] + np.cross(lever, f_world[:, c])], axis=1)
+        bal -= body_load_world(
+            beams.get(i),
+            model.inertias[i].matrix(),
+            R_all[:, i],
+            v_lin[:, i],
+            v_ang[:, i],
+            out["acceleration_origin_world"][:, i],
+            a_ang[:, i],
+            g,
+        )
+        sums[:, i] = bal
     f_all = out["wrench_in_joint"]
     f_scale = max(np.abs(f_all[..., :3]).max(), np.abs(path.payload_force_n).max(), 1e-300)
     m_scale = max(np.abs(f_all[..., 3:]).max(), np.abs(path.payload_moment_nm).max(), 1e-300)

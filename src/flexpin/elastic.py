@@ -74,55 +74,56 @@ def world_fields(structure: ArmStructure, u_free: FloatArray) -> tuple[FloatArra
     return trans @ P, rot @ P  # FE -> world: v_world = P^T v_fe
 
 
-def _cut_wrenches_world(structure: ArmStructure, end_forces: FloatArray) -> FloatArray:
+def _cut_wrenches_world(structure: ArmStructure, end_forces: FloatArray, k: slice) -> FloatArray:
     """(N, n_links, 6) wrench of the upstream structure on each link's subtree, about its root node."""
     planar = structure.planar
     out = []
     for b, (_, e) in enumerate(structure.cuts):
         f_loc = end_forces[:, e, 0]  # the node's force on the link's first element, element frame
-        axes = structure.element_axes[:, e]
+        axes = structure.element_axes[k, e]
         if planar:
             force = np.einsum("nij,nj->ni", axes[:, :, :2], f_loc[:, :2])
             moment = np.zeros_like(force)
             moment[:, 2] = f_loc[:, 2]
-            extra = structure.cut_loads[:, b]
+            extra = structure.cut_loads[k, b]
             force[:, :2] -= extra[:, :2]
             moment[:, 2] -= extra[:, 2]
         else:
-            force = np.einsum("nij,nj->ni", axes, f_loc[:, :3]) - structure.cut_loads[:, b, :3]
-            moment = np.einsum("nij,nj->ni", axes, f_loc[:, 3:]) - structure.cut_loads[:, b, 3:]
+            force = np.einsum("nij,nj->ni", axes, f_loc[:, :3]) - structure.cut_loads[k, b, :3]
+            moment = np.einsum("nij,nj->ni", axes, f_loc[:, 3:]) - structure.cut_loads[k, b, 3:]
         P = structure.world_to_fe
         out.append(np.concatenate([force @ P, moment @ P], axis=1))
     return np.stack(out, axis=1)
 
 
-def cut_wrenches(structure: ArmStructure, rigid: Any) -> tuple[FloatArray, FloatArray]:
+def cut_wrenches(structure: ArmStructure, rigid: Any, every: int = 1) -> tuple[FloatArray, FloatArray]:
     """Quasi-static internal wrench at the cut past each flexible link's root joint, and RNEA's.
 
-    Both (N, n_links, 6), world axes, (force, moment about the link's root node); the first is the
-    force the upstream structure exerts on the link's subtree under K u = f, the second Pinocchio's
-    ``data.f`` of the link's joint transported to the same point.
+    Both (N / every, n_links, 6), world axes, (force, moment about the link's root node); the first is
+    the force the upstream structure exerts on the link's subtree under K u = f, the second Pinocchio's
+    ``data.f`` of the link's joint transported to the same point. ``every``: use every n-th sample.
     """
-    u = fem.quasistatic_series(structure.K, structure.F).u
-    ends = fem.end_forces(structure.frame, u, structure.element_axes, structure.element_loads)
-    cut = _cut_wrenches_world(structure, ends)
+    k = slice(None, None, every)
+    u = fem.quasistatic_series(structure.K[k], structure.F[k]).u
+    ends = fem.end_forces(structure.frame, u, structure.element_axes[k], structure.element_loads[k])
+    cut = _cut_wrenches_world(structure, ends, k)
     ref = []
     for b, (j, _) in enumerate(structure.cuts):
-        R = rigid.rotation_joint_to_world[:, j]
-        force = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[:, j, :3])
-        moment = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[:, j, 3:])
-        lever = rigid.position_joint_m[:, j] - structure.node_positions_m[:, structure.links[b].nodes[0]]
+        R = rigid.rotation_joint_to_world[k, j]
+        force = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[k, j, :3])
+        moment = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[k, j, 3:])
+        lever = rigid.position_joint_m[k, j] - structure.node_positions_m[k, structure.links[b].nodes[0]]
         ref.append(np.concatenate([force, moment + np.cross(lever, force)], axis=1))
     return cut, np.stack(ref, axis=1)
 
 
-def equilibrium_residual(structure: ArmStructure, rigid: Any) -> float:
+def equilibrium_residual(structure: ArmStructure, rigid: Any, every: int = 1) -> float:
     """Max relative difference between the quasi-static cut wrenches and RNEA's joint wrenches.
 
     Forces and moments are scaled separately by their largest magnitude over samples and joints; a
     planar structure is compared on what it carries (in-plane force, moment about the normal).
     """
-    cut, ref = cut_wrenches(structure, rigid)
+    cut, ref = cut_wrenches(structure, rigid, every)
     if structure.planar:
         P = structure.world_to_fe
         ref = np.concatenate([ref[..., :3] @ P.T, ref[..., 3:] @ P.T], axis=-1)[..., [0, 1, 5]]
@@ -267,6 +268,8 @@ def elastic_response(
     modes: int = 6,
     cycles: int = 20,
     geometric_stiffness: bool = False,
+    reduced: bool = True,
+    check_every: int = 1,
 ) -> ElasticResponse:
     """Solve the arm's elastic motion and recover what the result needs.
 
@@ -280,6 +283,9 @@ def elastic_response(
         cycles: Periods of the transient from rest (the last is kept).
         geometric_stiffness: Add the geometric stiffness of the quasi-static axial forces
             (centrifugal stiffening of fast-spinning links).
+        reduced: Solve the dynamic methods on a Ritz basis (quasi-static deflections plus the low modes
+            of the configurations passed, :func:`flexpin.fem.ritz_basis`) instead of the full model.
+        check_every: Check the equilibrium at every n-th sample (the output samples suffice).
 
     Returns:
         The :class:`ElasticResponse`.
@@ -289,15 +295,19 @@ def elastic_response(
     K0, M0 = structure.K[0], structure.M[0]
     freqs, _ = fem.modes(K0, M0, min(modes, K0.shape[0]))
     beta = 2.0 * damping_ratio / (2.0 * np.pi * float(freqs[0]))
-    C = beta * structure.K
-    K = structure.K + corotational_damping(structure, beta)
     if method == "quasistatic":
         u = fem.quasistatic_series(structure.K, structure.F).u
-    elif method == "periodic":
-        u = fem.periodic_series(structure.M, C, K, structure.F, period_s).u
-    elif method == "transient":
-        u = fem.transient_series(structure.M, C, K, structure.F, period_s, cycles).u
-        u = u[-structure.F.shape[0] :]
+    elif method in ("periodic", "transient"):
+        K, M, F = structure.K, structure.M, structure.F
+        G = corotational_damping(structure, beta)
+        basis = fem.ritz_basis(K, M, F) if reduced else None
+        if basis is not None:
+            K, M, G, F = fem.project(basis, K, M, G, F)
+        if method == "periodic":
+            q = fem.periodic_series(M, beta * K, K + G, F, period_s).u
+        else:
+            q = fem.transient_series(M, beta * K, K + G, F, period_s, cycles).u[-F.shape[0] :]
+        u = q if basis is None else q @ basis.T
     else:  # validated by the study; kept as a guard for library callers
         raise ValueError(f"unknown analysis method {method!r}")
     ends = fem.end_forces(structure.frame, u, structure.element_axes, structure.element_loads)
@@ -312,5 +322,5 @@ def elastic_response(
         stress_pa=stress,
         arm_frequencies_hz=np.asarray(freqs, dtype=float),
         damping_beta_s=float(beta),
-        equilibrium_residual=equilibrium_residual(structure, rigid),
+        equilibrium_residual=equilibrium_residual(structure, rigid, check_every),
     )

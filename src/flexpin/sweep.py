@@ -21,7 +21,16 @@ import numpy as np
 
 from flexpin.errors import FlexpinError, StudyError
 
-__all__ = ["Vary", "parse_vary", "grid", "run_point", "run_sweep", "SCALAR_METRICS", "sweep_csv"]
+__all__ = [
+    "Vary",
+    "parse_vary",
+    "grid",
+    "run_point",
+    "run_sweep",
+    "make_executor",
+    "SCALAR_METRICS",
+    "sweep_csv",
+]
 
 SCALAR_METRICS = (
     "max_abs_deviation_m",
@@ -123,6 +132,69 @@ def run_point(
     return row
 
 
+def make_executor(workers: int | None = None, scheduler: str | None = None) -> tuple[Executor | None, Any]:
+    """The executor a sweep runs on: in-process, a local process pool, or Dask distributed.
+
+    Args:
+        workers: Processes of the local pool (``None``: all cores; 1: in this process, no pool).
+        scheduler: A Dask scheduler address (``tcp://host:8786``), or ``"local"`` to start a
+            ``LocalCluster`` of ``workers`` processes; needs the ``flexpin[dask]`` extra.
+
+    Returns:
+        ``(executor, closer)``: the executor (``None`` = in this process) and what to close afterwards.
+
+    Raises:
+        StudyError: Dask requested but not installed, or no scheduler at the address.
+    """
+    n = (os.cpu_count() or 1) if workers is None else int(workers)
+    if n < 1:
+        raise StudyError(f"--workers must be >= 1, got {workers}", key="workers")
+    if scheduler is None:
+        if n == 1:
+            return None, None
+        pool = ProcessPoolExecutor(max_workers=n)
+        return pool, pool
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise StudyError(
+            "--scheduler needs Dask: pip install 'flexpin[dask]' (dask[distributed])", key="scheduler"
+        ) from None
+    try:
+        if scheduler == "local":
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+            client = Client(cluster)
+            closer: Any = _Closers(client, cluster)
+        else:
+            client = Client(scheduler, timeout="10s")
+            closer = client
+    except OSError as exc:
+        raise StudyError(
+            f"--scheduler {scheduler!r}: cannot reach the Dask scheduler ({exc})", key="scheduler"
+        ) from None
+    return client.get_executor(), closer
+
+
+class _Closers:
+    def __init__(self, *items: Any) -> None:
+        self.items = items
+
+    def close(self) -> None:
+        for item in self.items:
+            item.close()
+
+
+def run_points(study_path: str | None, base_overrides: dict[str, Any], points: list[dict[str, Any]]) -> list:
+    """Several grid points in one task (one process keeps its caches across them)."""
+    return [run_point(study_path, base_overrides, p) for p in points]
+
+
+def _chunks(points: list[dict[str, Any]], workers: int) -> list[list[dict[str, Any]]]:
+    """Contiguous chunks, a few per worker: neighbouring points share rigid stages and caches."""
+    size = max(1, math.ceil(len(points) / (4 * max(workers, 1))))
+    return [points[k : k + size] for k in range(0, len(points), size)]
+
+
 def run_sweep(
     study_path: str | os.PathLike[str] | None,
     varies: Sequence[Vary],
@@ -151,16 +223,19 @@ def run_sweep(
     load_study(path, base)  # fail early on a bad study, before any point runs
     points = grid(varies)
     wrap = progress or (lambda it, n: it)
-    if executor is None and workers <= 1:
-        runs = list(wrap((run_point(path, base, p) for p in points), len(points)))
-    else:
-        pool = executor or ProcessPoolExecutor(max_workers=workers)
-        try:
-            futures = [pool.submit(run_point, path, base, p) for p in points]
-            runs = list(wrap((f.result() for f in futures), len(points)))
-        finally:
-            if executor is None:
-                pool.shutdown()
+    closer = None
+    if executor is None and workers > 1:
+        executor, closer = make_executor(workers)
+    try:
+        if executor is None:
+            runs = list(wrap((run_point(path, base, p) for p in points), len(points)))
+        else:
+            chunks = _chunks(points, workers if closer is not None else 8)
+            futures = [executor.submit(run_points, path, base, chunk) for chunk in chunks]
+            runs = [row for rows in wrap((f.result() for f in futures), len(futures)) for row in rows]
+    finally:
+        if closer is not None:
+            closer.shutdown()
     return {
         "schema": "flexpin.sweep/1",
         "study": path,

@@ -30,6 +30,7 @@ from flexpin.fem.elements import (
     transformation,
 )
 from flexpin.fem.recovery import end_forces, nodal_displacements, section_forces, stresses
+from flexpin.fem.reduction import project, ritz_basis
 from flexpin.fem.series import SeriesResult, periodic_series, quasistatic_series, transient_series
 from flexpin.fem.solvers import (
     buckling,
@@ -48,6 +49,8 @@ __all__ = [
     "RotationalSpring",
     "SeriesResult",
     "assemble",
+    "project",
+    "ritz_basis",
     "assemble_geometric",
     "assemble_series",
     "buckling",

@@ -194,11 +194,46 @@ def transform_series(structure: FrameStructure, local: ArrayLike, element_axes: 
     ne = structure.n_elements
     if mats.shape[-3:] != (ne, ke, ke) or mats.ndim not in (3, 4):
         raise ModelError(f"transform_series: local must be ({ne}, {ke}, {ke}) or (N, ...), got {mats.shape}")
-    g_el, _, _ = _scatter(structure)
     glob = _to_global(structure, mats, axes)
-    nf = structure.n_free
-    flat = glob.reshape(len(axes), -1)
-    return np.asarray(g_el @ flat.T).T.reshape(len(axes), nf, nf)
+    B, rows = _free_map(structure)
+    if rows is not None:  # B selects dofs: add each element straight onto the free dofs
+        out = np.zeros((len(axes), structure.n_free, structure.n_free))
+        for e, (local_idx, free_idx) in enumerate(_element_free_dofs(structure)):
+            out[:, free_idx[:, None], free_idx[None, :]] += glob[:, e][
+                :, local_idx[:, None], local_idx[None, :]
+            ]
+        return out
+    n_full = structure.dof_map.shape[0]
+    full = np.zeros((len(axes), n_full, n_full))
+    for e, dofs in enumerate(structure.element_dofs):  # a loop over elements, vectorised over samples
+        full[:, dofs[:, None], dofs[None, :]] += glob[:, e]
+    return B.T @ full @ B
+
+
+@lru_cache(maxsize=32)
+def _element_free_dofs(structure: FrameStructure) -> tuple[tuple[NDArray[np.int64], NDArray[np.int64]], ...]:
+    """Per element: positions of its free dofs in the element vector, and their free-dof indices."""
+    _, rows = _free_map(structure)
+    free_of = {int(r): k for k, r in enumerate(rows)}  # type: ignore[arg-type]
+    out = []
+    for dofs in structure.element_dofs:
+        pairs = [(i, free_of[int(d)]) for i, d in enumerate(dofs) if int(d) in free_of]
+        out.append(
+            (np.array([p[0] for p in pairs], dtype=np.int64), np.array([p[1] for p in pairs], dtype=np.int64))
+        )
+    return tuple(out)
+
+
+@lru_cache(maxsize=32)
+def _free_map(structure: FrameStructure) -> tuple[Array, NDArray[np.int64] | None]:
+    """Dense B (n_full, nf), and the full-dof index of each free dof when B merely selects dofs."""
+    B = structure.dof_map.toarray()
+    ones = np.count_nonzero(B, axis=0) == 1
+    rows = np.argmax(B != 0, axis=0)
+    selects = np.all(ones) and np.all(B[rows, np.arange(B.shape[1])] == 1.0)
+    if selects and len(set(rows)) == len(rows) and np.count_nonzero(B) == B.shape[1]:
+        return B, rows
+    return B, None
 
 
 def assemble_series(
@@ -262,8 +297,13 @@ def element_loads_to_global(
     r = _rot_blocks(structure, axes)
     fb = f.reshape(len(f), ne, ke // 3, 3)
     glob = np.einsum("neip,neap->neai", np.broadcast_to(r, (len(f), *r.shape[1:])), fb)
-    _, load, _ = _scatter(structure)
-    return np.asarray(load @ glob.reshape(len(f), -1).T).T
+    n_full = structure.dof_map.shape[0]
+    full = np.zeros((len(f), n_full))
+    flat = glob.reshape(len(f), ne, ke)
+    for e, dofs in enumerate(structure.element_dofs):
+        full[:, dofs] += flat[:, e]
+    B, rows = _free_map(structure)
+    return np.ascontiguousarray(full[:, rows]) if rows is not None else full @ B
 
 
 def nodal_loads(structure: FrameStructure, f_nodal: ArrayLike) -> Array:

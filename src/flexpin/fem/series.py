@@ -82,10 +82,22 @@ def _initial_acc(Ms: Array, Cs: Array, Ks: Array, f0: Array, u0: Array, v0: Arra
     return np.linalg.solve(Ms[0], f0 - Cs[0] @ v0 - Ks[0] @ u0)
 
 
-def _run(H: Array, g: Array, h: float, s: int, steps: int, u: Array, v: Array, a: Array, keep: bool = True):
+def _run(
+    H: Array,
+    g: Array,
+    h: float,
+    s: int,
+    steps: int,
+    u: Array,
+    v: Array,
+    a: Array,
+    keep: bool = True,
+    load_column: bool = False,
+):
     """March ``steps`` Newmark steps from (u, v, a); keep every s-th state (or only the last).
 
-    A 1-D u is a state (loads included); a 2-D u is a block of columns of the linear part.
+    A 1-D u is a state (loads included); a 2-D u is a block of columns of the linear part, whose last
+    column carries the loads too when ``load_column``.
     """
     c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
     nper = len(H)
@@ -94,7 +106,11 @@ def _run(H: Array, g: Array, h: float, s: int, steps: int, u: Array, v: Array, a
     for j in range(steps):
         i = j % nper
         w = np.concatenate([c0 * u + c1 * v + a, c2 * u + v])
-        un = H[i] @ w + (g[i] if affine else 0.0)
+        un = H[i] @ w
+        if affine:
+            un = un + g[i]
+        elif load_column:
+            un[:, -1] += g[i]
         vn = c2 * (un - u) - v
         a = c0 * (un - u) - c1 * v - a
         u, v = un, vn
@@ -213,32 +229,30 @@ def periodic_series(
     h = period_s / (n * s)
     H, g = _step_operators(Ms, Cs, Ks, f, h, n, s)
     m0_inv = np.linalg.inv(Ms[0])
-    # columns: the 2 nf unit states z = (u0, v0) with a0 = -M0^-1 (K0 u0 + C0 v0), then the load part
-    eye = np.eye(nf)
-    zero = np.zeros((nf, nf))
-    Ub = np.concatenate([eye, zero], axis=1)
-    Vb = np.concatenate([zero, eye], axis=1)
-    Ab = -m0_inv @ np.concatenate([Ks[0], Cs[0]], axis=1)
-    Ul, Vl, _ = _run(H, g, h, s, n * s, Ub, Vb, Ab, keep=False)
-    up, vp, _ = _run(H, g, h, s, n * s, np.zeros(nf), np.zeros(nf), m0_inv @ f[0], keep=False)
-    Phi = np.concatenate([Ul[-1], Vl[-1]], axis=0)
-    p = np.concatenate([up[-1], vp[-1]])
+    # one march of 2 nf + 1 columns: the unit states z = (u0, v0) with a0 = -M0^-1 (K0 u0 + C0 v0),
+    # and last the load part from rest
+    eye, zero, none = np.eye(nf), np.zeros((nf, nf)), np.zeros((nf, 1))
+    Ub = np.concatenate([eye, zero, none], axis=1)
+    Vb = np.concatenate([zero, eye, none], axis=1)
+    Ab = np.concatenate([-m0_inv @ np.concatenate([Ks[0], Cs[0]], axis=1), (m0_inv @ f[0])[:, None]], axis=1)
+    Ul, Vl, _ = _run(H, g, h, s, n * s, Ub, Vb, Ab, keep=False, load_column=True)
+    Phi = np.concatenate([Ul[-1][:, :-1], Vl[-1][:, :-1]], axis=0)
+    p = np.concatenate([Ul[-1][:, -1], Vl[-1][:, -1]])
     try:
         lu = sla.lu_factor(Phi - np.eye(2 * nf), check_finite=True)
         z = sla.lu_solve(lu, -p)
-        for _ in range(refine):  # iterative refinement with the true map: z -= (Phi - I)^-1 (x_N(z) - z)
-            a0 = _initial_acc(Ms, Cs, Ks, f[0], z[:nf], z[nf:])
-            uz, vz, _ = _run(H, g, h, s, n * s, z[:nf], z[nf:], a0, keep=False)
-            r = np.concatenate([uz[-1], vz[-1]]) - z
-            z = z - sla.lu_solve(lu, r)
-            if np.abs(r[:nf]).max() <= 1e-12 * np.abs(z[:nf]).max():
-                break
     except (np.linalg.LinAlgError, ValueError):
         z = np.full(2 * nf, np.nan)
     if not np.all(np.isfinite(z)):
         raise ModelError("periodic_series: the one-period map has an eigenvalue 1 (undamped resonance)")
-    # march the orbit once from the fixed point (superposing the propagated columns would lose digits
-    # to the large accelerations of the stiff modes)
-    u0, v0 = z[:nf], z[nf:]
-    u, v, a = _run(H, g, h, s, (n - 1) * s, u0, v0, _initial_acc(Ms, Cs, Ks, f[0], u0, v0))
+    # march the orbit from the fixed point (superposing the propagated columns would lose digits to
+    # the large accelerations of stiff modes); its end state checks the fixed point, refined if need be
+    for sweep in range(refine + 1):
+        u0, v0 = z[:nf], z[nf:]
+        u, v, a = _run(H, g, h, s, n * s, u0, v0, _initial_acc(Ms, Cs, Ks, f[0], u0, v0))
+        r = np.concatenate([u[-1], v[-1]]) - z
+        if sweep == refine or np.abs(r[:nf]).max() <= 1e-12 * max(np.abs(z[:nf]).max(), 1e-300):
+            break
+        z = z - sla.lu_solve(lu, r)
+    u, v, a = u[:-1], v[:-1], a[:-1]
     return SeriesResult(np.arange(n) * period_s / n, u, v, a)

@@ -1,0 +1,75 @@
+"""The fast paths of issue 6 give the same answers: Ritz reduction, cached rigid stages, executors."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import flexpin
+from flexpin.analysis import _IK_CACHE, _RIGID_CACHE
+from flexpin.elastic import elastic_response
+from flexpin.sweep import Vary, make_executor, run_sweep
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+@pytest.mark.parametrize("case", ["seed_circle", "seed_line"])
+def test_ritz_reduction_is_within_a_thousandth_of_the_full_model(case):
+    study = flexpin.load_study(EXAMPLES / f"{case}.toml")
+    r = flexpin.analyze(study)
+    a = study.analysis
+    args = (r.structure, r.rigid, r.path.period_s, a.method, a.damping_ratio, a.modes, a.cycles)
+    full = elastic_response(*args, reduced=False)
+    reduced = elastic_response(*args, reduced=True)
+    dev_full = np.einsum("ij,ij->i", full.end_deflection_m, r.path.deviation_direction)
+    dev_red = np.einsum("ij,ij->i", reduced.end_deflection_m, r.path.deviation_direction)
+    assert np.abs(dev_red - dev_full).max() < 1e-3 * np.abs(dev_full).max()
+    assert np.abs(reduced.stress_pa - full.stress_pa).max() < 1e-3 * full.stress_pa.max()
+    transient = elastic_response(*args[:3], "transient", *args[4:], reduced=True)
+    transient_full = elastic_response(*args[:3], "transient", *args[4:], reduced=False)
+    assert (
+        np.abs(transient.end_deflection_m - transient_full.end_deflection_m).max()
+        < 1e-3 * np.abs(full.end_deflection_m).max()
+    )
+
+
+def test_rigid_stage_is_reused_when_only_the_stiffness_changes():
+    _IK_CACHE.items.clear()
+    _RIGID_CACHE.items.clear()
+    base = {"links.mass": "urdf", "analysis.method": "quasistatic"}
+    a = flexpin.analyze(flexpin.load_study(None, base))
+    b = flexpin.analyze(flexpin.load_study(None, {**base, "section.area_m2": 800e-6}))
+    assert b.rigid is a.rigid  # mass mode urdf: the area changes the stiffness only
+    assert b.max_abs_deviation_m < a.max_abs_deviation_m
+    c = flexpin.analyze(
+        flexpin.load_study(None, {"analysis.method": "quasistatic", "section.area_m2": 800e-6})
+    )
+    d = flexpin.analyze(flexpin.load_study(None, {"analysis.method": "quasistatic"}))
+    assert c.rigid is not d.rigid  # mass mode section: the masses change, RNEA runs again ...
+    np.testing.assert_array_equal(c.q_rad, d.q_rad)  # ... on the same joint motion
+    assert not np.allclose(c.tau_nm, d.tau_nm)
+
+
+def _small_sweep(**kw):
+    return run_sweep(
+        EXAMPLES / "seed_circle.toml",
+        [Vary("section.area_m2", (500e-6, 800e-6, 1100e-6))],
+        {"analysis.method": "quasistatic"},
+        **kw,
+    )
+
+
+def test_process_pool_sweep_equals_the_serial_one():
+    serial = _small_sweep()
+    pooled = _small_sweep(workers=2)
+    assert pooled == serial
+
+
+def test_dask_local_cluster_sweep_equals_the_serial_one():
+    pytest.importorskip("dask.distributed")
+    executor, closer = make_executor(2, "local")
+    try:
+        dask = _small_sweep(executor=executor)
+    finally:
+        closer.close()
+    assert dask == _small_sweep()
