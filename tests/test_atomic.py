@@ -74,7 +74,7 @@ def test_signal_during_a_run_leaves_no_file(tmp_path, sig, code):
     out = tmp_path / "r.json"
     out.write_bytes(b"keep")
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
-    cmd = [sys.executable, "-m", "flexpin", "run", "--set", "trajectory.speed_cpm=60", "--json", str(out)]
+    cmd = [sys.executable, "-m", "flexpin", "run", "--set", "trajectory.speed_cpm=20", "--json", str(out)]
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(2.5)  # the study takes several seconds; imports take a fraction of one
     assert proc.poll() is None, "the run finished before the signal"

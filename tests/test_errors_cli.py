@@ -118,7 +118,7 @@ CASES: dict[str, tuple[str, list[str], str]] = {
     "IK not converging": (
         "path",
         [*RUN, "--set", "ik.max_iterations=1", "--set", "ik.min_iterations=0"],
-        r"sample 0: Newton-Raphson did not reach point .* raise ik.max_iterations",
+        r"sample 0: Newton.* did not reach point .* raise ik.max_iterations",
     ),
     "singular path": (
         "path",

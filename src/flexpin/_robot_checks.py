@@ -13,7 +13,7 @@ from typing import Any
 
 from flexpin.errors import RobotError, StudyError
 
-__all__ = ["check_topology", "check_end_downstream", "FREE_BASE_TYPES"]
+__all__ = ["check_topology", "check_flexible_on_chain", "FREE_BASE_TYPES"]
 
 #: URDF joint types that leave the base free (not supported: the base is clamped in the FE model).
 FREE_BASE_TYPES = ("floating", "planar")
@@ -52,24 +52,34 @@ def check_topology(urdf: Any, where: str) -> None:
             )
 
 
-def check_end_downstream(model: Any, end_frame_id: int, flexible: Sequence[tuple[str, int]]) -> None:
-    """Refuse an end frame that lies upstream of a flexible link.
+def check_flexible_on_chain(urdf: Any, end_frame: str, flexible: Sequence[str]) -> None:
+    """Refuse a flexible link that is not on the chain from the root to the end frame.
+
+    Joints off that chain are welded (``_urdf_edit.freeze_off_chain``), so a flexible link beyond or
+    beside the end frame would silently become a rigid appendage; say so instead.
 
     Args:
-        model: The Pinocchio model.
-        end_frame_id: Index of the study's end frame.
-        flexible: (link name, Pinocchio joint id carrying it) of the flexible links.
+        urdf: A ``yourdfpy.URDF`` before the off-chain joints are frozen.
+        end_frame: The study's end frame (a link or joint name; other names are checked later).
+        flexible: The link names of ``links.flexible`` (unknown names are reported later).
 
     Raises:
-        StudyError: The end frame's joint precedes a flexible link's joint (key ``robot.end_frame``).
+        StudyError: A named flexible link is not upstream of the end frame (key ``robot.end_frame``).
     """
-    frame = model.frames[end_frame_id]
-    jid = int(frame.parentJoint)
-    for name, link_joint in flexible:
-        if link_joint > jid:
+    by_child = {j.child: j for j in urdf.robot.joints}
+    joints = {j.name: j for j in urdf.robot.joints}
+    links = {li.name for li in urdf.robot.links}
+    link = joints[end_frame].child if end_frame in joints else end_frame
+    if link not in links:
+        return
+    chain = {link}
+    while link in by_child:
+        link = by_child[link].parent
+        chain.add(link)
+    for name in flexible:
+        if name in links and name not in chain:
             raise StudyError(
-                f"robot.end_frame {frame.name!r} (on joint {model.names[jid]!r}) is not downstream of the "
-                f"flexible link {name!r} (on joint {model.names[link_joint]!r}): name a frame on or "
-                "beyond the last flexible link, or drop that link from links.flexible",
+                f"robot.end_frame {end_frame!r} is not downstream of the flexible link {name!r}: name a "
+                "frame on or beyond the last flexible link, or drop that link from links.flexible",
                 key="robot.end_frame",
             )
