@@ -22,7 +22,7 @@ from flexpin.deflection import deviation
 from flexpin.dynamics import RigidMotion, rigid_motion
 from flexpin.elastic import ElasticResponse, elastic_response, link_frequency_hz, resonance_warnings
 from flexpin.errors import StudyError
-from flexpin.kinematics import solve_ik
+from flexpin.kinematics import JointMotion, solve_ik
 from flexpin.robot import ArmModel, build_arm
 from flexpin.structure import ArmStructure, build_structure
 from flexpin.study import Study
@@ -188,6 +188,33 @@ def _stage_key(study: Study, arm: ArmModel, n: int, inertial: bool) -> str:
     return h.hexdigest()
 
 
+def _joint_motion(study: Study, arm: ArmModel, path: TaskPath, n: int) -> JointMotion:
+    """IK at n samples: the study's Newton at the output samples, then (finer grids) polishing.
+
+    A finer internal grid starts Newton at every sample from the trigonometric interpolation of the
+    output-sample solution q(t) (periodic and smooth), which it then only polishes to the same residual;
+    the study's minimum iteration count applies to the output samples.
+    """
+    n_out = study.trajectory.samples
+    if n <= n_out or n % n_out or study.trajectory.kind == "seed_inp":
+        return solve_ik(arm, path, study.ik, study.initial_q_rad)
+    from flexpin.seed_inp import resample
+
+    coarse_path = sample_path(study.trajectory, study.payload, n_out)
+    key = _stage_key(study, arm, n_out, inertial=False)
+    coarse = _IK_CACHE.get(key) or _IK_CACHE.put(
+        key, solve_ik(arm, coarse_path, study.ik, study.initial_q_rad)
+    )
+    q = coarse.q
+    # a joint may wind by whole turns over a period (a spinning arm): interpolate q minus that trend
+    step = (q[1] - q[0] + q[-1] - q[-2]) / 2
+    turns = 2 * np.pi * np.round((q[-1] - q[0] + step) / (2 * np.pi))
+    trend_coarse = np.outer(np.arange(n_out) / n_out, turns)
+    trend_fine = np.outer(np.arange(n) / n, turns)
+    guesses = resample(q - trend_coarse, n) + trend_fine
+    return solve_ik(arm, path, study.ik, study.initial_q_rad, guesses=guesses)
+
+
 def _rigid_stage(
     study: Study, arm: ArmModel, n: int, timing: dict[str, float]
 ) -> tuple[TaskPath, RigidMotion]:
@@ -198,7 +225,7 @@ def _rigid_stage(
     key = _stage_key(study, arm, n, inertial=False)
     joints = _IK_CACHE.get(key)
     if joints is None:
-        joints = _IK_CACHE.put(key, solve_ik(arm, path, study.ik, study.initial_q_rad))
+        joints = _IK_CACHE.put(key, _joint_motion(study, arm, path, n))
     t2 = time.perf_counter()
     key = _stage_key(study, arm, n, inertial=True)
     rigid = _RIGID_CACHE.get(key)

@@ -151,7 +151,13 @@ def check_limits(arm: ArmModel, q: NDArray[np.float64], k: int, x: NDArray[np.fl
             )
 
 
-def solve_ik(arm: ArmModel, path: TaskPath, options: IKOptions, initial_q: Any = None) -> JointMotion:
+def solve_ik(
+    arm: ArmModel,
+    path: TaskPath,
+    options: IKOptions,
+    initial_q: Any = None,
+    guesses: NDArray[np.float64] | None = None,
+) -> JointMotion:
     """Joint positions, rates and accelerations that move the end frame along ``path``.
 
     Args:
@@ -161,6 +167,9 @@ def solve_ik(arm: ArmModel, path: TaskPath, options: IKOptions, initial_q: Any =
             going past the step tolerance until the residual is below ``RESIDUAL_M``.
         initial_q: Initial configuration ``q0`` (nq values): first guess, posture of a redundant arm
             and, without ``path.rotation_world``, the held orientation; ``None`` = the neutral one.
+        guesses: (n, nq) a start for Newton at every sample (e.g. interpolated from a coarser solution);
+            Newton then only polishes (no minimum iteration count), instead of warm-starting from the
+            previous sample.
 
     Returns:
         The joint motion.
@@ -216,12 +225,15 @@ def solve_ik(arm: ArmModel, path: TaskPath, options: IKOptions, initial_q: Any =
                 x,
             )
         step, it = np.inf, 0
+        min_it = options.min_iterations
+        if guesses is not None:
+            q, min_it = np.array(guesses[k], dtype=float), 0
         while True:
             oMf, J = _pose(arm, data, q)
             e, Jt = _error(oMf, J, x, R_des)
             r = np.concatenate([S @ e, Z @ (q0 - q)])
             res = float(np.linalg.norm(r))
-            if it >= options.min_iterations and step < options.tolerance_rad and res < RESIDUAL_M * scale:
+            if it >= min_it and step < options.tolerance_rad and res < RESIDUAL_M * scale:
                 break
             limit = options.max_iterations + (POLISH_STEPS if step < options.tolerance_rad else 0)
             if it >= limit or not np.all(np.isfinite(q)):
