@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flexpin import _checks as ck
+from flexpin._arrays import readonly
 from flexpin.errors import StudyError
 from flexpin.sections import Material, Section, make_material, make_section
 
@@ -42,9 +43,7 @@ COMMON_TRAJ = ("kind", "speed_cpm", "samples", "orientation", "orientation_rpy_r
 
 
 def _ro(x: Any) -> NDArray[np.float64]:
-    a = np.array(x, dtype=float)
-    a.setflags(write=False)
-    return a
+    return readonly(x)
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from flexpin._arrays import readonly
 from flexpin.errors import FrameNotFound, RobotError, StudyError
 from flexpin.sections import Material, Section
 from flexpin.study import Study
@@ -25,11 +26,7 @@ __all__ = ["LinkBeam", "ArmModel", "build_arm", "beam_inertia", "link_segments"]
 
 
 def _ro(x: Any, shape: tuple[int, ...], name: str) -> NDArray[np.float64]:
-    a = np.array(x, dtype=float)
-    if a.shape != shape:
-        raise ValueError(f"{name}: expected shape {shape}, got {a.shape}")
-    a.setflags(write=False)
-    return a
+    return readonly(x, shape, name)
 
 
 @dataclass(frozen=True)

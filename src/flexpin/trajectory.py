@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from flexpin._arrays import readonly
 from flexpin.errors import StudyError
 from flexpin.study import PayloadSpec, TrajectorySpec
 
@@ -32,11 +33,7 @@ ZERO_SPEED = 1e-12
 
 
 def _ro(a: NDArray[np.float64], shape: tuple[int, ...], name: str) -> NDArray[np.float64]:
-    a = np.array(a, dtype=float)
-    if a.shape != shape:
-        raise ValueError(f"TaskPath.{name}: expected shape {shape}, got {a.shape}")
-    a.setflags(write=False)
-    return a
+    return readonly(a, shape, f"TaskPath.{name}")
 
 
 @dataclass(frozen=True)
