@@ -23,9 +23,17 @@ import numpy as np  # noqa: E402
 import scipy  # noqa: E402
 
 import flexpin  # noqa: E402
+from flexpin.analysis import _IK_CACHE, _RIGID_CACHE  # noqa: E402
 from flexpin.sweep import Vary, run_sweep  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def _cold(study):
+    """Analyse with the per-process stage caches emptied: IK and RNEA run as on a first call."""
+    _IK_CACHE.items.clear()
+    _RIGID_CACHE.items.clear()
+    return flexpin.analyze(study)
 
 
 def _median(fn, repeat):
@@ -71,17 +79,21 @@ def main(argv=None) -> int:
     lines += [
         "## (a) The seed circle in-process, per method",
         "",
-        "| method | median [ms] |",
-        "| --- | --- |",
+        "After loading (study parsed, modules imported, URDF parsed once). *Cold*: every stage runs, as",
+        "on a first analysis; *repeat*: the same study again, IK and RNEA reused from the stage caches.",
+        "",
+        "| method | cold [ms] | repeat [ms] |",
+        "| --- | --- | --- |",
     ]
     stages = {}
     for method in ("periodic", "quasistatic", "transient"):
         study = flexpin.load_study(None, {"analysis.method": method})
         flexpin.analyze(study)  # warm: imports, model parse
-        t, r = _median(lambda s=study: flexpin.analyze(s), rep)
-        lines.append(f"| {method} | {t * 1e3:.1f} |")
+        t, r = _median(lambda s=study: _cold(s), rep)
+        t_rep, _ = _median(lambda s=study: flexpin.analyze(s), rep)
+        lines.append(f"| {method} | {t * 1e3:.1f} | {t_rep * 1e3:.1f} |")
         stages[method] = r.timing_s
-        print(f"(a) {method}: {t * 1e3:.1f} ms", flush=True)
+        print(f"(a) {method}: cold {t * 1e3:.1f} ms, repeat {t_rep * 1e3:.1f} ms", flush=True)
     lines += [
         "",
         "## (e) Time per stage, seed circle [ms]",
@@ -97,7 +109,7 @@ def main(argv=None) -> int:
     # (b) scaling in samples and elements
     lines += [
         "",
-        "## (b) Scaling (periodic)",
+        "## (b) Scaling (periodic, cold)",
         "",
         "| samples | elements/link | solver steps | median [ms] |",
         "| --- | --- | --- | --- |",
@@ -106,7 +118,7 @@ def main(argv=None) -> int:
     for n, el in [(32, 8), (256, 8), (4096, 8), (32768, 8), (32, 4), (32, 16), (32, 32)]:
         study = flexpin.load_study(None, {"trajectory.samples": n, "links.elements": el})
         reps = rep if n <= 4096 else max(1, rep // 2)
-        t, r = _median(lambda s=study: flexpin.analyze(s), reps)
+        t, r = _median(lambda s=study: _cold(s), reps)
         steps = r.stride * n
         if n == 32 and el == 8:
             base_t = t
