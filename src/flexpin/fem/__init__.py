@@ -3,7 +3,8 @@
 Elements in :mod:`~flexpin.fem.elements`, the structure and its dof map in
 :mod:`~flexpin.fem.structure`, assembly in :mod:`~flexpin.fem.assembly`, constant-matrix solvers in
 :mod:`~flexpin.fem.solvers`, time-varying (sampled over a period) solvers in :mod:`~flexpin.fem.series`,
-internal forces and stresses in :mod:`~flexpin.fem.recovery`.
+internal forces and stresses in :mod:`~flexpin.fem.recovery`, rigid links (master-slave constraints) in
+:mod:`~flexpin.fem.constraints`.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from flexpin.fem.assembly import (
     nodal_loads,
     transform_series,
 )
+from flexpin.fem.constraints import RigidLink, reduce_series, rigid_link_transform
 from flexpin.fem.elements import (
     BeamProperties,
     distributed_load_local,
@@ -46,6 +48,7 @@ from flexpin.fem.structure import FrameStructure, RotationalSpring, default_axes
 __all__ = [
     "BeamProperties",
     "FrameStructure",
+    "RigidLink",
     "RotationalSpring",
     "SeriesResult",
     "assemble",
@@ -71,6 +74,8 @@ __all__ = [
     "point_load_local",
     "quasistatic_series",
     "rayleigh",
+    "reduce_series",
+    "rigid_link_transform",
     "rigid_body_mass",
     "section_forces",
     "shear_factor_circle",
