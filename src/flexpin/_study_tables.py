@@ -122,6 +122,7 @@ class AnalysisOptions:
     modes: int = 6
     timoshenko: bool = False
     geometric_stiffness: bool = False
+    spatial: bool = False
 
 
 def resolve_links(
@@ -334,6 +335,7 @@ def resolve_analysis(t: dict[str, Any]) -> tuple[AnalysisOptions, dict[str, Any]
         "modes",
         "timoshenko",
         "geometric_stiffness",
+        "spatial",
     )
     ck.check_keys(t, keys, "analysis")
     method = ck.choice(
@@ -347,8 +349,9 @@ def resolve_analysis(t: dict[str, Any]) -> tuple[AnalysisOptions, dict[str, Any]
     modes = ck.integer(t.get("modes", 6), "analysis.modes", 3)
     timo = ck.boolean(t.get("timoshenko", False), "analysis.timoshenko")
     geo = ck.boolean(t.get("geometric_stiffness", False), "analysis.geometric_stiffness")
+    spatial = ck.boolean(t.get("spatial", False), "analysis.spatial")
     raw: dict[str, Any] = {"method": method, "damping_ratio": zeta}
     if steps is not None:
         raw["steps_per_period"] = steps
-    raw.update(cycles=cycles, modes=modes, timoshenko=timo, geometric_stiffness=geo)
-    return AnalysisOptions(method, zeta, steps, cycles, modes, timo, geo), raw
+    raw.update(cycles=cycles, modes=modes, timoshenko=timo, geometric_stiffness=geo, spatial=spatial)
+    return AnalysisOptions(method, zeta, steps, cycles, modes, timo, geo, spatial), raw

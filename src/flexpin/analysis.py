@@ -296,6 +296,7 @@ def analyze(study: Study) -> Result:
     options = {
         "joint_stiffness_nm_rad": dict(study.joint_stiffness_nm_rad),
         "timoshenko": study.analysis.timoshenko,
+        "spatial": study.analysis.spatial,
     }
     n_int = _internal_steps(study, arm, options, timing)
     path, rigid = _rigid_stage(study, arm, n_int, timing)
@@ -397,7 +398,9 @@ def natural_frequencies(study: Study) -> dict[str, Any]:
     timing: dict[str, float] = {}
     arm = build_arm(study)
     _, rigid = _rigid_stage(study, arm, study.trajectory.samples, timing)
-    structure = build_structure(arm, rigid, dict(study.joint_stiffness_nm_rad), study.analysis.timoshenko)
+    structure = build_structure(
+        arm, rigid, dict(study.joint_stiffness_nm_rad), study.analysis.timoshenko, study.analysis.spatial
+    )
     K, M = structure.K[0], structure.M[0]
     freqs, _ = fem.modes(K, M, min(study.analysis.modes, K.shape[0]))
     return {

@@ -63,7 +63,7 @@ class ElasticResponse:
 
 def world_fields(structure: ArmStructure, u_free: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Nodal translations and rotations in world axes from free-dof vectors (N, nf)."""
-    full = fem.expand(structure.frame, u_free)  # (N, n, dpn) FE coordinates
+    full = fem.expand(structure.frame, structure.frame_dofs(u_free))  # (N, n, dpn) FE coordinates
     P = structure.world_to_fe
     if structure.planar:
         zeros = np.zeros(full.shape[:2])
@@ -104,7 +104,7 @@ def cut_wrenches(structure: ArmStructure, rigid: Any, every: int = 1) -> tuple[F
     ``data.f`` of the link's joint transported to the same point. ``every``: use every n-th sample.
     """
     k = slice(None, None, every)
-    u = fem.quasistatic_series(structure.K[k], structure.F[k]).u
+    u = structure.frame_dofs(fem.quasistatic_series(structure.K[k], structure.F[k]).u, k)
     ends = fem.end_forces(structure.frame, u, structure.element_axes[k], structure.element_loads[k])
     cut = _cut_wrenches_world(structure, ends, k)
     ref = []
@@ -242,7 +242,7 @@ def corotational_damping(structure: ArmStructure, beta: float) -> FloatArray:
             o = 3 * block
             W[:, :, o : o + 3, o : o + 3] = S
     local = np.einsum("eij,nejk->neik", frame.k_local, W)
-    return -beta * fem.transform_series(frame, local, structure.element_axes)
+    return -beta * structure.frame_matrices(fem.transform_series(frame, local, structure.element_axes))
 
 
 def with_geometric_stiffness(structure: ArmStructure) -> ArmStructure:
@@ -251,11 +251,13 @@ def with_geometric_stiffness(structure: ArmStructure) -> ArmStructure:
     N is the mean of the element's end section forces (tension positive); K_G is linear in N.
     """
     frame = structure.frame
-    u = fem.quasistatic_series(structure.K, structure.F).u
+    u = structure.frame_dofs(fem.quasistatic_series(structure.K, structure.F).u)
     ends = fem.section_forces(fem.end_forces(frame, u, structure.element_axes, structure.element_loads))
     axial = 0.5 * (ends[:, :, 0, 0] + ends[:, :, 1, 0])  # (N, ne)
     unit = np.array([fem.geometric_stiffness_local(L, 1.0, frame.planar) for L in frame.lengths_m])
-    K_G = fem.transform_series(frame, axial[:, :, None, None] * unit[None], structure.element_axes)
+    K_G = structure.frame_matrices(
+        fem.transform_series(frame, axial[:, :, None, None] * unit[None], structure.element_axes)
+    )
     return replace(structure, K=structure.K + K_G)
 
 
@@ -310,7 +312,9 @@ def elastic_response(
         u = q if basis is None else q @ basis.T
     else:  # validated by the study; kept as a guard for library callers
         raise ValueError(f"unknown analysis method {method!r}")
-    ends = fem.end_forces(structure.frame, u, structure.element_axes, structure.element_loads)
+    ends = fem.end_forces(
+        structure.frame, structure.frame_dofs(u), structure.element_axes, structure.element_loads
+    )
     stress = fem.stresses(structure.frame, ends)
     trans, rot = world_fields(structure, u)
     end = end_deflection(trans[:, structure.end_node], rot[:, structure.end_node], structure.end_offset_m)

@@ -2,9 +2,12 @@
 
 Each flexible link is a straight beam meshed with frame elements; consecutive links share the node at
 their joint (a motor-held, rigid connection) or, with a joint stiffness, two nodes whose translations are
-tied and whose rotation about the joint axis is a torsional spring; the base is clamped; a rigid subtree
-beyond the last flexible link and the URDF inertia a uniform beam does not carry hang on nodes as rigid
-bodies. Elastic displacements u are small, measured from the rigid configuration, in world axes:
+tied and whose rotation about the joint axis is a torsional spring; a rigid link between two flexible
+ones is a rigid body: the downstream root node follows the upstream end node exactly (master-slave,
+u_s = u_m + theta_m x r, theta_s = theta_m, :mod:`flexpin.fem.constraints`) and the link's inertia hangs
+on the upstream end node; the base is clamped; a rigid subtree beyond the last flexible link and the URDF
+inertia a uniform beam does not carry hang on nodes as rigid bodies. Elastic displacements u are small,
+measured from the rigid configuration, in world axes:
 
     M(t) u'' + C(t) u' + K(t) u = f(t).
 
@@ -80,6 +83,10 @@ class ArmStructure:
         cuts: Per flexible link, (joint id, element index) of the cut just past its root joint.
         cut_loads: (N, n_links, dpn) loads applied at a link's root node by the link itself (they cross
             the cut with the link's first element), FE coordinates.
+        constraint: The rigid links' transformation ``u_frame = T(t) u`` from the free dofs of K, M, F
+            to the free dofs of ``frame`` (:class:`flexpin.fem.RigidLinkMap`; ``None`` when there is
+            no rigid link: the same dofs).
+        rigid_links: The rigid links between flexible links (master, slave nodes).
     """
 
     frame: fem.FrameStructure
@@ -98,6 +105,20 @@ class ArmStructure:
     end_offset_m: FloatArray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
     cuts: tuple[tuple[int, int], ...] = ()
     cut_loads: FloatArray = field(default_factory=lambda: np.zeros((0, 0, 3)), repr=False)
+    constraint: fem.RigidLinkMap | None = field(default=None, repr=False)
+    rigid_links: tuple[fem.RigidLink, ...] = ()
+
+    def frame_dofs(self, u: FloatArray, k: slice = slice(None)) -> FloatArray:
+        """Free-dof vectors (n, nf) of K, M, F at samples ``k`` as free dofs of ``frame``: T u."""
+        if self.constraint is None:
+            return u
+        return self.constraint.expand(u, k)
+
+    def frame_matrices(self, A: FloatArray) -> FloatArray:
+        """Matrices (N, nf_frame, nf_frame) on the frame's free dofs reduced to K's dofs: T^T A T."""
+        if self.constraint is None:
+            return A
+        return self.constraint.reduce(A)
 
     @property
     def planar(self) -> bool:
@@ -200,9 +221,18 @@ def _joint_axis_in_joint(model, joint_id: int) -> FloatArray:
     return w / np.linalg.norm(w)
 
 
-def _subtree_inertia_world(model, rigid, root_joint: int, point_m: FloatArray) -> FloatArray:
-    """Composite spatial inertia (N, 6, 6) of the subtree of ``root_joint`` (locked), about point_m."""
-    ids = [j for j in range(1, model.njoints) if root_joint in model.supports[j]]
+def _subtree_inertia_world(
+    model, rigid, root_joint: int, point_m: FloatArray, stop_joint: int | None = None
+) -> FloatArray:
+    """Composite spatial inertia (N, 6, 6) of the subtree of ``root_joint`` (locked), about point_m.
+
+    With ``stop_joint``: without the subtree of ``stop_joint`` (a rigid link between flexible ones).
+    """
+    ids = [
+        j
+        for j in range(1, model.njoints)
+        if root_joint in model.supports[j] and (stop_joint is None or stop_joint not in model.supports[j])
+    ]
     total = np.zeros((point_m.shape[0], 6, 6))
     for j in ids:
         Y = model.inertias[j]
@@ -214,11 +244,21 @@ def _subtree_inertia_world(model, rigid, root_joint: int, point_m: FloatArray) -
     return total
 
 
+def _joint_wrench_world(rigid, joint_id: int, point_m: FloatArray) -> FloatArray:
+    """(N, 6) RNEA's wrench of joint ``joint_id`` (data.f) in world axes, about ``point_m`` (N, 3)."""
+    R = rigid.rotation_joint_to_world[:, joint_id]
+    force = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[:, joint_id, :3])
+    moment = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[:, joint_id, 3:])
+    lever = rigid.position_joint_m[:, joint_id] - point_m
+    return np.concatenate([force, moment + np.cross(lever, force)], axis=1)
+
+
 def build_structure(
     arm,
     rigid,
     joint_stiffness_nm_rad: dict[str, float] | None = None,
     timoshenko: bool = False,
+    spatial: bool = False,
 ) -> ArmStructure:
     """Build the whole arm's structure, matrices and d'Alembert loads at every sample.
 
@@ -227,24 +267,27 @@ def build_structure(
         rigid: The :class:`flexpin.dynamics.RigidMotion` (N samples).
         joint_stiffness_nm_rad: Joint name to torsional stiffness [N m/rad]; absent joints are rigid.
         timoshenko: Use Timoshenko elements.
+        spatial: Use the spatial model (6 dof per node) even for a planar arm.
 
     Returns:
         The :class:`ArmStructure`.
 
     Raises:
-        RobotError: Flexible links that do not meet at a joint, or gravity out of a planar arm's plane.
+        RobotError: Gravity out of a planar arm's plane without ``spatial``, or a joint stiffness on a
+            joint that joins no two flexible links.
     """
     model = arm.model
     stiff = dict(joint_stiffness_nm_rad or {})
     beams = tuple(arm.beams)
     if not beams:
         raise RobotError("no flexible link: name at least one in links.flexible")
-    planar = arm.plane_normal is not None
+    planar = arm.plane_normal is not None and not spatial
     g_world = np.asarray(arm.gravity_m_s2, dtype=float)
     P = _plane_basis(np.asarray(arm.plane_normal, dtype=float)) if planar else np.eye(3)
     if planar and abs(P[2] @ g_world) > 1e-9 * max(1.0, np.linalg.norm(g_world)):
         raise RobotError(
-            "gravity has a component normal to the planar arm's plane: that load needs the spatial analysis"
+            "gravity has a component normal to the planar arm's plane: that load needs the spatial "
+            "analysis (set analysis.spatial = true)"
         )
     N = rigid.time_s.shape[0]
     dpn = 3 if planar else 6
@@ -262,6 +305,7 @@ def build_structure(
     body_nodes: list[int] = []
     body_series: list[FloatArray] = []  # (N, 6, 6) world, about the node
     body_loads: list[tuple[int, FloatArray, int]] = []  # (node, (N, 6) world wrench about it, owner link)
+    rigid_links: list[tuple[int, int]] = []  # (master, slave) nodes
 
     prev_end: int | None = None
     prev_child: int | None = None
@@ -282,19 +326,29 @@ def build_structure(
             clamped = (root,)
         else:
             gap = np.max(np.linalg.norm(positions[prev_end] - pos[:, 0], axis=1))
-            if prev_child != i or gap > 1e-9 * max(1.0, beam.length_m):
-                raise RobotError(
-                    f"flexible links {beams[b - 1].name!r} and {beam.name!r} do not meet at a joint "
-                    f"(gap {gap:.3g} m): rigid links between flexible ones are not supported yet"
+            attach = prev_end  # the node the link's root hangs on (rigidly, or through a spring)
+            if gap > 1e-9 * max(1.0, beam.length_m):  # a rigid offset: master-slave constraint
+                attach = len(positions)
+                positions.append(pos[:, 0])
+                rigid_links.append((prev_end, attach))
+            if prev_child is not None and prev_child != i:
+                # rigid links between the two: their bodies ride on the upstream end node; their load
+                # is RNEA's wrench difference (their own d'Alembert wrench), exact
+                upstream = positions[prev_end]
+                rest = _joint_wrench_world(rigid, prev_child, upstream) - _joint_wrench_world(
+                    rigid, i, upstream
                 )
+                body_loads.append((prev_end, -rest, b - 1))
+                body_nodes.append(prev_end)
+                body_series.append(_subtree_inertia_world(model, rigid, prev_child, upstream, stop_joint=i))
             name = model.names[i]
             if name in stiff:
                 root = len(positions)
                 positions.append(pos[:, 0])
                 axis = P @ (R[0] @ _joint_axis_in_joint(model, i))
-                springs.append(fem.RotationalSpring(prev_end, root, np.array([stiff.pop(name)]), axis))
+                springs.append(fem.RotationalSpring(attach, root, np.array([stiff.pop(name)]), axis))
             else:
-                root = prev_end
+                root = attach
         nodes = [root] + list(range(len(positions), len(positions) + n_el))
         positions.extend(pos[:, k] for k in range(1, n_el + 1))
 
@@ -422,6 +476,13 @@ def build_structure(
     K, M = fem.assemble_series(frame_ref, element_axes, bodies)
     F_free = fem.element_loads_to_global(frame_ref, element_loads, element_axes)
     F_free = F_free + fem.nodal_loads(frame_ref, nodal)
+    links = tuple(fem.RigidLink(m, sl) for m, sl in rigid_links)
+    T = None
+    if links:
+        offsets = np.stack([node_fe[:, sl] - node_fe[:, m] for m, sl in rigid_links], axis=1)
+        T = fem.rigid_link_transform(frame_ref, links, offsets)
+        K, M, F_free = T.reduce(K), T.reduce(M), T.reduce(F_free)
+        K, M = 0.5 * (K + np.swapaxes(K, 1, 2)), 0.5 * (M + np.swapaxes(M, 1, 2))
     return ArmStructure(
         frame=frame_ref,
         links=tuple(meshes),
@@ -439,4 +500,6 @@ def build_structure(
         end_offset_m=end_offset,
         cuts=tuple(cuts),
         cut_loads=cut_loads,
+        constraint=T,
+        rigid_links=links,
     )

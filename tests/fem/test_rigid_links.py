@@ -12,7 +12,6 @@ from flexpin.fem import (
     assemble,
     expand,
     nodal_loads,
-    reduce_series,
     rigid_link_transform,
 )
 
@@ -39,12 +38,14 @@ def offset_frame(planar: bool, n_el: int, offset, second: bool):
 
 def solve(structure, link, offset, node, load):
     K, _ = assemble(structure)
-    T, _ = rigid_link_transform(structure, (link,), np.asarray(offset, dtype=float).reshape(1, 1, 3))
+    T = rigid_link_transform(structure, (link,), np.asarray(offset, dtype=float).reshape(1, 1, 3))
     f = np.zeros((structure.n_nodes, structure.dpn))
     f[node] = load
-    Kr, Fr = reduce_series(T, K.toarray()[None], nodal_loads(structure, f))
+    Kr, Fr = T.reduce(K.toarray()[None]), T.reduce(nodal_loads(structure, f))
+    dense = T.dense()[0]
+    assert np.allclose(Kr[0], dense.T @ K.toarray() @ dense, rtol=0, atol=1e-9 * np.abs(Kr).max())
     u_red = np.linalg.solve(Kr[0], Fr[0])
-    return expand(structure, T[0] @ u_red), Kr[0]
+    return expand(structure, T.expand(u_red[None])[0]), Kr[0]
 
 
 @pytest.mark.parametrize("n_el", [1, 4])

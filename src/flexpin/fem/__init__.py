@@ -18,7 +18,7 @@ from flexpin.fem.assembly import (
     nodal_loads,
     transform_series,
 )
-from flexpin.fem.constraints import RigidLink, reduce_series, rigid_link_transform
+from flexpin.fem.constraints import RigidLink, RigidLinkMap, rigid_link_transform
 from flexpin.fem.elements import (
     BeamProperties,
     distributed_load_local,
@@ -49,6 +49,7 @@ __all__ = [
     "BeamProperties",
     "FrameStructure",
     "RigidLink",
+    "RigidLinkMap",
     "RotationalSpring",
     "SeriesResult",
     "assemble",
@@ -74,7 +75,6 @@ __all__ = [
     "point_load_local",
     "quasistatic_series",
     "rayleigh",
-    "reduce_series",
     "rigid_link_transform",
     "rigid_body_mass",
     "section_forces",

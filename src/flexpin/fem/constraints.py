@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from flexpin.errors import ModelError
 from flexpin.fem.structure import FrameStructure
 
-__all__ = ["RigidLink", "rigid_link_transform", "reduce_series"]
+__all__ = ["RigidLink", "RigidLinkMap", "rigid_link_transform"]
 
 Array = NDArray[np.float64]
 
@@ -32,7 +32,8 @@ class RigidLink:
 
     Attributes:
         master: The node that keeps its dofs.
-        slave: The node whose dofs are eliminated (all of them must be free in the structure).
+        slave: The node whose dofs are eliminated (all of them must be free in the structure; nodes
+            tied to the slave, e.g. by a joint spring, follow it).
     """
 
     master: int
@@ -59,9 +60,71 @@ def _follow(offset: Array, planar: bool) -> Array:
     return C
 
 
+@dataclass(frozen=True, eq=False)
+class RigidLinkMap:
+    """The transformation ``u_free = T(t) u_red`` of rigid links, kept in its sparse form.
+
+    T selects the kept free dofs (identity) and gives the slave dofs as ``u_slave = C(t) u_red``.
+
+    Attributes:
+        n_free: Free dofs nf of the unconstrained structure.
+        kept: (nr,) free-dof indices kept as the reduced dofs, in order.
+        slaves: (ns,) free-dof indices of the slave dofs.
+        C: (N, ns, nr) slave dofs in terms of the reduced dofs at each sample.
+    """
+
+    n_free: int
+    kept: NDArray[np.int64]
+    slaves: NDArray[np.int64]
+    C: Array
+
+    @property
+    def n_reduced(self) -> int:
+        """Reduced dofs nr."""
+        return len(self.kept)
+
+    def dense(self, k: slice = slice(None)) -> Array:
+        """T at samples ``k`` as a dense (n, nf, nr) array."""
+        C = self.C[k]
+        T = np.zeros((len(C), self.n_free, self.n_reduced))
+        T[:, self.kept, np.arange(self.n_reduced)] = 1.0
+        T[:, self.slaves] = C
+        return T
+
+    def expand(self, u_red: Array, k: slice = slice(None)) -> Array:
+        """Reduced vectors (n, nr) at samples ``k`` to free-dof vectors (n, nf): T u."""
+        u = np.asarray(u_red, dtype=float)
+        out = np.zeros((len(u), self.n_free))
+        out[:, self.kept] = u
+        out[:, self.slaves] = np.einsum("nsr,nr->ns", self.C[k], u)
+        return out
+
+    def reduce(self, a: Array, k: slice = slice(None)) -> Array:
+        """T^T A T of (n, nf, nf) matrices or T^T f of (n, nf) vectors at samples ``k``.
+
+        With A split into kept (k) and slave (s) blocks: T^T A T = A_kk + A_ks C + C^T A_sk + C^T A_ss C;
+        C has few nonzero columns (the masters' dofs), so only those are touched.
+        """
+        C, kk, ss = self.C[k], self.kept, self.slaves
+        cc = np.flatnonzero(np.any(C != 0.0, axis=(0, 1)))
+        Cc = C[:, :, cc]
+        if a.ndim == 2:
+            out = a[:, kk]
+            out[:, cc] += np.einsum("nsr,ns->nr", Cc, a[:, ss])
+            return out
+        out = a[:, kk[:, None], kk[None, :]]
+        A_ks = a[:, kk[:, None], ss[None, :]]
+        A_ss = a[:, ss[:, None], ss[None, :]]
+        Cct = np.swapaxes(Cc, 1, 2)
+        out[:, :, cc] += A_ks @ Cc
+        out[:, cc, :] += Cct @ a[:, ss[:, None], kk[None, :]]
+        out[:, cc[:, None], cc[None, :]] += Cct @ (A_ss @ Cc)
+        return out
+
+
 def rigid_link_transform(
     structure: FrameStructure, links: tuple[RigidLink, ...], offsets_m: ArrayLike
-) -> tuple[Array, NDArray[np.int64]]:
+) -> RigidLinkMap:
     """The per-sample transformation from reduced dofs to the structure's free dofs.
 
     Args:
@@ -72,8 +135,7 @@ def rigid_link_transform(
             x, y used).
 
     Returns:
-        ``(T, kept)``: T (N, nf, nr) with ``u_free = T u_red``, and the free-dof indices kept as the
-        reduced dofs (in order).
+        The :class:`RigidLinkMap` (``u_free = T u_red``).
 
     Raises:
         ModelError: Bad shapes, or a slave dof that is not a plain free dof.
@@ -88,32 +150,31 @@ def rigid_link_transform(
         for k in range(dpn):
             row = B[link.slave * dpn + k]
             cols = np.flatnonzero(row)
-            if len(cols) != 1 or row[cols[0]] != 1.0 or np.count_nonzero(B[:, cols[0]]) != 1:
+            if len(cols) != 1 or row[cols[0]] != 1.0:
                 raise ModelError(
                     f"rigid_link_transform: dof {k} of slave node {link.slave} is not a plain free dof "
-                    "(clamped, tied or shared): a slave node must be free"
+                    "(clamped or tied to another node): a slave node must be free"
                 )
             slave_cols.append(int(cols[0]))
     if len(set(slave_cols)) != len(slave_cols):
         raise ModelError("rigid_link_transform: a node is the slave of two rigid links")
     kept = np.array([c for c in range(nf) if c not in set(slave_cols)], dtype=np.int64)
+    slaves = np.array(slave_cols, dtype=np.int64)
     n = r.shape[0]
-    T = np.zeros((n, nf, len(kept)))
-    T[:, kept, np.arange(len(kept))] = 1.0
+    # T rows of every free dof, in reduced dofs; only the rows of masters and slaves are needed
+    C = np.zeros((n, len(slaves), len(kept)))
+    position = {int(c): i for i, c in enumerate(kept)}
     for i, link in enumerate(links):
         master_rows = B[link.master * dpn + np.arange(dpn)]  # (dpn, nf): u_m = B_m u_free
-        u_master = np.einsum("df,nfr->ndr", master_rows, T)  # u_m in reduced dofs
-        cols = slave_cols[i * dpn : (i + 1) * dpn]
-        T[:, cols, :] = np.einsum("nde,ner->ndr", _follow(r[:, i], structure.planar), u_master)
-    return T, kept
-
-
-def reduce_series(T: Array, *stacks: Array) -> tuple[Array, ...]:
-    """Apply ``u_free = T u_red`` to (N, nf, nf) matrices (T^T A T) and (N, nf) vectors (T^T f)."""
-    out = []
-    for a in stacks:
-        if a.ndim == 3:
-            out.append(np.einsum("nfr,nfg,ngs->nrs", T, a, T, optimize=True))
-        else:
-            out.append(np.einsum("nfr,nf->nr", T, a))
-    return tuple(out)
+        u_master = np.zeros((n, dpn, len(kept)))
+        for d, row in enumerate(master_rows):
+            for c in np.flatnonzero(row):
+                if int(c) in position:
+                    u_master[:, d, position[int(c)]] += row[c]
+                else:  # the master's dof is itself a slave dof resolved earlier
+                    j = slave_cols.index(int(c))
+                    u_master[:, d] += row[c] * C[:, j]
+        C[:, i * dpn : (i + 1) * dpn] = np.einsum(
+            "nde,ner->ndr", _follow(r[:, i], structure.planar), u_master
+        )
+    return RigidLinkMap(nf, kept, slaves, C)
