@@ -278,19 +278,21 @@ def _link_table(structure: ArmStructure, response: ElasticResponse) -> dict[str,
     return out
 
 
-def analyze(study: Study) -> Result:
+def analyze(study: Study, arm: ArmModel | None = None) -> Result:
     """Run a study: rigid motion, the whole arm's elastic response, the deviation of the path.
 
     Args:
         study: The validated study (``trajectory.samples`` output samples per period; the solver's
             internal resolution follows :func:`steps_per_period`).
+        arm: The arm, when already built (e.g. ``build_arm(study, model=...)`` on a user's
+            ``pin.Model``); by default built from the study's URDF.
 
     Returns:
         The result with every field of the result contract.
     """
     timing: dict[str, float] = {}
     t0 = time.perf_counter()
-    arm = build_arm(study)
+    arm = build_arm(study) if arm is None else arm
     timing["robot"] = time.perf_counter() - t0
     n_out = study.trajectory.samples
     options = {

@@ -3,9 +3,9 @@
 Solves M(t) u'' + C(t) u' + K(t) u = f(t) on the :class:`~flexpin.structure.ArmStructure` with the
 study's method (``periodic`` steady state, ``quasistatic`` K u = f per sample, or ``transient`` from rest
 over ``cycles`` periods, the last kept), with stiffness-proportional damping C = beta K(t), beta =
-2 zeta / omega_1, omega_1 the first arm mode at the first sample. Also checks the loads: the internal
-wrench of the quasi-static structure at the cut past each flexible link's root joint must equal the
-wrench RNEA says the joint transmits (Pinocchio ``data.f``), whatever the stiffness.
+2 zeta / omega_1, omega_1 the first arm mode at the first sample that the loads excite. Also checks the
+loads: the internal wrench of the quasi-static structure at the cut past each flexible link's root joint
+must equal the wrench RNEA says the joint transmits (Pinocchio ``data.f``), whatever the stiffness.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from flexpin import fem
 from flexpin.deflection import end_deflection
+from flexpin.fem.reduction import excited_modes
 from flexpin.structure import ArmStructure
 
 __all__ = [
@@ -295,8 +296,11 @@ def elastic_response(
     if geometric_stiffness:
         structure = with_geometric_stiffness(structure)
     K0, M0 = structure.K[0], structure.M[0]
-    freqs, _ = fem.modes(K0, M0, min(modes, K0.shape[0]))
-    beta = 2.0 * damping_ratio / (2.0 * np.pi * float(freqs[0]))
+    freqs, shapes = fem.modes(K0, M0, min(modes, K0.shape[0]))
+    # the damping ratio holds for the first mode the loads excite (a planar arm analysed in 3D keeps
+    # its out-of-plane modes at rest, and they do not set the damping)
+    excited = excited_modes(shapes, structure.F)
+    beta = 2.0 * damping_ratio / (2.0 * np.pi * float(freqs[excited[0] if excited.size else 0]))
     if method == "quasistatic":
         u = fem.quasistatic_series(structure.K, structure.F).u
     elif method in ("periodic", "transient"):

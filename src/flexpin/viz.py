@@ -195,7 +195,12 @@ def animation_data(result: Any, title: str = "") -> AnimationData:
         )
         for mesh in structure.links
     )
-    visual = load_visual_model(arm.model, arm.urdf_xml, base_dir=Path(arm.urdf_path).parent)
+    visual = getattr(arm, "visual_model", None)
+    if visual is None:  # meshes from the URDF, ``package://`` paths through the arm's package_dirs
+        base = Path(arm.urdf_path).parent if getattr(arm, "urdf_path", None) else None
+        visual = load_visual_model(
+            arm.model, arm.urdf_xml, package_dirs=tuple(getattr(arm, "package_dirs", ())), base_dir=base
+        )
     return AnimationData(
         time_s=result.time_s,
         q=result.q_rad,

@@ -5,7 +5,8 @@ the low modes of the configurations it passes through. The Ritz basis Phi (nf, r
 
 - the quasi-static solutions K(t_k)^-1 f(t_k) at a subset of samples (their leading singular vectors),
   so the reduced model reproduces the quasi-static response exactly;
-- the first modes of (K(t_k), M(t_k)) at a few configurations over the period,
+- the first modes of (K(t_k), M(t_k)) at a few configurations over the period that the loads excite
+  (a mode orthogonal to every load sample, e.g. out of the plane of a planar arm, is skipped),
 
 M-orthonormalised with the mean mass matrix. The reduced system is Phi^T M Phi q'' + Phi^T C Phi q' +
 Phi^T K Phi q = Phi^T f, u = Phi q.
@@ -18,9 +19,22 @@ from numpy.typing import NDArray
 
 from flexpin.errors import ModelError
 
-__all__ = ["ritz_basis", "project"]
+__all__ = ["ritz_basis", "project", "excited_modes"]
 
 Array = NDArray[np.float64]
+
+
+def excited_modes(shapes: Array, F: Array, rtol: float = 1e-9) -> NDArray[np.int64]:
+    """Indices of the mode shapes (nf, m) that the loads F (N, nf) excite, in order.
+
+    A mode is excited when its modal load max_t |phi^T f(t)| exceeds ``rtol`` times the largest one;
+    when no load acts, every mode counts.
+    """
+    participation = np.abs(np.asarray(F) @ shapes).max(axis=0) if len(F) else np.zeros(shapes.shape[1])
+    top = float(participation.max()) if participation.size else 0.0
+    if top == 0.0:
+        return np.arange(shapes.shape[1])
+    return np.flatnonzero(participation > rtol * top)
 
 
 def ritz_basis(
@@ -60,7 +74,8 @@ def ritz_basis(
         L = np.linalg.cholesky(M[k])
         Li = np.linalg.inv(L)
         w, V = np.linalg.eigh(Li @ K[k] @ Li.T)
-        cols.append(Li.T @ V[:, :count])
+        shapes = Li.T @ V
+        cols.append(shapes[:, excited_modes(shapes, F)[:count]])
     Q = np.concatenate(cols, axis=1)
     M_mean = M.mean(axis=0)
     G = Q.T @ M_mean @ Q
@@ -72,6 +87,14 @@ def ritz_basis(
 def project(basis: Array, *stacks: Array) -> tuple[Array, ...]:
     """Phi^T A Phi for (N, nf, nf) stacks, f Phi for (N, nf) loads (batched matrix products)."""
     out = []
+    nf, r = basis.shape
     for A in stacks:
-        out.append(basis.T @ A @ basis if A.ndim == 3 else A @ basis)
+        if A.ndim != 3:
+            out.append(A @ basis)
+            continue
+        # two plain matrix products (BLAS) instead of a broadcast over the samples
+        n = A.shape[0]
+        right = (A.reshape(n * nf, nf) @ basis).reshape(n, nf, r)
+        both = basis.T @ right.transpose(1, 0, 2).reshape(nf, n * r)
+        out.append(np.ascontiguousarray(both.reshape(r, n, r).transpose(1, 0, 2)))
     return tuple(out)
