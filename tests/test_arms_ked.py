@@ -22,7 +22,7 @@ from flexpin.robot import build_arm
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 DATA = Path(__file__).resolve().parent / "data"
 # few output samples and a coarse solver grid keep the real-arm runs at a few seconds each
-FAST = {"trajectory.samples": 16, "analysis.steps_per_period": 512}
+FAST = {"trajectory.samples": 16, "analysis.steps_per_period": 256}
 
 
 def test_l_arm_held_still_bends_both_links_and_twists_the_first(tmp_path):
