@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flexpin import _urdf_edit as ue
+from flexpin._robot_checks import check_flexible_on_chain, check_topology
 from flexpin.errors import FrameNotFound, RobotError, StudyError
 from flexpin.robot import ArmModel, LinkBeam, _pin_model, beam_inertia, link_segments
 from flexpin.study import Study
@@ -18,7 +19,9 @@ __all__ = ["build", "plane_normal", "props", "select_flexible", "make_beams"]
 
 def _end_frame_id(model: Any, name: str) -> int:
     if not model.existFrame(name):
-        raise FrameNotFound(name, [f.name for f in model.frames if f.name != "universe"])
+        raise FrameNotFound(
+            name, [f.name for f in model.frames if f.name != "universe"], key="robot.end_frame"
+        )
     return int(model.getFrameId(name))
 
 
@@ -80,7 +83,9 @@ def select_flexible(
         for k in flexible:
             if k not in segs or length[k] <= 1e-12:
                 raise StudyError(
-                    f"links.flexible: link {k!r} has no beam (zero-length segment)", "links.flexible"
+                    f"links.flexible: link {k!r} has no beam (zero-length segment from its joint to its "
+                    f"child joint or to robot.end_frame {study.end_frame!r})",
+                    "links.flexible",
                 )
     flexible.sort(key=lambda k: segs[k]["joint_id"])
     if len({segs[k]["joint_id"] for k in flexible}) != len(flexible):
@@ -140,18 +145,22 @@ def build(study: Study) -> ArmModel:
 
     where = str(study.urdf_path)
     urdf = ue.load_urdf(study.urdf_path)
+    check_topology(urdf, where)
+    check_flexible_on_chain(urdf, study.end_frame, study.flexible or ())
     frozen = ue.freeze_off_chain(urdf, study.end_frame)
     model0 = _pin_model(ue.to_xml(urdf), where)
     _check_serial(model0, where)
     end_id = _end_frame_id(model0, study.end_frame)
     link_names = [li.name for li in urdf.robot.links]
-    for name in list(study.link_overrides) + list(study.link_lengths_m) + list(study.flexible or ()):
-        if name not in link_names:
-            raise FrameNotFound(name, link_names, what="link")
+    named = {"links": study.link_overrides, "geometry.link_lengths_m": study.link_lengths_m}
+    for key, names in (*named.items(), ("links.flexible", study.flexible or ())):
+        for name in names:
+            if name not in link_names:
+                raise FrameNotFound(name, link_names, what="link", key=key)
     joint_names = tuple(model0.names[1:])
     for name in study.joint_stiffness_nm_rad:
         if name not in joint_names:
-            raise FrameNotFound(name, joint_names, what="joint")
+            raise FrameNotFound(name, joint_names, what="joint", key="joints.stiffness_nm_rad")
     segs = link_segments(model0, urdf, end_id, study.link_overrides)
     length, flexible, rigid = select_flexible(study, segs)
 
