@@ -196,10 +196,13 @@ def animation_data(result: Any, title: str = "") -> AnimationData:
     )
     visual = getattr(arm, "visual_model", None)
     if visual is None:  # meshes from the URDF, ``package://`` paths through the arm's package_dirs
+        packages = tuple(Path(d) for d in getattr(arm, "package_dirs", ()))
         base = Path(arm.urdf_path).parent if getattr(arm, "urdf_path", None) else None
-        visual = load_visual_model(
-            arm.model, arm.urdf_xml, package_dirs=tuple(getattr(arm, "package_dirs", ())), base_dir=base
-        )
+        for d in packages:  # a URDF inside a package folder: its meshes may lie anywhere in that folder
+            if base is not None and base.resolve().is_relative_to(d.resolve()):
+                base = d
+                break
+        visual = load_visual_model(arm.model, arm.urdf_xml, package_dirs=packages, base_dir=base)
     return AnimationData(
         time_s=result.time_s,
         q=result.q_rad,
