@@ -306,25 +306,28 @@ def _link_table(structure: ArmStructure, response: ElasticResponse) -> dict[str,
     return out
 
 
-def analyze(study: Study) -> Result:
+def analyze(study: Study, arm: ArmModel | None = None) -> Result:
     """Run a study: rigid motion, the whole arm's elastic response, the deviation of the path.
 
     Args:
         study: The validated study (``trajectory.samples`` output samples per period; the solver's
             internal resolution follows :func:`steps_per_period`).
+        arm: The arm, when already built (e.g. ``build_arm(study, model=...)`` on a user's
+            ``pin.Model``); by default built from the study's URDF.
 
     Returns:
         The result with every field of the result contract.
     """
     timing: dict[str, float] = {}
     t0 = time.perf_counter()
-    arm = build_arm(study)
+    arm = build_arm(study) if arm is None else arm
     timing["robot"] = time.perf_counter() - t0
     n_out = study.trajectory.samples
     check_memory(arm, n_out)
     options = {
         "joint_stiffness_nm_rad": dict(study.joint_stiffness_nm_rad),
         "timoshenko": study.analysis.timoshenko,
+        "spatial": study.analysis.spatial,
     }
     n_int = _internal_steps(study, arm, options, timing)
     if n_int != n_out:
@@ -429,7 +432,9 @@ def natural_frequencies(study: Study) -> dict[str, Any]:
     arm = build_arm(study)
     check_memory(arm, study.trajectory.samples)
     _, rigid = _rigid_stage(study, arm, study.trajectory.samples, timing)
-    structure = build_structure(arm, rigid, dict(study.joint_stiffness_nm_rad), study.analysis.timoshenko)
+    structure = build_structure(
+        arm, rigid, dict(study.joint_stiffness_nm_rad), study.analysis.timoshenko, study.analysis.spatial
+    )
     K, M = structure.K[0], structure.M[0]
     freqs, _ = fem.modes(K, M, min(study.analysis.modes, K.shape[0]))
     return {

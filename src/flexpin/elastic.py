@@ -3,9 +3,9 @@
 Solves M(t) u'' + C(t) u' + K(t) u = f(t) on the :class:`~flexpin.structure.ArmStructure` with the
 study's method (``periodic`` steady state, ``quasistatic`` K u = f per sample, or ``transient`` from rest
 over ``cycles`` periods, the last kept), with stiffness-proportional damping C = beta K(t), beta =
-2 zeta / omega_1, omega_1 the first arm mode at the first sample. Also checks the loads: the internal
-wrench of the quasi-static structure at the cut past each flexible link's root joint must equal the
-wrench RNEA says the joint transmits (Pinocchio ``data.f``), whatever the stiffness.
+2 zeta / omega_1, omega_1 the first arm mode at the first sample that the loads excite. Also checks the
+loads: the internal wrench of the quasi-static structure at the cut past each flexible link's root joint
+must equal the wrench RNEA says the joint transmits (Pinocchio ``data.f``), whatever the stiffness.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from flexpin import fem
 from flexpin.deflection import end_deflection
+from flexpin.fem.reduction import excited_modes
 from flexpin.structure import ArmStructure
 
 __all__ = [
@@ -63,7 +64,7 @@ class ElasticResponse:
 
 def world_fields(structure: ArmStructure, u_free: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Nodal translations and rotations in world axes from free-dof vectors (N, nf)."""
-    full = fem.expand(structure.frame, u_free)  # (N, n, dpn) FE coordinates
+    full = fem.expand(structure.frame, structure.frame_dofs(u_free))  # (N, n, dpn) FE coordinates
     P = structure.world_to_fe
     if structure.planar:
         zeros = np.zeros(full.shape[:2])
@@ -104,7 +105,7 @@ def cut_wrenches(structure: ArmStructure, rigid: Any, every: int = 1) -> tuple[F
     ``data.f`` of the link's joint transported to the same point. ``every``: use every n-th sample.
     """
     k = slice(None, None, every)
-    u = fem.quasistatic_series(structure.K[k], structure.F[k]).u
+    u = structure.frame_dofs(fem.quasistatic_series(structure.K[k], structure.F[k]).u, k)
     ends = fem.end_forces(structure.frame, u, structure.element_axes[k], structure.element_loads[k])
     cut = _cut_wrenches_world(structure, ends, k)
     ref = []
@@ -242,7 +243,7 @@ def corotational_damping(structure: ArmStructure, beta: float) -> FloatArray:
             o = 3 * block
             W[:, :, o : o + 3, o : o + 3] = S
     local = np.einsum("eij,nejk->neik", frame.k_local, W)
-    return -beta * fem.transform_series(frame, local, structure.element_axes)
+    return -beta * structure.frame_matrices(fem.transform_series(frame, local, structure.element_axes))
 
 
 def with_geometric_stiffness(structure: ArmStructure) -> ArmStructure:
@@ -251,11 +252,13 @@ def with_geometric_stiffness(structure: ArmStructure) -> ArmStructure:
     N is the mean of the element's end section forces (tension positive); K_G is linear in N.
     """
     frame = structure.frame
-    u = fem.quasistatic_series(structure.K, structure.F).u
+    u = structure.frame_dofs(fem.quasistatic_series(structure.K, structure.F).u)
     ends = fem.section_forces(fem.end_forces(frame, u, structure.element_axes, structure.element_loads))
     axial = 0.5 * (ends[:, :, 0, 0] + ends[:, :, 1, 0])  # (N, ne)
     unit = np.array([fem.geometric_stiffness_local(L, 1.0, frame.planar) for L in frame.lengths_m])
-    K_G = fem.transform_series(frame, axial[:, :, None, None] * unit[None], structure.element_axes)
+    K_G = structure.frame_matrices(
+        fem.transform_series(frame, axial[:, :, None, None] * unit[None], structure.element_axes)
+    )
     return replace(structure, K=structure.K + K_G)
 
 
@@ -293,8 +296,11 @@ def elastic_response(
     if geometric_stiffness:
         structure = with_geometric_stiffness(structure)
     K0, M0 = structure.K[0], structure.M[0]
-    freqs, _ = fem.modes(K0, M0, min(modes, K0.shape[0]))
-    beta = 2.0 * damping_ratio / (2.0 * np.pi * float(freqs[0]))
+    freqs, shapes = fem.modes(K0, M0, min(modes, K0.shape[0]))
+    # the damping ratio holds for the first mode the loads excite (a planar arm analysed in 3D keeps
+    # its out-of-plane modes at rest, and they do not set the damping)
+    excited = excited_modes(shapes, structure.F)
+    beta = 2.0 * damping_ratio / (2.0 * np.pi * float(freqs[excited[0] if excited.size else 0]))
     if method == "quasistatic":
         u = fem.quasistatic_series(structure.K, structure.F).u
     elif method in ("periodic", "transient"):
@@ -310,7 +316,9 @@ def elastic_response(
         u = q if basis is None else q @ basis.T
     else:  # validated by the study; kept as a guard for library callers
         raise ValueError(f"unknown analysis method {method!r}")
-    ends = fem.end_forces(structure.frame, u, structure.element_axes, structure.element_loads)
+    ends = fem.end_forces(
+        structure.frame, structure.frame_dofs(u), structure.element_axes, structure.element_loads
+    )
     stress = fem.stresses(structure.frame, ends)
     trans, rot = world_fields(structure, u)
     end = end_deflection(trans[:, structure.end_node], rot[:, structure.end_node], structure.end_offset_m)
