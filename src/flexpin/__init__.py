@@ -34,15 +34,17 @@ def load_study(path: Any = None, overrides: dict[str, Any] | None = None) -> Stu
     return _load(path, overrides)
 
 
-def analyze(study: Study) -> Result:
+def analyze(study: Study, arm: Any = None) -> Result:
     """Run the whole analysis of a study: rigid dynamics, whole-arm elastic response, deviation.
 
     Args:
         study: A study from :func:`load_study`.
+        arm: A prebuilt ``ArmModel`` (e.g. ``flexpin.robot.build_arm(study, model=...)`` on a user's
+            ``pin.Model``); default: built from the study.
 
     Returns:
         The result, with the fields of the result file contract (``docs/results.md``).
     """
     from flexpin.analysis import analyze as _analyze
 
-    return _analyze(study)
+    return _analyze(study, arm)
