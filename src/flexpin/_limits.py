@@ -78,9 +78,9 @@ def memory_limit_bytes() -> int | None:
     return int(LIMIT_FRACTION * total) if total else None
 
 
-def free_dofs(arm: Any) -> int:
+def free_dofs(arm: Any, spatial: bool = False) -> int:
     """Upper estimate of the free degrees of freedom of the whole-arm structure of ``arm``."""
-    dpn = 3 if arm.plane_normal is not None else 6
+    dpn = 3 if arm.plane_normal is not None and not spatial else 6
     return dpn * sum(b.elements + 1 for b in arm.beams)
 
 
@@ -89,13 +89,14 @@ def estimate_bytes(samples: int, n_free: int) -> int:
     return STACKS * int(samples) * int(n_free) ** 2 * 8
 
 
-def check_memory(arm: Any, samples: int, what: str = "trajectory.samples") -> int:
+def check_memory(arm: Any, samples: int, what: str = "trajectory.samples", spatial: bool = False) -> int:
     """Refuse an analysis whose solver stacks would not fit in memory.
 
     Args:
         arm: The :class:`flexpin.robot.ArmModel` (beams and their element counts).
         samples: Samples per period the solver will hold.
         what: Where ``samples`` comes from, for the message.
+        spatial: The study forces the spatial model (6 dofs per node for a planar arm too).
 
     Returns:
         The estimate [bytes].
@@ -103,7 +104,7 @@ def check_memory(arm: Any, samples: int, what: str = "trajectory.samples") -> in
     Raises:
         StudyError: The estimate exceeds the limit; the message names the keys to reduce.
     """
-    nf = free_dofs(arm)
+    nf = free_dofs(arm, spatial)
     need = estimate_bytes(samples, nf)
     limit = memory_limit_bytes()
     if limit is not None and need > limit:

@@ -323,7 +323,7 @@ def analyze(study: Study, arm: ArmModel | None = None) -> Result:
     arm = build_arm(study) if arm is None else arm
     timing["robot"] = time.perf_counter() - t0
     n_out = study.trajectory.samples
-    check_memory(arm, n_out)
+    check_memory(arm, n_out, spatial=study.analysis.spatial)
     options = {
         "joint_stiffness_nm_rad": dict(study.joint_stiffness_nm_rad),
         "timoshenko": study.analysis.timoshenko,
@@ -331,7 +331,7 @@ def analyze(study: Study, arm: ArmModel | None = None) -> Result:
     }
     n_int = _internal_steps(study, arm, options, timing)
     if n_int != n_out:
-        check_memory(arm, n_int, "analysis.steps_per_period")
+        check_memory(arm, n_int, "analysis.steps_per_period", spatial=study.analysis.spatial)
     path, rigid = _rigid_stage(study, arm, n_int, timing)
     t0 = time.perf_counter()
     structure = build_structure(arm, rigid, **options)
@@ -430,7 +430,7 @@ def natural_frequencies(study: Study) -> dict[str, Any]:
     """
     timing: dict[str, float] = {}
     arm = build_arm(study)
-    check_memory(arm, study.trajectory.samples)
+    check_memory(arm, study.trajectory.samples, spatial=study.analysis.spatial)
     _, rigid = _rigid_stage(study, arm, study.trajectory.samples, timing)
     structure = build_structure(
         arm, rigid, dict(study.joint_stiffness_nm_rad), study.analysis.timoshenko, study.analysis.spatial
