@@ -53,6 +53,9 @@ def _print_summary(study: Any, result: Any) -> None:
                 f"{link['max_stress_pa'] / 1e6:8.4g} MPa, max tip deflection "
                 f"{link['max_tip_deflection_m'] * 1e3:.4g} mm"
             )
+    rigid = getattr(result.arm, "rigid_links", ())
+    if rigid:
+        print(f"  rigid links (not analysed as beams): {', '.join(rigid)}")
     for i, name in enumerate(result.joint_names):
         w = result.joint_wrench[name]
         print(
