@@ -266,12 +266,29 @@ def _internal_steps(study: Study, arm: ArmModel, options: dict[str, Any], timing
     return steps_per_period(study, float(fem.modes(structure.K[0], structure.M[0], 1)[0][0]))
 
 
+def loads_are_smooth(study: Study, harmonics: int = 16, share: float = 1e-6) -> bool:
+    """Whether the path's acceleration and the payload are smooth in time (band-limited).
+
+    Both are sampled finely over a period; they are smooth when the spectral energy above the
+    ``harmonics``-th harmonic is below ``share`` of the energy of the varying part. A circle with a
+    tangential payload is (one harmonic); the seed line's switching payload is not.
+    """
+    path = sample_path(study.trajectory, study.payload, 4096)
+    for signal in (path.acceleration_m_s2, path.payload_force_n, path.payload_moment_nm):
+        power = np.sum(np.abs(np.fft.rfft(signal, axis=0)[1:]) ** 2, axis=1)
+        total = float(power.sum())
+        if total > 0.0 and float(power[harmonics:].sum()) > share * total:
+            return False
+    return True
+
+
 def steps_per_period(study: Study, first_frequency_hz: float) -> int:
     """The solver's time resolution: a multiple of the output samples.
 
     ``analysis.steps_per_period`` when given (it must be a multiple of ``trajectory.samples``);
     ``quasistatic``: the output samples; otherwise the smallest ``samples * 2^k`` with at least 256 steps
-    and at least 64 steps per period of the first arm mode.
+    and at least 32 steps per period of the first arm mode, 64 when the loads change abruptly (a
+    switching payload rings the mode, see :func:`loads_are_smooth`).
     """
     n_out = study.trajectory.samples
     given = study.analysis.steps_per_period
@@ -284,7 +301,8 @@ def steps_per_period(study: Study, first_frequency_hz: float) -> int:
         return int(given)
     if study.analysis.method == "quasistatic":
         return n_out
-    need = max(256.0, 64.0 * first_frequency_hz * study.trajectory.period_s)
+    per_mode = 32.0 if loads_are_smooth(study) else 64.0
+    need = max(256.0, per_mode * first_frequency_hz * study.trajectory.period_s)
     n = n_out
     while n < need:
         n *= 2
