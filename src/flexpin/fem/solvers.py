@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 import scipy.linalg as sla
@@ -84,7 +85,7 @@ class SeriesResult:
 
 
 def _dense(A: ArrayLike | sp.spmatrix) -> Array:
-    return A.toarray() if sp.issparse(A) else np.asarray(A, dtype=float)
+    return cast(sp.spmatrix, A).toarray() if sp.issparse(A) else np.asarray(A, dtype=float)
 
 
 def _mechanism_dofs(K: Array, names: Sequence[str] | None, count: int = 12) -> list[str]:
@@ -131,7 +132,7 @@ def _check_f(F: ArrayLike, nf: int, where: str, rows: int | None = None) -> Arra
     return f
 
 
-def static(K: ArrayLike | sp.spmatrix, F: ArrayLike, dof_names: Sequence[str] | None = None) -> Array:
+def static(K: Array | sp.spmatrix, F: ArrayLike, dof_names: Sequence[str] | None = None) -> Array:
     """Solve K u = F for one or many load cases with one factorization.
 
     Args:
@@ -164,7 +165,7 @@ def static(K: ArrayLike | sp.spmatrix, F: ArrayLike, dof_names: Sequence[str] | 
     return sla.cho_solve(sla.cho_factor(Kd), f)
 
 
-def modes(K: ArrayLike | sp.spmatrix, M: ArrayLike | sp.spmatrix, count: int) -> tuple[Array, Array]:
+def modes(K: Array | sp.spmatrix, M: ArrayLike | sp.spmatrix, count: int) -> tuple[Array, Array]:
     """Natural frequencies and mass-normalised shapes of K phi = omega^2 M phi.
 
     Args:
@@ -215,8 +216,8 @@ def buckling(K: ArrayLike | sp.spmatrix, K_G: ArrayLike | sp.spmatrix, count: in
 
 
 def stiffness_proportional(
-    K: ArrayLike, M: ArrayLike, ratio: float, frequency_hz: float | None = None
-) -> Array:
+    K: Array | sp.spmatrix, M: ArrayLike, ratio: float, frequency_hz: float | None = None
+) -> Array | sp.spmatrix:
     """Stiffness-proportional damping C = beta K with beta = 2 zeta / omega_1.
 
     Args:
@@ -239,8 +240,11 @@ def stiffness_proportional(
 
 
 def rayleigh(
-    K: ArrayLike, M: ArrayLike, ratio: float, frequencies_hz: tuple[float, float] | None = None
-) -> Array:
+    K: Array | sp.spmatrix,
+    M: Array | sp.spmatrix,
+    ratio: float,
+    frequencies_hz: tuple[float, float] | None = None,
+) -> Array | sp.spmatrix:
     """Rayleigh damping C = a M + b K with ratio zeta at two frequencies (default: the first two modes).
 
     a = 2 zeta w1 w2 / (w1 + w2), b = 2 zeta / (w1 + w2).
@@ -318,7 +322,7 @@ def periodic(
         Vk[nyquist] = 0.0
         Ak[nyquist] = np.linalg.solve(Md, Fk[nyquist].T).T
     back = lambda X: np.fft.irfft(X, n=n, axis=0)  # noqa: E731
-    return SeriesResult(np.arange(n) * h, back(Uk), back(Vk), back(Ak))
+    return SeriesResult(np.arange(n, dtype=float) * h, back(Uk), back(Vk), back(Ak))
 
 
 def newmark(
@@ -367,4 +371,4 @@ def newmark(
         u[n + 1] = sla.lu_solve(factor, rhs)
         v[n + 1] = c2 * (u[n + 1] - u[n]) - v[n]
         a[n + 1] = c0 * (u[n + 1] - u[n]) - c1 * v[n] - a[n]
-    return SeriesResult(np.arange(len(f)) * h, u, v, a)
+    return SeriesResult(np.arange(len(f), dtype=float) * h, u, v, a)
