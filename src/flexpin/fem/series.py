@@ -11,6 +11,7 @@ the orbit a long damped :func:`transient_series` settles on (see docs/theory.md)
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import cast
 
 import numpy as np
 import scipy.linalg as sla
@@ -28,7 +29,7 @@ Array = NDArray[np.float64]
 def _stack(A: ArrayLike | None, n: int, nf: int, name: str) -> Array:
     if A is None:
         return np.zeros((1, nf, nf))
-    a = A.toarray() if sp.issparse(A) else np.asarray(A, dtype=float)
+    a = cast(sp.spmatrix, A).toarray() if sp.issparse(A) else np.asarray(A, dtype=float)
     if a.ndim == 2:
         a = a[None]
     if a.ndim != 3 or a.shape[1:] != (nf, nf) or len(a) not in (1, n):
@@ -123,7 +124,9 @@ def _run(
     return np.array(keep_u), np.array(keep_v), np.array(keep_a)
 
 
-def quasistatic_series(K: ArrayLike, F: ArrayLike, dof_names: Sequence[str] | None = None) -> SeriesResult:
+def quasistatic_series(
+    K: Array | sp.spmatrix, F: ArrayLike, dof_names: Sequence[str] | None = None
+) -> SeriesResult:
     """Solve K(t_k) u_k = f_k at every sample (inertia already in the loads, no dynamics).
 
     Args:
