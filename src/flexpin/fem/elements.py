@@ -14,6 +14,7 @@ The element equation is ``k_e u_e = f_e + (end forces)``; ``u_local = T u_global
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -413,5 +414,5 @@ def transformation(axes: ArrayLike, planar: bool) -> Array:
             raise ModelError(f"transformation: planar element axes need local z = global z, got {R[:, 2]}")
         block = np.eye(3)
         block[:2, :2] = R[:2, :2].T
-        return np.kron(np.eye(2), block)
+        return cast(Array, np.kron(np.eye(2), block))  # numpy's kron stub widens float64 to floating
     return np.kron(np.eye(4), R.T)
