@@ -8,11 +8,14 @@ sigma = |N|/A + |M_y| c_z / I_y + |M_z| c_y / I_z, tau = |T| r / J, von Mises sq
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from flexpin.errors import ModelError
 from flexpin.fem.assembly import _check_axes, _rot_blocks, expand
+from flexpin.fem.elements import BeamProperties
 from flexpin.fem.structure import FrameStructure
 
 __all__ = ["nodal_displacements", "end_forces", "section_forces", "stresses"]
@@ -94,7 +97,7 @@ def stresses(structure: FrameStructure, end: ArrayLike) -> Array:
     ne, dpn = structure.n_elements, structure.dpn
     if f.shape[-3:] != (ne, 2, dpn):
         raise ModelError(f"stresses: end forces must be (N, {ne}, 2, {dpn}), got {f.shape}")
-    props = structure.properties
+    props = cast(tuple[BeamProperties, ...], structure.properties)  # a tuple after __post_init__
     area = np.array([p.area_m2 for p in props])[:, None]
     zmod = np.array([p.iz_m4 / p.extreme_y_m if p.extreme_y_m > 0 else np.inf for p in props])[:, None]
     if structure.planar:

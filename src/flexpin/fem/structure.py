@@ -84,7 +84,7 @@ class RotationalSpring:
             raise ModelError(f"RotationalSpring: node_a and node_b must differ, got {self.node_a}")
 
 
-def default_axes(nodes_m: Array, elements: Array, planar: bool) -> Array:
+def default_axes(nodes_m: Array, elements: NDArray[np.int64], planar: bool) -> Array:
     """Element frames (ne, 3, 3) from the nodes: x from node i to j.
 
     Planar: z = global z, y = z x x. Spatial: y = normalize(Z x x) (Y when x is along Z), z = x cross y.
@@ -109,7 +109,7 @@ def default_axes(nodes_m: Array, elements: Array, planar: bool) -> Array:
 
 
 def _readonly(a: ArrayLike, dtype: type = float) -> NDArray:
-    out = np.array(a, dtype=dtype)
+    out: NDArray = np.array(a, dtype=dtype)
     out.flags.writeable = False
     return out
 
