@@ -284,7 +284,7 @@ def build_structure(
     planar = arm.plane_normal is not None and not spatial
     g_world = np.asarray(arm.gravity_m_s2, dtype=float)
     P = _plane_basis(np.asarray(arm.plane_normal, dtype=float)) if planar else np.eye(3)
-    if planar and abs(P[2] @ g_world) > 1e-9 * max(1.0, np.linalg.norm(g_world)):
+    if planar and abs(P[2] @ g_world) > 1e-9 * max(1.0, float(np.linalg.norm(g_world))):
         raise RobotError(
             "gravity has a component normal to the planar arm's plane: that load needs the spatial "
             "analysis (set analysis.spatial = true)"
@@ -325,6 +325,8 @@ def build_structure(
             positions.append(pos[:, 0])
             clamped = (root,)
         else:
+            if prev_end is None:  # set at the end of every iteration; positions[None] would raise this
+                raise TypeError(f"build_structure: link {b} has no upstream end node")
             gap = np.max(np.linalg.norm(positions[prev_end] - pos[:, 0], axis=1))
             attach = prev_end  # the node the link's root hangs on (rigidly, or through a spring)
             if gap > 1e-9 * max(1.0, beam.length_m):  # a rigid offset: master-slave constraint
@@ -425,6 +427,8 @@ def build_structure(
 
     # what hangs beyond the last flexible link: the rigid subtree (through RNEA's wrench) or the payload
     last = beams[-1]
+    if prev_end is None:  # beams is not empty, so the loop set it; positions[None] would raise this
+        raise TypeError("build_structure: no end node after the flexible links")
     end_node = prev_end
     end_world = rigid.end_position_m
     end_offset = end_world - positions[end_node]
