@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, fields, replace
-from typing import Any
+from typing import Any, TypedDict, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,6 +42,14 @@ __all__ = [
 SCHEMA = "flexpin.result/1"
 #: Fields kept on the Result for later stages but not written to the result file.
 _INTERNAL = ("arm", "path", "rigid", "structure", "elastic", "stride")
+
+
+class _StructureOptions(TypedDict):
+    """The keyword arguments :func:`analyze` passes on to :func:`build_structure`."""
+
+    joint_stiffness_nm_rad: dict[str, float]
+    timoshenko: bool
+    spatial: bool
 
 
 def _ro(x: Any) -> NDArray[np.float64]:
@@ -238,7 +246,7 @@ def _rigid_stage(
     return path, rigid
 
 
-def _internal_steps(study: Study, arm: ArmModel, options: dict[str, Any], timing: dict[str, float]) -> int:
+def _internal_steps(study: Study, arm: ArmModel, options: _StructureOptions, timing: dict[str, float]) -> int:
     """The solver resolution; the automatic one needs the first arm mode at the first sample only."""
     a = study.analysis
     if a.steps_per_period is not None or a.method == "quasistatic":
@@ -295,7 +303,8 @@ def _link_table(structure: ArmStructure, response: ElasticResponse) -> dict[str,
     out = {}
     for k, mesh in enumerate(structure.links):
         tip = response.translation_m[:, mesh.nodes[-1]]
-        mu = structure.frame.properties[mesh.elements[0]].mu_kg_m
+        props = cast(tuple[fem.BeamProperties, ...], structure.frame.properties)  # a tuple once built
+        mu = props[mesh.elements[0]].mu_kg_m
         out[mesh.name] = {
             "length_m": mesh.length_m,
             "mass_kg": mu * mesh.length_m,
@@ -324,7 +333,7 @@ def analyze(study: Study, arm: ArmModel | None = None) -> Result:
     timing["robot"] = time.perf_counter() - t0
     n_out = study.trajectory.samples
     check_memory(arm, n_out, spatial=study.analysis.spatial)
-    options = {
+    options: _StructureOptions = {
         "joint_stiffness_nm_rad": dict(study.joint_stiffness_nm_rad),
         "timoshenko": study.analysis.timoshenko,
         "spatial": study.analysis.spatial,

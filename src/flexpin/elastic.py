@@ -11,7 +11,7 @@ must equal the wrench RNEA says the joint transmits (Pinocchio ``data.f``), what
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -145,12 +145,14 @@ def link_frequency_hz(structure: ArmStructure, link: int) -> float:
     frame = structure.frame
     nodes = frame.nodes_m[mesh.nodes]
     local = np.arange(len(mesh.nodes))
+    props = cast(tuple[fem.BeamProperties, ...], frame.properties)  # a tuple after __post_init__
+    axes = cast(FloatArray, frame.element_axes)  # filled by default_axes in __post_init__
     alone = fem.FrameStructure(
         nodes_m=nodes,
         elements=np.stack([local[:-1], local[1:]], axis=1),
-        properties=tuple(frame.properties[e] for e in mesh.elements),
+        properties=tuple(props[e] for e in mesh.elements),
         planar=frame.planar,
-        element_axes=frame.element_axes[mesh.elements],
+        element_axes=axes[mesh.elements],
         clamped=(0,),
         timoshenko=frame.timoshenko,
     )
