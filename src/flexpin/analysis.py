@@ -11,7 +11,7 @@ but not written to the result file.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields
 from typing import Any, TypedDict, cast
 
 import numpy as np
@@ -253,21 +253,7 @@ def _internal_steps(study: Study, arm: ArmModel, options: _StructureOptions, tim
         return steps_per_period(study, 0.0)
     t0 = time.perf_counter()
     full = sample_path(study.trajectory, study.payload, study.trajectory.samples)
-    first = replace(
-        full,
-        **{
-            name: getattr(full, name)[:1]
-            for name in (
-                "time_s",
-                "position_m",
-                "velocity_m_s",
-                "acceleration_m_s2",
-                "payload_force_n",
-                "payload_moment_nm",
-                "deviation_direction",
-            )
-        },
-    )
+    first = full.take(slice(0, 1))
     rigid = rigid_motion(arm, first, solve_ik(arm, first, study.ik, study.initial_q_rad))
     structure = build_structure(arm, rigid, **options)
     timing["structure"] = time.perf_counter() - t0

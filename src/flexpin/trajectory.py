@@ -16,7 +16,7 @@ configuration (set by :func:`flexpin.kinematics.solve_ik`); its angular velocity
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -34,6 +34,18 @@ ZERO_SPEED = 1e-12
 
 def _ro(a: NDArray[np.float64], shape: tuple[int, ...], name: str) -> NDArray[np.float64]:
     return readonly(a, shape, f"TaskPath.{name}")
+
+
+#: The per-sample fields of :class:`TaskPath`.
+SAMPLED = (
+    "time_s",
+    "position_m",
+    "velocity_m_s",
+    "acceleration_m_s2",
+    "payload_force_n",
+    "payload_moment_nm",
+    "deviation_direction",
+)
 
 
 @dataclass(frozen=True)
@@ -74,15 +86,12 @@ class TaskPath:
             object.__setattr__(self, "rotation_world", R)
         n = np.shape(self.time_s)[0]
         object.__setattr__(self, "time_s", _ro(self.time_s, (n,), "time_s"))
-        for name in (
-            "position_m",
-            "velocity_m_s",
-            "acceleration_m_s2",
-            "payload_force_n",
-            "payload_moment_nm",
-            "deviation_direction",
-        ):
+        for name in SAMPLED[1:]:
             object.__setattr__(self, name, _ro(getattr(self, name), (n, 3), name))
+
+    def take(self, index: slice | NDArray[np.int64]) -> TaskPath:
+        """The same path at a subset of its samples (e.g. ``slice(0, 1)``: the first one)."""
+        return replace(self, **{name: getattr(self, name)[index] for name in SAMPLED})
 
     def __repr__(self) -> str:
         return f"TaskPath(kind={self.kind!r}, samples={self.time_s.size}, period_s={self.period_s:g})"

@@ -66,19 +66,14 @@ def _to_global(structure: FrameStructure, local: Array, axes: Array) -> Array:
 
 
 @lru_cache(maxsize=32)
-def _scatter(structure: FrameStructure) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]:
-    """Sparse maps from flattened item matrices to flattened free matrices, and element loads to F."""
+def _body_scatter(structure: FrameStructure) -> sp.csr_matrix:
+    """Sparse map from the flattened rigid-body blocks (about their nodes) to the flattened free M."""
     B = structure.dof_map.tocsr()
-    blocks = [B[dofs].toarray() for dofs in structure.element_dofs]
-    g_el = sp.hstack([sp.csr_matrix(np.kron(b, b).T) for b in blocks]).tocsr()
-    load = sp.hstack([sp.csr_matrix(b.T) for b in blocks]).tocsr()
     dpn = structure.dpn
     body_blocks = [B[node * dpn + np.arange(dpn)].toarray() for node in structure.body_nodes]
-    if body_blocks:
-        g_body = sp.hstack([sp.csr_matrix(np.kron(b, b).T) for b in body_blocks]).tocsr()
-    else:
-        g_body = sp.csr_matrix((structure.n_free**2, 0))
-    return g_el, load, g_body
+    if not body_blocks:
+        return sp.csr_matrix((structure.n_free**2, 0))
+    return sp.hstack([sp.csr_matrix(np.kron(b, b).T) for b in body_blocks]).tocsr()
 
 
 def _spring_matrix(structure: FrameStructure) -> sp.csr_matrix:
@@ -266,7 +261,7 @@ def assemble_series(
             raise ModelError(
                 f"assemble_series: body_masses must be ({n_samples}, {nb}, 6, 6), got {masses.shape}"
             )
-        _, _, g_body = _scatter(structure)
+        g_body = _body_scatter(structure)
         flat = _body_part(structure, masses).reshape(n_samples, -1)
         M += np.asarray(g_body @ flat.T).T.reshape(n_samples, nf, nf)
     return K, M
