@@ -13,7 +13,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from flexpin.errors import StudyError
+from flexpin.errors import StudyError, nearest
 
 __all__ = ["Material", "Section", "SECTION_KEYS", "make_material", "make_section"]
 
@@ -140,9 +140,11 @@ def make_section(table: Mapping[str, Any], where: str = "section") -> Section:
         )
     for key in table:
         if key != "shape" and key not in SECTION_KEYS[shape]:
+            hint = nearest(str(key), SECTION_KEYS[shape])
+            tip = f"did you mean {hint!r}? " if hint else ""
+            valid = ", ".join(SECTION_KEYS[shape])
             raise StudyError(
-                f"{where}.{key} is not a key of shape {shape!r} (keys: {', '.join(SECTION_KEYS[shape])})",
-                key=f"{where}.{key}",
+                f"{where}.{key} is not a key of shape {shape!r} ({tip}keys: {valid})", key=f"{where}.{key}"
             )
     if shape in ("square", "circle"):
         size_key = "side_m" if shape == "square" else "diameter_m"
