@@ -80,3 +80,13 @@ def test_length_keys_move_joints_and_rebuild_inertias():
     assert arm.model.inertias[2].inertia[2, 2] == pytest.approx(0.02667 * (0.7 * 2 / 3 / 0.4) ** 2, rel=1e-3)
     with pytest.raises(StudyError, match="not both"):
         load_study(None, {"geometry.length_ratio": 2.0, "geometry.link_lengths_m.link2": 0.3})
+
+
+def test_a_misspelt_section_key_suggests_the_nearest():
+    import pytest
+
+    from flexpin.errors import StudyError
+    from flexpin.study import load_study
+
+    with pytest.raises(StudyError, match="did you mean 'area_m2'"):
+        load_study(None, {"section.aera_m2": 1e-4})
