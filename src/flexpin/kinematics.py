@@ -115,11 +115,20 @@ def _pose(arm: ArmModel, data: Any, q: NDArray[np.float64]) -> tuple[Any, NDArra
 
 
 def _error(
-    oMf: Any, J: NDArray[np.float64], x: NDArray[np.float64], R_des: NDArray[np.float64]
+    oMf: Any, J: NDArray[np.float64], x: NDArray[np.float64], R_des: NDArray[np.float64] | None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """6D error ``[x - p; log3(R_des R^T)]`` and its Newton matrix ``[J_lin; Jlog3 J_ang]``."""
+    """6D error ``[x - p; log3(R_des R^T)]`` and its Newton matrix ``[J_lin; Jlog3 J_ang]``.
+
+    ``R_des = None`` (position only): the rotation rows are zero (the row selection drops them).
+    """
     import pinocchio as pin
 
+    if R_des is None:
+        e = np.zeros(6)
+        e[:3] = x - oMf.translation
+        Jt = np.zeros_like(J)
+        Jt[:3] = J[:3]
+        return e, Jt
     R_err = R_des @ oMf.rotation.T
     e = np.concatenate([x - oMf.translation, pin.log3(R_err)])
     Jt = np.vstack([J[:3], pin.Jlog3(R_err) @ J[3:]])
@@ -188,6 +197,7 @@ def solve_ik(
     S = _task_rows(arm, fixed)
     oMf0, J0 = _pose(arm, data, q0)
     R_des = np.asarray(path.rotation_world) if path.rotation_world is not None else np.array(oMf0.rotation)
+    R_task = R_des if fixed else None  # position-only tasks skip the rotation error
     if S.shape[0] > model.nv:
         raise Singular(
             f"the task has {S.shape[0]} rows (position{' and orientation' if fixed else ''}) but the arm "
@@ -230,7 +240,7 @@ def solve_ik(
             q, min_it = np.array(guesses[k], dtype=float), 0
         while True:
             oMf, J = _pose(arm, data, q)
-            e, Jt = _error(oMf, J, x, R_des)
+            e, Jt = _error(oMf, J, x, R_task)
             r = np.concatenate([S @ e, Z @ (q0 - q)])
             res = float(np.linalg.norm(r))
             if it >= min_it and step < options.tolerance_rad and res < RESIDUAL_M * scale:
@@ -252,7 +262,7 @@ def solve_ik(
                 f"(sigma_min / sigma_max = {sv[-1] / sv[0]:.2g}); move the path away from it",
                 k,
             )
-        e, _ = _error(oMf, J, x, R_des)
+        e, _ = _error(oMf, J, x, R_task)
         res = float(np.linalg.norm(S @ e))
         if res > 1e-9 * scale:
             raise IKNotConverged(
