@@ -228,6 +228,21 @@ def build(study: Study) -> ArmModel:
         return float(lk.inertial.mass) if lk.inertial is not None else 0.0
 
     beams = make_beams(study, model, segs, flexible, urdf_mass)
+    return arm_model(study, model, xml, end_id, joint_names, beams, frozen, rigid)
+
+
+def arm_model(
+    study: Study,
+    model: Any,
+    xml: str,
+    end_id: int,
+    joint_names: tuple[str, ...],
+    beams: Any,
+    frozen: Any,
+    rigid: Any,
+    visual_model: Any = None,
+) -> ArmModel:
+    """The :class:`ArmModel` of a built Pinocchio model (shared by the URDF and the user-model paths)."""
     return ArmModel(
         model,
         xml,
@@ -241,4 +256,5 @@ def build(study: Study) -> ArmModel:
         package_dirs=tuple(study.package_dirs),
         frozen_joints=frozen,
         rigid_links=rigid,
+        visual_model=visual_model,
     )

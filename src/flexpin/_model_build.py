@@ -19,8 +19,8 @@ from flexpin._arm_build import (
     _beam_frame,
     _check_serial,
     _end_frame_id,
+    arm_model,
     make_beams,
-    plane_normal,
     props,
     select_flexible,
 )
@@ -108,18 +108,4 @@ def build_from_model(study: Study, model: Any, visual_model: Any = None) -> ArmM
             )
     model.gravity = pin.Motion(np.asarray(study.gravity_m_s2, dtype=float), np.zeros(3))
     beams = make_beams(study, model, segs, flexible, masses.__getitem__)
-    return ArmModel(
-        model,
-        "",
-        study.urdf_path,
-        study.end_frame,
-        end_id,
-        joint_names,
-        tuple(beams),
-        np.asarray(study.gravity_m_s2, dtype=float),
-        plane_normal(model),
-        package_dirs=tuple(study.package_dirs),
-        frozen_joints=frozen,
-        rigid_links=rigid,
-        visual_model=visual_model,
-    )
+    return arm_model(study, model, "", end_id, joint_names, beams, frozen, rigid, visual_model)
