@@ -135,6 +135,19 @@ def _error(
     return e, Jt
 
 
+class _Point:
+    """A path point shown as ``x, y, z`` in messages (formatted lazily: most samples never need it)."""
+
+    def __init__(self, x: NDArray[np.float64]) -> None:
+        self.x = x
+
+    def __format__(self, spec: str) -> str:
+        return ", ".join(f"{c:.6g}" for c in self.x)
+
+    def __str__(self) -> str:
+        return format(self, "")
+
+
 def check_limits(arm: ArmModel, q: NDArray[np.float64], k: int, x: NDArray[np.float64]) -> None:
     """Raise :class:`Unreachable` naming the joint, sample and limit if ``q`` leaves the model's limits.
 
@@ -217,7 +230,7 @@ def solve_ik(
     )
     for k in range(n):
         x = path.position_m[k]
-        pt = ", ".join(f"{c:.6g}" for c in x)
+        pt = _Point(x)  # formatted only when a message needs it
         rel = x - base
         if offset is not None:
             off = float(np.dot(arm.plane_normal, x)) - offset  # type: ignore[arg-type]
@@ -255,7 +268,7 @@ def solve_ik(
             it += 1
         oMf, J = _pose(arm, data, q)
         Aug = np.vstack([S @ J, Z])
-        sv = np.linalg.svd(Aug, compute_uv=False)
+        U, sv, Vt = np.linalg.svd(Aug)
         if not np.all(np.isfinite(q)) or sv[-1] < SINGULAR_RATIO * sv[0]:
             raise Singular(
                 f"sample {k}: point ({pt}) m is at (or too near) a singular configuration of the arm "
@@ -272,10 +285,11 @@ def solve_ik(
             )
         check_limits(arm, q, k, x)
         zero = np.zeros(Z.shape[0])
-        v = np.linalg.solve(Aug, np.concatenate([S[:, :3] @ path.velocity_m_s[k], zero]))
+        inv = (Vt.T / sv) @ U.T  # Aug^-1 from the SVD that checked the singularity
+        v = inv @ np.concatenate([S[:, :3] @ path.velocity_m_s[k], zero])
         pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
         drift = pin.getFrameClassicalAcceleration(model, data, arm.end_frame_id, pin.LOCAL_WORLD_ALIGNED)
         rhs = S @ (np.concatenate([path.acceleration_m_s2[k], np.zeros(3)]) - drift.vector)
-        a = np.linalg.solve(Aug, np.concatenate([rhs, zero]))
+        a = inv @ np.concatenate([rhs, zero])
         Q[k], V[k], A[k], iters[k] = q, v, a, it
     return JointMotion(path.time_s, Q, V, A, iters)
