@@ -215,6 +215,11 @@ def buckling(K: ArrayLike | sp.spmatrix, K_G: ArrayLike | sp.spmatrix, count: in
     return 1.0 / mu[:count], phi[:, :count]
 
 
+def _first_sample(A: Array | sp.spmatrix) -> Array | sp.spmatrix:
+    """A matrix itself, or the first matrix of an (N, nf, nf) stack."""
+    return A if sp.issparse(A) or np.ndim(A) == 2 else np.asarray(A)[0]
+
+
 def stiffness_proportional(
     K: Array | sp.spmatrix, M: ArrayLike, ratio: float, frequency_hz: float | None = None
 ) -> Array | sp.spmatrix:
@@ -232,8 +237,7 @@ def stiffness_proportional(
     if not np.isfinite(ratio) or ratio < 0.0:
         raise ModelError(f"stiffness_proportional: ratio must be >= 0, got {ratio!r}")
     if frequency_hz is None:
-        k0 = K if sp.issparse(K) or np.ndim(K) == 2 else np.asarray(K)[0]
-        m0 = M if sp.issparse(M) or np.ndim(M) == 2 else np.asarray(M)[0]
+        k0, m0 = _first_sample(K), _first_sample(M)
         frequency_hz = float(modes(k0, m0, 1)[0][0])
     beta = 2.0 * ratio / (2.0 * np.pi * frequency_hz)
     return beta * K
@@ -261,8 +265,7 @@ def rayleigh(
     if not np.isfinite(ratio) or ratio < 0.0:
         raise ModelError(f"rayleigh: ratio must be >= 0, got {ratio!r}")
     if frequencies_hz is None:
-        k0 = K if sp.issparse(K) or np.ndim(K) == 2 else np.asarray(K)[0]
-        m0 = M if sp.issparse(M) or np.ndim(M) == 2 else np.asarray(M)[0]
+        k0, m0 = _first_sample(K), _first_sample(M)
         f = modes(k0, m0, 2)[0]
         frequencies_hz = (float(f[0]), float(f[1]))
     w1, w2 = (2.0 * np.pi * f for f in frequencies_hz)
