@@ -106,35 +106,6 @@ def posture_rows(J_task: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.linalg.svd(J_task)[2][m:]
 
 
-def _pose(arm: ArmModel, data: Any, q: NDArray[np.float64]) -> tuple[Any, NDArray[np.float64]]:
-    import pinocchio as pin
-
-    pin.framesForwardKinematics(arm.model, data, q)
-    J = pin.computeFrameJacobian(arm.model, data, q, arm.end_frame_id, pin.LOCAL_WORLD_ALIGNED)
-    return data.oMf[arm.end_frame_id], np.array(J)
-
-
-def _error(
-    oMf: Any, J: NDArray[np.float64], x: NDArray[np.float64], R_des: NDArray[np.float64] | None
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """6D error ``[x - p; log3(R_des R^T)]`` and its Newton matrix ``[J_lin; Jlog3 J_ang]``.
-
-    ``R_des = None`` (position only): the rotation rows are zero (the row selection drops them).
-    """
-    import pinocchio as pin
-
-    if R_des is None:
-        e = np.zeros(6)
-        e[:3] = x - oMf.translation
-        Jt = np.zeros_like(J)
-        Jt[:3] = J[:3]
-        return e, Jt
-    R_err = R_des @ oMf.rotation.T
-    e = np.concatenate([x - oMf.translation, pin.log3(R_err)])
-    Jt = np.vstack([J[:3], pin.Jlog3(R_err) @ J[3:]])
-    return e, Jt
-
-
 class _Point:
     """A path point shown as ``x, y, z`` in messages (formatted lazily: most samples never need it)."""
 
@@ -173,6 +144,271 @@ def check_limits(arm: ArmModel, q: NDArray[np.float64], k: int, x: NDArray[np.fl
             )
 
 
+@dataclass(frozen=True)
+class _Task:
+    """What every sample shares: row selection, posture rows, the held orientation, the length scale."""
+
+    S: NDArray[np.float64]  # (m, 6) rows of the world-aligned 6D error
+    Z: NDArray[np.float64]  # (nv - m, nv) posture rows
+    q0: NDArray[np.float64]
+    R_task: NDArray[np.float64] | None  # desired orientation (fixed orientation only)
+    scale: float  # max(1, reach) [m]: residual tolerances are relative to it
+
+
+class _Evaluator:
+    """Task error and Newton matrix at one configuration (Pinocchio kinematics, small numpy algebra)."""
+
+    def __init__(self, arm: ArmModel, task: _Task) -> None:
+        self.model, self.data, self.fid = arm.model, arm.model.createData(), arm.end_frame_id
+        self.task = task
+        self.Sp, self.Sr = task.S[:, :3], task.S[:, 3:]
+
+    def __call__(
+        self, q: NDArray[np.float64], x: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``S e`` (m,), the Newton rows ``S J_t`` (m, nv) and the frame Jacobian J (6, nv) at ``q``.
+
+        ``e = [x - p; log3(R_des R^T)]``, ``J_t = [J_lin; Jlog3 J_ang]`` (position only: ``R_des`` is
+        ``None`` and the rotation rows drop out).
+        """
+        import pinocchio as pin
+
+        pin.framesForwardKinematics(self.model, self.data, q)
+        J = pin.computeFrameJacobian(self.model, self.data, q, self.fid, pin.LOCAL_WORLD_ALIGNED)
+        oMf = self.data.oMf[self.fid]
+        e = self.Sp @ (x - oMf.translation)
+        Jt = self.Sp @ J[:3]
+        R_des = self.task.R_task
+        if R_des is not None:
+            R_err = R_des @ oMf.rotation.T
+            e = e + self.Sr @ pin.log3(R_err)
+            Jt = Jt + self.Sr @ (pin.Jlog3(R_err) @ J[3:])
+        return e, Jt, J
+
+
+def _task(arm: ArmModel, path: TaskPath, q0: NDArray[np.float64]) -> _Task:
+    """Rows, posture and held orientation of the task at ``q0`` (raises when the task is too big)."""
+    import pinocchio as pin
+
+    model, data = arm.model, arm.model.createData()
+    fixed = path.orientation == "fixed"
+    S = _task_rows(arm, fixed)
+    if S.shape[0] > model.nv:
+        raise Singular(
+            f"the task has {S.shape[0]} rows (position{' and orientation' if fixed else ''}) but the arm "
+            f"has only {model.nv} joints; use trajectory.orientation = 'free'",
+            0,
+        )
+    pin.framesForwardKinematics(model, data, q0)
+    J0 = pin.computeFrameJacobian(model, data, q0, arm.end_frame_id, pin.LOCAL_WORLD_ALIGNED)
+    R0 = np.array(data.oMf[arm.end_frame_id].rotation)
+    R_des = np.asarray(path.rotation_world) if path.rotation_world is not None else R0
+    _, outer, _ = reach(arm, q0)
+    return _Task(S, posture_rows(S @ J0), q0, R_des if fixed else None, max(1.0, outer))
+
+
+def _check_reach(arm: ArmModel, path: TaskPath, q0: NDArray[np.float64], scale: float) -> None:
+    """Raise :class:`Unreachable` at the first sample off a planar arm's plane or outside the reach."""
+    import pinocchio as pin
+
+    base, outer, inner = reach(arm, q0)
+    X = path.position_m
+    rel = X - base
+    off = np.zeros(len(X))
+    if arm.plane_normal is not None:
+        normal = np.asarray(arm.plane_normal)
+        data = arm.model.createData()
+        pin.framesForwardKinematics(arm.model, data, q0)
+        off = X @ normal - float(normal @ data.oMf[arm.end_frame_id].translation)
+        rel = rel - np.outer(rel @ normal, normal)
+    dist = np.linalg.norm(rel, axis=1)
+    off_plane = np.abs(off) > 1e-9 * scale
+    bad = np.flatnonzero(off_plane | (dist > outer * (1 + 1e-9)) | (dist < inner * (1 - 1e-9)))
+    if not bad.size:
+        return
+    k = int(bad[0])
+    pt = _Point(X[k])
+    if off_plane[k]:
+        raise Unreachable(
+            f"sample {k}: point ({pt}) m is {off[k]:.3g} m off the plane of the planar arm", k, X[k]
+        )
+    raise Unreachable(
+        f"sample {k}: point ({pt}) m lies {dist[k]:.6g} m from the base, outside the reach "
+        f"[{inner:.6g}, {outer:.6g}] m of the arm",
+        k,
+        X[k],
+    )
+
+
+def _limit_violations(arm: ArmModel, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """(n,) whether each configuration leaves a limit :func:`check_limits` checks."""
+    model = arm.model
+    bad = np.zeros(len(Q), bool)
+    for j in range(1, model.njoints):
+        if model.joints[j].nq != 1:
+            continue
+        i = model.joints[j].idx_q
+        lo, hi = float(model.lowerPositionLimit[i]), float(model.upperPositionLimit[i])
+        if model.joints[j].shortname().startswith("JointModelR") and hi - lo >= 2 * np.pi - 1e-3:
+            continue
+        bad |= (Q[:, i] < lo - 1e-9) | (Q[:, i] > hi + 1e-9)
+    return bad
+
+
+def _integrate(model: Any, Q: NDArray[np.float64], dQ: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Stacks q (+) dq: plain sums when every joint is a vector space, else ``pin.integrate``."""
+    import pinocchio as pin
+
+    if model.nq == model.nv:
+        return Q + dQ
+    return np.array([pin.integrate(model, q, dq) for q, dq in zip(Q, dQ, strict=True)])
+
+
+def _newton_step(
+    Jt: NDArray[np.float64], r: NDArray[np.float64], res: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Damped least-squares steps ``(A^T A + |r|^2 I)^-1 A^T r`` for stacks A (n, nv, nv), r (n, nv)."""
+    At = np.swapaxes(Jt, 1, 2)
+    N = At @ Jt + (res**2)[:, None, None] * np.eye(Jt.shape[2])
+    return np.linalg.solve(N, (At @ r[..., None]))[..., 0]
+
+
+def _newton_sequential(
+    evaluate: _Evaluator, path: TaskPath, options: IKOptions
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64], int]:
+    """Newton at every sample, warm-started from the previous one (at least ``min_iterations`` steps).
+
+    Returns q (n, nq), the frame Jacobians (n, 6, nv) and task residuals (n,) at the solutions, the
+    iteration counts and how many samples were solved (fewer when Newton failed at the last of them).
+    """
+    import pinocchio as pin
+
+    task, model = evaluate.task, evaluate.model
+    n = path.time_s.size
+    Q, Js, res_task, iters = (
+        np.zeros((n, model.nq)),
+        np.zeros((n, 6, model.nv)),
+        np.zeros(n),
+        np.zeros(n, int),
+    )
+    q, Z, q0 = task.q0.copy(), task.Z, task.q0
+    eye = np.eye(model.nv)
+    tol_res = RESIDUAL_M * task.scale
+    for k in range(n):
+        x = path.position_m[k]
+        step, it = np.inf, 0
+        while True:
+            e, Jt, J = evaluate(q, x)
+            r = np.concatenate([e, Z @ (q0 - q)])
+            res = float(np.sqrt(r @ r))
+            if it >= options.min_iterations and step < options.tolerance_rad and res < tol_res:
+                break
+            limit = options.max_iterations + (POLISH_STEPS if step < options.tolerance_rad else 0)
+            if it >= limit or not np.all(np.isfinite(q)):
+                break
+            A = np.concatenate([Jt, Z])
+            dq = np.linalg.solve(A.T @ A + res**2 * eye, A.T @ r)
+            q = pin.integrate(model, q, dq)
+            step = float(np.abs(dq).max())
+            it += 1
+        Q[k], Js[k], res_task[k], iters[k] = q, J, float(np.sqrt(e @ e)), it
+        if not (res_task[k] <= 1e-9 * task.scale) or not np.all(np.isfinite(q)):
+            return Q, Js, res_task, iters, k + 1
+    return Q, Js, res_task, iters, n
+
+
+def _newton_batched(
+    evaluate: _Evaluator, path: TaskPath, options: IKOptions, guesses: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64], int]:
+    """Newton from a start at every sample (no minimum iteration count), all samples stepped together.
+
+    Same stopping rule per sample as :func:`_newton_sequential`; returns the same fields.
+    """
+    task, model = evaluate.task, evaluate.model
+    n, nv, m = path.time_s.size, model.nv, task.S.shape[0]
+    Q = np.array(guesses, dtype=float)
+    Js, E, Jt = np.zeros((n, 6, nv)), np.zeros((n, m)), np.zeros((n, m, nv))
+    step, iters = np.full(n, np.inf), np.zeros(n, int)
+    active = np.arange(n)
+    tol_res = RESIDUAL_M * task.scale
+    while active.size:
+        for k in active:
+            E[k], Jt[k], Js[k] = evaluate(Q[k], path.position_m[k])
+        Qa = Q[active]
+        r = np.concatenate([E[active], (task.q0 - Qa) @ task.Z.T], axis=1)
+        res = np.sqrt(np.einsum("ni,ni->n", r, r))
+        small = step[active] < options.tolerance_rad
+        done = small & (res < tol_res)
+        limit = options.max_iterations + np.where(small, POLISH_STEPS, 0)
+        stop = done | (iters[active] >= limit) | ~np.all(np.isfinite(Qa), axis=1)
+        go = ~stop
+        active, r, res = active[go], r[go], res[go]
+        if not active.size:
+            break
+        A = np.concatenate([Jt[active], np.broadcast_to(task.Z, (active.size, *task.Z.shape))], axis=1)
+        dq = _newton_step(A, r, res)
+        Q[active] = _integrate(model, Q[active], dq)
+        step[active] = np.abs(dq).max(axis=1)
+        iters[active] += 1
+    return Q, Js, np.sqrt(np.einsum("ni,ni->n", E, E)), iters, n
+
+
+def _check_solutions(
+    arm: ArmModel, path: TaskPath, task: _Task, Q, Js, res_task, iters
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Raise at the first singular, unconverged or out-of-limit sample; else the SVD of ``[S J; Z]``."""
+    n = len(Q)
+    A = np.concatenate([task.S @ Js, np.broadcast_to(task.Z, (n, *task.Z.shape))], axis=1)
+    finite = np.all(np.isfinite(Q), axis=1) & np.all(np.isfinite(A), axis=(1, 2))
+    U, sv, Vt = np.linalg.svd(np.where(finite[:, None, None], A, 0.0))
+    ratio = np.divide(sv[:, -1], sv[:, 0], out=np.zeros(n), where=sv[:, 0] > 0)
+    singular = ~finite | (ratio < SINGULAR_RATIO)
+    unconverged = ~(res_task <= 1e-9 * task.scale)
+    beyond = _limit_violations(arm, np.where(finite[:, None], Q, 0.0))
+    bad = np.flatnonzero(singular | unconverged | beyond)
+    if bad.size:
+        k = int(bad[0])
+        x = path.position_m[k]
+        pt = _Point(x)
+        if singular[k]:
+            raise Singular(
+                f"sample {k}: point ({pt}) m is at (or too near) a singular configuration of the arm "
+                f"(sigma_min / sigma_max = {ratio[k]:.2g}); move the path away from it",
+                k,
+            )
+        if unconverged[k]:
+            raise IKNotConverged(
+                f"sample {k}: Newton did not reach point ({pt}) m in {iters[k]} iterations "
+                f"(residual {res_task[k]:.3g}); raise ik.max_iterations or improve robot.initial_q_rad",
+                k,
+            )
+        check_limits(arm, Q[k], k, x)
+    return U, sv, Vt
+
+
+def _rates(
+    arm: ArmModel, path: TaskPath, task: _Task, Q, U, sv, Vt
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Joint rates and accelerations: ``A v = [S [xdot; 0]; 0]``, ``A a = [S ([xddot; 0] - Jdot v); 0]``."""
+    import pinocchio as pin
+
+    model, data = arm.model, arm.model.createData()
+    n, nz = len(Q), task.Z.shape[0]
+    inv = np.swapaxes(Vt, 1, 2) / sv[:, None, :] @ np.swapaxes(U, 1, 2)  # A^-1 from the checking SVD
+    zero = np.zeros((n, nz))
+    V = (inv @ np.concatenate([path.velocity_m_s @ task.S[:, :3].T, zero], axis=1)[..., None])[..., 0]
+    drift = np.zeros((n, 6))
+    a0 = np.zeros(model.nv)
+    for k in range(n):
+        pin.forwardKinematics(model, data, Q[k], V[k], a0)
+        drift[k] = pin.getFrameClassicalAcceleration(
+            model, data, arm.end_frame_id, pin.LOCAL_WORLD_ALIGNED
+        ).vector
+    acc6 = np.concatenate([path.acceleration_m_s2, np.zeros((n, 3))], axis=1) - drift
+    A = (inv @ np.concatenate([acc6 @ task.S.T, zero], axis=1)[..., None])[..., 0]
+    return V, A
+
+
 def solve_ik(
     arm: ArmModel,
     path: TaskPath,
@@ -190,8 +426,8 @@ def solve_ik(
         initial_q: Initial configuration ``q0`` (nq values): first guess, posture of a redundant arm
             and, without ``path.rotation_world``, the held orientation; ``None`` = the neutral one.
         guesses: (n, nq) a start for Newton at every sample (e.g. interpolated from a coarser solution);
-            Newton then only polishes (no minimum iteration count), instead of warm-starting from the
-            previous sample.
+            Newton then only polishes (no minimum iteration count), every sample at once, instead of
+            warm-starting from the previous sample.
 
     Returns:
         The joint motion.
@@ -203,93 +439,16 @@ def solve_ik(
     """
     import pinocchio as pin
 
-    model, data = arm.model, arm.model.createData()
+    model = arm.model
     q0 = pin.neutral(model) if initial_q is None else np.asarray(initial_q, dtype=float).copy()
-    q = q0.copy()
-    fixed = path.orientation == "fixed"
-    S = _task_rows(arm, fixed)
-    oMf0, J0 = _pose(arm, data, q0)
-    R_des = np.asarray(path.rotation_world) if path.rotation_world is not None else np.array(oMf0.rotation)
-    R_task = R_des if fixed else None  # position-only tasks skip the rotation error
-    if S.shape[0] > model.nv:
-        raise Singular(
-            f"the task has {S.shape[0]} rows (position{' and orientation' if fixed else ''}) but the arm "
-            f"has only {model.nv} joints; use trajectory.orientation = 'free'",
-            0,
-        )
-    Z = posture_rows(S @ J0)
-    base, outer, inner = reach(arm, q)
-    scale = max(1.0, outer)
-    offset = None if arm.plane_normal is None else float(np.dot(arm.plane_normal, oMf0.translation))
-    n = path.time_s.size
-    Q, V, A, iters = (
-        np.zeros((n, model.nq)),
-        np.zeros((n, model.nv)),
-        np.zeros((n, model.nv)),
-        np.zeros(n, int),
-    )
-    for k in range(n):
-        x = path.position_m[k]
-        pt = _Point(x)  # formatted only when a message needs it
-        rel = x - base
-        if offset is not None:
-            off = float(np.dot(arm.plane_normal, x)) - offset  # type: ignore[arg-type]
-            if abs(off) > 1e-9 * scale:
-                raise Unreachable(
-                    f"sample {k}: point ({pt}) m is {off:.3g} m off the plane of the planar arm", k, x
-                )
-            rel = rel - np.dot(rel, arm.plane_normal) * arm.plane_normal  # type: ignore[arg-type]
-        dist = float(np.linalg.norm(rel))
-        if dist > outer * (1 + 1e-9) or dist < inner * (1 - 1e-9):
-            raise Unreachable(
-                f"sample {k}: point ({pt}) m lies {dist:.6g} m from the base, outside the reach "
-                f"[{inner:.6g}, {outer:.6g}] m of the arm",
-                k,
-                x,
-            )
-        step, it = np.inf, 0
-        min_it = options.min_iterations
-        if guesses is not None:
-            q, min_it = np.array(guesses[k], dtype=float), 0
-        while True:
-            oMf, J = _pose(arm, data, q)
-            e, Jt = _error(oMf, J, x, R_task)
-            r = np.concatenate([S @ e, Z @ (q0 - q)])
-            res = float(np.linalg.norm(r))
-            if it >= min_it and step < options.tolerance_rad and res < RESIDUAL_M * scale:
-                break
-            limit = options.max_iterations + (POLISH_STEPS if step < options.tolerance_rad else 0)
-            if it >= limit or not np.all(np.isfinite(q)):
-                break
-            Aug = np.vstack([S @ Jt, Z])
-            dq = np.linalg.solve(Aug.T @ Aug + res**2 * np.eye(model.nv), Aug.T @ r)
-            q = pin.integrate(model, q, dq)
-            step = float(np.max(np.abs(dq)))
-            it += 1
-        oMf, J = _pose(arm, data, q)
-        Aug = np.vstack([S @ J, Z])
-        U, sv, Vt = np.linalg.svd(Aug)
-        if not np.all(np.isfinite(q)) or sv[-1] < SINGULAR_RATIO * sv[0]:
-            raise Singular(
-                f"sample {k}: point ({pt}) m is at (or too near) a singular configuration of the arm "
-                f"(sigma_min / sigma_max = {sv[-1] / sv[0]:.2g}); move the path away from it",
-                k,
-            )
-        e, _ = _error(oMf, J, x, R_task)
-        res = float(np.linalg.norm(S @ e))
-        if res > 1e-9 * scale:
-            raise IKNotConverged(
-                f"sample {k}: Newton did not reach point ({pt}) m in {it} iterations "
-                f"(residual {res:.3g}); raise ik.max_iterations or improve robot.initial_q_rad",
-                k,
-            )
-        check_limits(arm, q, k, x)
-        zero = np.zeros(Z.shape[0])
-        inv = (Vt.T / sv) @ U.T  # Aug^-1 from the SVD that checked the singularity
-        v = inv @ np.concatenate([S[:, :3] @ path.velocity_m_s[k], zero])
-        pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
-        drift = pin.getFrameClassicalAcceleration(model, data, arm.end_frame_id, pin.LOCAL_WORLD_ALIGNED)
-        rhs = S @ (np.concatenate([path.acceleration_m_s2[k], np.zeros(3)]) - drift.vector)
-        a = inv @ np.concatenate([rhs, zero])
-        Q[k], V[k], A[k], iters[k] = q, v, a, it
+    task = _task(arm, path, q0)
+    _check_reach(arm, path, q0, task.scale)
+    evaluate = _Evaluator(arm, task)
+    if guesses is None:
+        Q, Js, res, iters, solved = _newton_sequential(evaluate, path, options)
+    else:
+        Q, Js, res, iters, solved = _newton_batched(evaluate, path, options, guesses)
+    part = slice(0, solved)
+    U, sv, Vt = _check_solutions(arm, path, task, Q[part], Js[part], res[part], iters[part])
+    V, A = _rates(arm, path, task, Q, U, sv, Vt)
     return JointMotion(path.time_s, Q, V, A, iters)
