@@ -50,3 +50,30 @@ def test_three_link_redundant_arm_tracks_the_path(tmp_path):
     res = analyze(load_study(three_link_study(tmp_path)))
     assert res.arm.plane_normal is not None
     assert np.abs(res.rigid_path_m - res.path.position_m).max() < 1e-10
+
+
+@pytest.mark.parametrize("min_iterations", [0, 5, 9])
+def test_every_sample_gets_the_minimum_iterations(min_iterations):
+    """The minimum count holds per sample and extra converged steps leave q unchanged (round-off)."""
+    study = load_study(EXAMPLES / "seed_circle.toml", {"ik.min_iterations": min_iterations})
+    arm = build_arm(study)
+    path = sample_path(study.trajectory, study.payload, 64)
+    j = solve_ik(arm, path, study.ik, study.initial_q_rad)
+    assert j.iterations.min() >= min_iterations
+    loose = load_study(EXAMPLES / "seed_circle.toml", {"ik.min_iterations": 0}).ik
+    plain = solve_ik(arm, path, loose, study.initial_q_rad)
+    assert np.abs(j.q - plain.q).max() < 1e-13
+    assert np.abs(j.a - plain.a).max() < 1e-10 * np.abs(plain.a).max()
+
+
+def test_polishing_from_guesses_matches_the_sequential_solution():
+    study = load_study(EXAMPLES / "seed_line.toml")
+    arm = build_arm(study)
+    path = sample_path(study.trajectory, study.payload, 128)
+    seq = solve_ik(arm, path, study.ik, study.initial_q_rad)
+    rng = np.random.default_rng(3)
+    guesses = seq.q + rng.normal(0.0, 1e-3, seq.q.shape)
+    pol = solve_ik(arm, path, study.ik, study.initial_q_rad, guesses=guesses)
+    assert np.abs(pol.q - seq.q).max() < 1e-10  # both meet the 1e-12 m residual
+    assert np.abs(pol.v - seq.v).max() < 1e-10 * np.abs(seq.v).max()
+    assert pol.iterations.max() < seq.iterations.max() + 5

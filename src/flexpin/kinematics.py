@@ -17,6 +17,7 @@ frame's classical acceleration at ``a = 0`` (``LOCAL_WORLD_ALIGNED``). Joint lim
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -276,59 +277,68 @@ def _newton_step(
 def _newton_sequential(
     evaluate: _Evaluator, path: TaskPath, options: IKOptions
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64], int]:
-    """Newton at every sample, warm-started from the previous one (at least ``min_iterations`` steps).
+    """Newton to convergence at every sample, warm-started from the previous one.
 
     Returns q (n, nq), the frame Jacobians (n, 6, nv) and task residuals (n,) at the solutions, the
     iteration counts and how many samples were solved (fewer when Newton failed at the last of them).
+    The minimum iteration count is left to :func:`_newton_batched`, which continues every sample at
+    once (a converged Newton step moves q by round-off only, so the warm starts are the same).
     """
     import pinocchio as pin
+    from scipy.linalg.lapack import dgesv
 
     task, model = evaluate.task, evaluate.model
     n = path.time_s.size
-    Q, Js, res_task, iters = (
-        np.zeros((n, model.nq)),
-        np.zeros((n, 6, model.nv)),
-        np.zeros(n),
-        np.zeros(n, int),
-    )
+    Q, Js = np.zeros((n, model.nq)), np.zeros((n, 6, model.nv))
+    res_task, iters = np.zeros(n), np.zeros(n, int)
     q, Z, q0 = task.q0.copy(), task.Z, task.q0
     eye = np.eye(model.nv)
-    tol_res = RESIDUAL_M * task.scale
+    tol_res, tol = RESIDUAL_M * task.scale, options.tolerance_rad
     for k in range(n):
         x = path.position_m[k]
-        step, it = np.inf, 0
+        step, it, finite = math.inf, 0, True
         while True:
             e, Jt, J = evaluate(q, x)
             r = np.concatenate([e, Z @ (q0 - q)])
-            res = float(np.sqrt(r @ r))
-            if it >= options.min_iterations and step < options.tolerance_rad and res < tol_res:
+            res = math.sqrt(r @ r)
+            if step < tol and res < tol_res:
                 break
-            limit = options.max_iterations + (POLISH_STEPS if step < options.tolerance_rad else 0)
-            if it >= limit or not np.all(np.isfinite(q)):
+            limit = options.max_iterations + (POLISH_STEPS if step < tol else 0)
+            if it >= limit or not finite:
                 break
             A = np.concatenate([Jt, Z])
-            dq = np.linalg.solve(A.T @ A + res**2 * eye, A.T @ r)
+            dq = dgesv(A.T @ A + res**2 * eye, A.T @ r)[2]
             q = pin.integrate(model, q, dq)
             step = float(np.abs(dq).max())
+            finite = math.isfinite(step)
             it += 1
-        Q[k], Js[k], res_task[k], iters[k] = q, J, float(np.sqrt(e @ e)), it
-        if not (res_task[k] <= 1e-9 * task.scale) or not np.all(np.isfinite(q)):
+        Q[k], Js[k], res_task[k], iters[k] = q, J, math.sqrt(e @ e), it
+        if not (res_task[k] <= 1e-9 * task.scale and finite):
             return Q, Js, res_task, iters, k + 1
     return Q, Js, res_task, iters, n
 
 
 def _newton_batched(
-    evaluate: _Evaluator, path: TaskPath, options: IKOptions, guesses: NDArray[np.float64]
+    evaluate: _Evaluator,
+    path: TaskPath,
+    options: IKOptions,
+    start: NDArray[np.float64],
+    min_iterations: int = 0,
+    done_iterations: NDArray[np.int64] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64], int]:
-    """Newton from a start at every sample (no minimum iteration count), all samples stepped together.
+    """Newton from ``start`` (n, nq) at every sample, all samples stepped together.
 
-    Same stopping rule per sample as :func:`_newton_sequential`; returns the same fields.
+    Stops a sample when it has had ``min_iterations`` steps (counting ``done_iterations`` made
+    before), its last step is below the tolerance and its residual below ``RESIDUAL_M``; returns the
+    fields of :func:`_newton_sequential`.
     """
     task, model = evaluate.task, evaluate.model
     n, nv, m = path.time_s.size, model.nv, task.S.shape[0]
-    Q = np.array(guesses, dtype=float)
+    Q = np.array(start, dtype=float)
     Js, E, Jt = np.zeros((n, 6, nv)), np.zeros((n, m)), np.zeros((n, m, nv))
-    step, iters = np.full(n, np.inf), np.zeros(n, int)
+    iters = np.zeros(n, int) if done_iterations is None else np.array(done_iterations)
+    # a continued sample has converged (its steps are below the tolerance); a fresh one has no step yet
+    step = np.full(n, np.inf if done_iterations is None else 0.0)
     active = np.arange(n)
     tol_res = RESIDUAL_M * task.scale
     while active.size:
@@ -338,7 +348,7 @@ def _newton_batched(
         r = np.concatenate([E[active], (task.q0 - Qa) @ task.Z.T], axis=1)
         res = np.sqrt(np.einsum("ni,ni->n", r, r))
         small = step[active] < options.tolerance_rad
-        done = small & (res < tol_res)
+        done = (iters[active] >= min_iterations) & small & (res < tol_res)
         limit = options.max_iterations + np.where(small, POLISH_STEPS, 0)
         stop = done | (iters[active] >= limit) | ~np.all(np.isfinite(Qa), axis=1)
         go = ~stop
@@ -446,6 +456,10 @@ def solve_ik(
     evaluate = _Evaluator(arm, task)
     if guesses is None:
         Q, Js, res, iters, solved = _newton_sequential(evaluate, path, options)
+        if solved == len(Q) and iters.min() < options.min_iterations:
+            Q, Js, res, iters, solved = _newton_batched(
+                evaluate, path, options, Q, options.min_iterations, iters
+            )
     else:
         Q, Js, res, iters, solved = _newton_batched(evaluate, path, options, guesses)
     part = slice(0, solved)
