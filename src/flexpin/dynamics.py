@@ -161,24 +161,28 @@ def rigid_motion(arm: ArmModel, path: TaskPath, joints: JointMotion) -> RigidMot
     f_local, v_local, a_local = np.zeros((n, nj, 6)), np.zeros((n, nj, 6)), np.zeros((n, nj, 6))
     fext = [pin.Force.Zero() for _ in range(nj)]
     g = np.asarray(arm.gravity_m_s2)
+    Q, V, A = joints.q, joints.v, joints.a
+    bodies = range(1, nj)
+    placements = np.zeros((n, nj, 4, 4))
+    for k in range(n):  # Pinocchio per sample; everything else on the whole stack
+        pin.framesForwardKinematics(model, data, Q[k])
+        placements[k, 1:] = [data.oMi[i].homogeneous for i in bodies]
+        out["end_position_m"][k] = data.oMf[fid].translation
+    out["rotation_joint_to_world"] = R_all = np.ascontiguousarray(placements[..., :3, :3])
+    out["position_joint_m"] = o_all = np.ascontiguousarray(placements[..., :3, 3])
+    # the payload at the end frame, as a wrench in the local frame of the end frame's parent joint
+    Rj, lever = R_all[:, jend], out["end_position_m"] - o_all[:, jend]
+    Fp, Mp = path.payload_force_n, path.payload_moment_nm
+    payload_local = np.concatenate(
+        [np.einsum("nji,nj->ni", Rj, Fp), np.einsum("nji,nj->ni", Rj, Mp + np.cross(lever, Fp))], axis=1
+    )
     for k in range(n):
-        q, v, a = joints.q[k], joints.v[k], joints.a[k]
-        pin.framesForwardKinematics(model, data, q)
-        Rj, oj = data.oMi[jend].rotation, data.oMi[jend].translation
-        F, Mw = path.payload_force_n[k], path.payload_moment_nm[k]
-        pe = data.oMf[fid].translation
-        fext[jend] = pin.Force(Rj.T @ F, Rj.T @ (Mw + np.cross(pe - oj, F)))
-        tau[k] = pin.rnea(model, data, q, v, a, fext)
-        pin.forwardKinematics(model, data, q, v, a)
-        out["end_position_m"][k] = pe
-        for i in range(1, nj):
-            M_i = data.oMi[i]
-            f_local[k, i] = data.f[i].vector
-            out["rotation_joint_to_world"][k, i] = M_i.rotation
-            out["position_joint_m"][k, i] = M_i.translation
-            v_local[k, i] = data.v[i].vector
-            a_local[k, i] = data.a[i].vector
-    R_all = out["rotation_joint_to_world"]
+        fext[jend] = pin.Force(payload_local[k])
+        tau[k] = pin.rnea(model, data, Q[k], V[k], A[k], fext)
+        f_local[k, 1:] = [data.f[i].vector for i in bodies]
+        pin.forwardKinematics(model, data, Q[k], V[k], A[k])
+        v_local[k, 1:] = [data.v[i].vector for i in bodies]
+        a_local[k, 1:] = [data.a[i].vector for i in bodies]
     out["wrench_in_joint"] = f_local
     v_lin, v_ang = (np.einsum("nkij,nkj->nki", R_all, v_local[..., s]) for s in (slice(0, 3), slice(3, 6)))
     a_lin, a_ang = (np.einsum("nkij,nkj->nki", R_all, a_local[..., s]) for s in (slice(0, 3), slice(3, 6)))
@@ -187,8 +191,6 @@ def rigid_motion(arm: ArmModel, path: TaskPath, joints: JointMotion) -> RigidMot
     # free-body check of every body: what its parent and children apply, the payload, its inertia
     f_world = np.einsum("nkij,nkj->nki", R_all, f_local[..., :3])
     m_world = np.einsum("nkij,nkj->nki", R_all, f_local[..., 3:])
-    o_all = out["position_joint_m"]
-    Fp, Mp = path.payload_force_n, path.payload_moment_nm
     for i in range(1, nj):
         bal = np.concatenate([f_world[:, i], m_world[:, i]], axis=1)
         if i == jend:
