@@ -73,3 +73,20 @@ def test_dask_local_cluster_sweep_equals_the_serial_one():
     finally:
         closer.close()
     assert dask == _small_sweep()
+
+
+def test_arm_is_reused_until_its_tables_or_urdf_change(tmp_path):
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text((Path(__file__).resolve().parents[1] / "robots" / "two_link.urdf").read_text())
+    over = {"robot.urdf": str(urdf), "analysis.method": "quasistatic"}
+    a = flexpin.analyze(flexpin.load_study(None, over))
+    b = flexpin.analyze(flexpin.load_study(None, {**over, "trajectory.speed_cpm": 300.0}))
+    assert b.arm is a.arm  # the path and speed do not touch the arm
+    c = flexpin.analyze(flexpin.load_study(None, {**over, "section.area_m2": 800e-6}))
+    assert c.arm is not a.arm  # mass mode section: the area sets the link inertias
+    urdf.write_text(
+        urdf.read_text().replace('<?xml version="1.0"?>', '<?xml version="1.0"?>\n<!-- edited -->')
+    )
+    d = flexpin.analyze(flexpin.load_study(None, over))
+    assert d.arm is not a.arm  # same path, new bytes: rebuilt
+    np.testing.assert_array_equal(d.tau_nm, a.tau_nm)

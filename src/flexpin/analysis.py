@@ -157,7 +157,30 @@ class _Cache:
         return value
 
 
-_IK_CACHE, _RIGID_CACHE = _Cache(), _Cache()
+_IK_CACHE, _RIGID_CACHE, _ARM_CACHE = _Cache(), _Cache(), _Cache()
+
+#: The study tables the arm model depends on (with the URDF file's bytes).
+_ARM_TABLES = ("robot", "material", "section", "links", "geometry", "joints")
+
+
+def _arm(study: Study) -> ArmModel:
+    """The study's arm, rebuilt only when its tables or the URDF file's bytes change.
+
+    Sweeps over the path, the speed or the analysis options reuse it; an arm is never modified once
+    built.
+    """
+    import hashlib
+    import json
+
+    try:
+        urdf = study.urdf_path.read_bytes()
+    except OSError:
+        return build_arm(study)  # build_arm reports the unreadable file
+    h = hashlib.sha256(urdf)
+    parts = {t: study.raw.get(t) for t in _ARM_TABLES}
+    h.update(json.dumps([str(study.urdf_path), parts], sort_keys=True, default=str).encode())
+    key = h.hexdigest()
+    return _ARM_CACHE.get(key) or _ARM_CACHE.put(key, build_arm(study))
 
 
 def _stage_key(study: Study, arm: ArmModel, n: int, inertial: bool) -> str:
@@ -333,7 +356,7 @@ def analyze(study: Study, arm: ArmModel | None = None) -> Result:
     """
     timing: dict[str, float] = {}
     t0 = time.perf_counter()
-    arm = build_arm(study) if arm is None else arm
+    arm = _arm(study) if arm is None else arm
     timing["robot"] = time.perf_counter() - t0
     n_out = study.trajectory.samples
     check_memory(arm, n_out, spatial=study.analysis.spatial)
@@ -410,7 +433,7 @@ def analyze_rigid(study: Study) -> Result:
     """
     timing: dict[str, float] = {}
     t0 = time.perf_counter()
-    arm = build_arm(study)
+    arm = _arm(study)
     timing["robot"] = time.perf_counter() - t0
     path, rigid = _rigid_stage(study, arm, study.trajectory.samples, timing)
     names = arm.joint_names
