@@ -1,5 +1,6 @@
 """The fast paths of issue 6 give the same answers: Ritz reduction, cached rigid stages, executors."""
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -90,3 +91,23 @@ def test_arm_is_reused_until_its_tables_or_urdf_change(tmp_path):
     d = flexpin.analyze(flexpin.load_study(None, over))
     assert d.arm is not a.arm  # same path, new bytes: rebuilt
     np.testing.assert_array_equal(d.tau_nm, a.tau_nm)
+
+
+@pytest.mark.parametrize("mass", ["section", "urdf"])
+def test_resectioned_arm_is_the_rebuilt_arm_bit_for_bit(mass):
+    from flexpin._arm_build import resection
+    from flexpin.robot import build_arm
+
+    over = {"links.mass": mass, "section.shape": "circle"}
+    a = build_arm(flexpin.load_study(None, over))
+    new = {**over, "section.area_m2": 900e-6, "material.density_kg_m3": 2700.0, "links.elements": 5}
+    study = flexpin.load_study(None, new)
+    fresh, swapped = build_arm(study), resection(a, study)
+    for j in range(1, fresh.model.njoints):
+        np.testing.assert_array_equal(swapped.model.inertias[j].matrix(), fresh.model.inertias[j].matrix())
+    for b_new, b_fresh in zip(swapped.beams, fresh.beams, strict=True):
+        for f in dataclasses.fields(b_fresh):
+            x, y = getattr(b_new, f.name), getattr(b_fresh, f.name)
+            assert np.array_equal(x, y) if isinstance(x, np.ndarray) else x == y, f.name
+    changed = not np.array_equal(a.model.inertias[1].matrix(), fresh.model.inertias[1].matrix())
+    assert changed == (mass == "section")  # mode urdf keeps the URDF's inertias

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -14,7 +15,7 @@ from flexpin.errors import FrameNotFound, RobotError, StudyError
 from flexpin.robot import ArmModel, LinkBeam, _pin_model, beam_inertia, link_segments
 from flexpin.study import Study
 
-__all__ = ["build", "plane_normal", "props", "select_flexible", "make_beams"]
+__all__ = ["build", "plane_normal", "props", "select_flexible", "make_beams", "resection", "add_beam_inertia"]
 
 
 def _end_frame_id(model: Any, name: str) -> int:
@@ -93,6 +94,73 @@ def select_flexible(
     return length, flexible, tuple(k for k in on_joint if length[k] <= 1e-12)
 
 
+def _link_beam(
+    model: Any,
+    name: str,
+    joint_id: int,
+    start: NDArray[np.float64],
+    end: NDArray[np.float64],
+    R: NDArray[np.float64],
+    beam: tuple[Any, Any, int, float],
+    child_joint_id: int | None,
+) -> LinkBeam:
+    """The :class:`LinkBeam` (material, section, elements, mu [kg/m]) with the joint's remainder inertia."""
+    import pinocchio as pin
+
+    mat, sec, n_el, mu = beam
+    L = float(np.linalg.norm(end - start))
+    Y_beam = pin.Inertia(*beam_inertia(mu, L, sec, start, R)).matrix()
+    remainder = model.inertias[joint_id].matrix() - Y_beam
+    remainder[np.abs(remainder) < 1e-14 * max(1.0, np.abs(Y_beam).max())] = 0.0
+    return LinkBeam(name, joint_id, start, end, R, L, mat, sec, n_el, mu, child_joint_id, remainder)
+
+
+def add_beam_inertia(model: Any, joint_id: int, free: NDArray[np.float64], beam: tuple[Any, ...]) -> None:
+    """Set the body inertia of ``joint_id`` to ``free`` plus the uniform beam ``(mu, L, section, start, R)``.
+
+    ``free``: the dynamic parameters (10,) of what rides on the joint besides the beam. In place.
+
+    Dynamic parameters are linear in the inertia, so a body is the same sum whichever section it had.
+    """
+    import pinocchio as pin
+
+    params = free + pin.Inertia(*beam_inertia(*beam)).toDynamicParameters()
+    model.inertias[joint_id] = pin.Inertia.FromDynamicParameters(params)
+
+
+def resection(arm: ArmModel, study: Study) -> ArmModel:
+    """``arm`` (built from a study with the same kinematics) with ``study``'s materials and sections.
+
+    The beams are rebuilt; in mass mode "section" the flexible bodies get the new beams' inertias
+    (:func:`add_beam_inertia`): the same arm as :func:`build`, bit for bit, without parsing the URDF.
+    """
+    section_mode = study.mass_mode == "section"
+    if section_mode and arm.beam_free_inertias is None:
+        raise ValueError("resection: the arm was built without its beam-free inertias")
+    model = arm.model.copy() if section_mode else arm.model
+    beams = []
+    for k, b in enumerate(arm.beams):
+        mat, sec, n_el = props(study, b.name)
+        mu = b.mass_per_length_kg_m
+        if section_mode:
+            mu = mat.density_kg_m3 * sec.area_m2
+            beam = (mu, b.length_m, sec, b.start_in_joint_m, b.rotation_beam_in_joint)
+            add_beam_inertia(model, b.joint_id, arm.beam_free_inertias[k], beam)  # type: ignore[index]
+        beams.append(
+            _link_beam(
+                model,
+                b.name,
+                b.joint_id,
+                b.start_in_joint_m,
+                b.end_in_joint_m,
+                b.rotation_beam_in_joint,
+                (mat, sec, n_el, mu),
+                b.child_joint_id,
+            )
+        )
+    return replace(arm, model=model, beams=tuple(beams))
+
+
 def make_beams(
     study: Study,
     model: Any,
@@ -101,8 +169,6 @@ def make_beams(
     link_mass: Callable[[str], float],
 ) -> list[LinkBeam]:
     """The :class:`LinkBeam` of each flexible link of the final model (mass per the mass mode)."""
-    import pinocchio as pin
-
     beams = []
     for name in flexible:
         seg = segs[name]
@@ -116,24 +182,16 @@ def make_beams(
             if m_link <= 0.0:
                 raise StudyError(f"links.mass = 'urdf' but link {name!r} has no mass", "links.mass")
             mu = m_link / L
-        m, c, Ic = beam_inertia(mu, L, sec, seg["start"], R)
-        Y_beam = pin.Inertia(m, c, Ic).matrix()
-        remainder = model.inertias[seg["joint_id"]].matrix() - Y_beam
-        remainder[np.abs(remainder) < 1e-14 * max(1.0, np.abs(Y_beam).max())] = 0.0
         beams.append(
-            LinkBeam(
+            _link_beam(
+                model,
                 name,
                 int(seg["joint_id"]),
                 seg["start"],
                 seg["end"],
                 R,
-                L,
-                mat,
-                sec,
-                n_el,
-                mu,
+                (mat, sec, n_el, mu),
                 seg["child_joint_id"],
-                remainder,
             )
         )
     return beams
@@ -199,23 +257,20 @@ def build(study: Study) -> ArmModel:
             study.mass_mode,
         )
 
-    if study.mass_mode == "section" or targets:
+    if targets:
         model1 = _pin_model(ue.to_xml(urdf), where)
         segs = link_segments(model1, urdf, _end_frame_id(model1, study.end_frame), study.link_overrides)
     if study.mass_mode == "section":
-        for name in flexible:
-            seg = segs[name]
-            mat, sec, _ = props(study, name)
-            L = float(np.linalg.norm(seg["end"] - seg["start"]))
-            inv = seg["link_placement"].inverse()
-            R = inv.rotation @ _beam_frame(seg)
-            m, c, Ic = beam_inertia(mat.density_kg_m3 * sec.area_m2, L, sec, inv.act(seg["start"]), R)
-            ue.set_uniform_beam_inertia(urdf, name, m, c, Ic)
+        for name in flexible:  # the beams are added on the model (add_beam_inertias)
+            ue.clear_inertial(urdf, name)
     xml = ue.to_xml(urdf)
     model = _pin_model(xml, where)
     model.gravity = pin.Motion(np.asarray(study.gravity_m_s2, dtype=float), np.zeros(3))
     end_id = _end_frame_id(model, study.end_frame)
     segs = link_segments(model, urdf, end_id, study.link_overrides)
+    beam_free = None
+    if study.mass_mode == "section":
+        beam_free = tuple(model.inertias[segs[name]["joint_id"]].toDynamicParameters() for name in flexible)
     if study.initial_q_rad is not None and len(study.initial_q_rad) != model.nq:
         raise StudyError(
             f"robot.initial_q_rad has {len(study.initial_q_rad)} values, the model has nq = "
@@ -227,8 +282,15 @@ def build(study: Study) -> ArmModel:
         lk = next(li for li in urdf.robot.links if li.name == name)
         return float(lk.inertial.mass) if lk.inertial is not None else 0.0
 
+    if beam_free is not None:
+        for name, free in zip(flexible, beam_free, strict=True):
+            seg = segs[name]
+            mat, sec, _ = props(study, name)
+            L = float(np.linalg.norm(seg["end"] - seg["start"]))
+            mu = mat.density_kg_m3 * sec.area_m2
+            add_beam_inertia(model, int(seg["joint_id"]), free, (mu, L, sec, seg["start"], _beam_frame(seg)))
     beams = make_beams(study, model, segs, flexible, urdf_mass)
-    return arm_model(study, model, xml, end_id, joint_names, beams, frozen, rigid)
+    return arm_model(study, model, xml, end_id, joint_names, beams, frozen, rigid, beam_free=beam_free)
 
 
 def arm_model(
@@ -241,6 +303,7 @@ def arm_model(
     frozen: Any,
     rigid: Any,
     visual_model: Any = None,
+    beam_free: Any = None,
 ) -> ArmModel:
     """The :class:`ArmModel` of a built Pinocchio model (shared by the URDF and the user-model paths)."""
     return ArmModel(
@@ -257,4 +320,5 @@ def arm_model(
         frozen_joints=frozen,
         rigid_links=rigid,
         visual_model=visual_model,
+        beam_free_inertias=beam_free,
     )

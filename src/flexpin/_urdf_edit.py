@@ -157,6 +157,11 @@ def set_uniform_beam_inertia(
     lk.inertial = yourdfpy.Inertial(origin=origin, mass=float(mass_kg), inertia=np.array(inertia_in_link))
 
 
+def clear_inertial(urdf: Any, link: str) -> None:
+    """Remove the inertial of ``link`` (in place): Pinocchio then gives its body no inertia."""
+    next(li for li in urdf.robot.links if li.name == link).inertial = None
+
+
 def to_xml(urdf: Any) -> str:
     """Write the edited description as a URDF XML string."""
     xml = urdf.write_xml_string()

@@ -157,30 +157,49 @@ class _Cache:
         return value
 
 
-_IK_CACHE, _RIGID_CACHE, _ARM_CACHE = _Cache(), _Cache(), _Cache()
+_IK_CACHE, _RIGID_CACHE, _ARM_CACHE, _KINEMATIC_ARM_CACHE = _Cache(), _Cache(), _Cache(), _Cache()
 
 #: The study tables the arm model depends on (with the URDF file's bytes).
 _ARM_TABLES = ("robot", "material", "section", "links", "geometry", "joints")
 
 
+def _arm_keys(study: Study, urdf: bytes) -> tuple[str, str]:
+    """Keys of the whole arm and of its kinematics (all but the materials, sections, element counts)."""
+    import hashlib
+    import json
+
+    parts = {t: study.raw.get(t) for t in _ARM_TABLES}
+    links = {k: v for k, v in parts["links"].items() if k != "elements"}
+    kinematic = {**parts, "material": None, "section": None, "links": links}
+    keys = []
+    for what in (parts, kinematic):
+        h = hashlib.sha256(urdf)
+        h.update(json.dumps([str(study.urdf_path), what], sort_keys=True, default=str).encode())
+        keys.append(h.hexdigest())
+    return keys[0], keys[1]
+
+
 def _arm(study: Study) -> ArmModel:
     """The study's arm, rebuilt only when its tables or the URDF file's bytes change.
 
-    Sweeps over the path, the speed or the analysis options reuse it; an arm is never modified once
-    built.
+    Sweeps over the path, the speed or the analysis options reuse it; a sweep over sections or
+    materials re-sections the arm of the same kinematics (:func:`flexpin._arm_build.resection`) instead
+    of parsing the URDF again. An arm is never modified once built.
     """
-    import hashlib
-    import json
+    from flexpin._arm_build import resection
 
     try:
         urdf = study.urdf_path.read_bytes()
     except OSError:
         return build_arm(study)  # build_arm reports the unreadable file
-    h = hashlib.sha256(urdf)
-    parts = {t: study.raw.get(t) for t in _ARM_TABLES}
-    h.update(json.dumps([str(study.urdf_path), parts], sort_keys=True, default=str).encode())
-    key = h.hexdigest()
-    return _ARM_CACHE.get(key) or _ARM_CACHE.put(key, build_arm(study))
+    key, kinematic = _arm_keys(study, urdf)
+    arm = _ARM_CACHE.get(key)
+    if arm is None:
+        same_kinematics = _KINEMATIC_ARM_CACHE.get(kinematic)
+        arm = build_arm(study) if same_kinematics is None else resection(same_kinematics, study)
+        _ARM_CACHE.put(key, arm)
+        _KINEMATIC_ARM_CACHE.put(kinematic, arm)
+    return arm
 
 
 def _stage_key(study: Study, arm: ArmModel, n: int, inertial: bool) -> str:

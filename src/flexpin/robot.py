@@ -69,7 +69,9 @@ class ArmModel:
     ``package_dirs``: where the URDF's ``package://`` meshes resolve; ``frozen_joints``: moving URDF
     joints off the root-to-end-frame chain, welded at zero (e.g. gripper fingers); ``rigid_links``:
     links of the chain whose beam segment has zero length (they stay rigid bodies); ``visual_model``:
-    the ``pin.GeometryModel`` given with a user's model (``None``: load it from the URDF when needed).
+    the ``pin.GeometryModel`` given with a user's model (``None``: load it from the URDF when needed);
+    ``beam_free_inertias``: in mass mode "section", the dynamic parameters (10,) of each flexible body
+    without its beam (the beams are added on the model; ``urdf_xml`` leaves their inertials out).
     """
 
     model: Any
@@ -85,6 +87,9 @@ class ArmModel:
     frozen_joints: tuple[str, ...] = ()
     rigid_links: tuple[str, ...] = ()
     visual_model: Any = field(default=None, repr=False, compare=False)
+    beam_free_inertias: tuple[NDArray[np.float64], ...] | None = field(
+        default=None, repr=False, compare=False
+    )
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "gravity_m_s2", _ro(self.gravity_m_s2, (3,), "ArmModel.gravity_m_s2"))
