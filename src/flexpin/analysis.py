@@ -169,7 +169,7 @@ def _arm_keys(study: Study, urdf: bytes) -> tuple[str, str]:
     import json
 
     parts = {t: study.raw.get(t) for t in _ARM_TABLES}
-    links = {k: v for k, v in parts["links"].items() if k != "elements"}
+    links = {k: v for k, v in (parts["links"] or {}).items() if k != "elements"}
     kinematic = {**parts, "material": None, "section": None, "links": links}
     keys = []
     for what in (parts, kinematic):

@@ -271,7 +271,8 @@ def _newton_step(
     """Damped least-squares steps ``(A^T A + |r|^2 I)^-1 A^T r`` for stacks A (n, nv, nv), r (n, nv)."""
     At = np.swapaxes(Jt, 1, 2)
     N = At @ Jt + (res**2)[:, None, None] * np.eye(Jt.shape[2])
-    return np.linalg.solve(N, (At @ r[..., None]))[..., 0]
+    dq: NDArray[np.float64] = np.linalg.solve(N, (At @ r[..., None]))[..., 0]
+    return dq
 
 
 def _newton_sequential(
