@@ -271,8 +271,7 @@ def _newton_step(
     """Damped least-squares steps ``(A^T A + |r|^2 I)^-1 A^T r`` for stacks A (n, nv, nv), r (n, nv)."""
     At = np.swapaxes(Jt, 1, 2)
     N = At @ Jt + (res**2)[:, None, None] * np.eye(Jt.shape[2])
-    dq: NDArray[np.float64] = np.linalg.solve(N, (At @ r[..., None]))[..., 0]
-    return dq
+    return np.asarray(np.linalg.solve(N, (At @ r[..., None]))[..., 0], dtype=np.float64)
 
 
 def _newton_sequential(
