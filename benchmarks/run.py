@@ -23,17 +23,22 @@ import numpy as np  # noqa: E402
 import scipy  # noqa: E402
 
 import flexpin  # noqa: E402
-from flexpin.analysis import _IK_CACHE, _RIGID_CACHE  # noqa: E402
+from flexpin.analysis import _ARM_CACHE, _IK_CACHE, _KINEMATIC_ARM_CACHE, _RIGID_CACHE  # noqa: E402
 from flexpin.sweep import Vary, run_sweep  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def _cold(study):
-    """Analyse with the per-process stage caches emptied: IK and RNEA run as on a first call."""
-    _IK_CACHE.items.clear()
-    _RIGID_CACHE.items.clear()
+    """Analyse with every per-process cache emptied: arm, IK and RNEA built as on a first call."""
+    for cache in (_ARM_CACHE, _KINEMATIC_ARM_CACHE, _IK_CACHE, _RIGID_CACHE):
+        cache.items.clear()
     return flexpin.analyze(study)
+
+
+def _new_section(studies):
+    """Analyse the next of ``studies`` (each a new area): what a point of an area sweep costs."""
+    return flexpin.analyze(next(studies))
 
 
 def _median(fn, repeat):
@@ -79,24 +84,37 @@ def main(argv=None) -> int:
     lines += [
         "## (a) The seed circle in-process, per method",
         "",
-        "After loading (study parsed, modules imported, URDF parsed once). *Cold*: every stage runs, as",
-        "on a first analysis; *repeat*: the same study again, IK and RNEA reused from the stage caches.",
+        "After loading (study parsed, modules imported). *Cold*: every per-process cache emptied (URDF",
+        "parsed, arm built, IK and RNEA run, as on a first analysis); *new section*: the area changes",
+        "from the previous analysis (a sweep point: arm re-sectioned, IK reused, RNEA and everything",
+        "after it run again); *repeat*: the same study again (arm, IK and RNEA reused).",
         "",
-        "| method | cold [ms] | repeat [ms] |",
-        "| --- | --- | --- |",
+        "| method | cold [ms] | new section [ms] | repeat [ms] |",
+        "| --- | --- | --- | --- |",
     ]
     stages = {}
     for method in ("periodic", "quasistatic", "transient"):
         study = flexpin.load_study(None, {"analysis.method": method})
-        flexpin.analyze(study)  # warm: imports, model parse
+        flexpin.analyze(study)  # warm: imports
         t, r = _median(lambda s=study: _cold(s), rep)
+        fresh = iter(
+            [
+                flexpin.load_study(None, {"analysis.method": method, "section.area_m2": 5e-4 + k * 1e-6})
+                for k in range(rep)
+            ]
+        )
+        t_sec, _ = _median(lambda c=fresh: _new_section(c), rep)
         t_rep, _ = _median(lambda s=study: flexpin.analyze(s), rep)
-        lines.append(f"| {method} | {t * 1e3:.1f} | {t_rep * 1e3:.1f} |")
+        lines.append(f"| {method} | {t * 1e3:.1f} | {t_sec * 1e3:.1f} | {t_rep * 1e3:.1f} |")
         stages[method] = r.timing_s
-        print(f"(a) {method}: cold {t * 1e3:.1f} ms, repeat {t_rep * 1e3:.1f} ms", flush=True)
+        print(
+            f"(a) {method}: cold {t * 1e3:.1f} ms, new section {t_sec * 1e3:.1f} ms, "
+            f"repeat {t_rep * 1e3:.1f} ms",
+            flush=True,
+        )
     lines += [
         "",
-        "## (e) Time per stage, seed circle [ms]",
+        "## (e) Time per stage, seed circle, cold [ms]",
         "",
         "| stage | " + " | ".join(stages) + " |",
         "| --- |" + " --- |" * len(stages),
