@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flexpin.errors import StudyError
+from flexpin.fem.fourier import resample
 
 __all__ = ["SeedInput", "read_seed_inp", "write_seed_inp", "resample"]
 
@@ -156,22 +157,3 @@ def write_seed_inp(
         for d in range(dims):
             out.append(f"1, {g(payload_force_n[k, d])}")
     Path(path).write_text("\n".join(out) + "\n")
-
-
-def resample(samples: FloatArray, n: int) -> FloatArray:
-    """Trigonometric interpolation of one period of equally spaced samples to ``n`` samples.
-
-    Args:
-        samples: (N, ...) values at t_k = k T / N.
-        n: The number of samples wanted, at t_j = j T / n.
-
-    Returns:
-        (n, ...) interpolated values (exact for signals with harmonics below N / 2).
-    """
-    m = samples.shape[0]
-    if n == m:
-        return np.array(samples)
-    spectrum = np.fft.rfft(samples, axis=0)
-    if m % 2 == 0:  # split the Nyquist term so that the interpolant is real and symmetric
-        spectrum[-1] *= 0.5 if n > m else 1.0
-    return np.fft.irfft(spectrum, n=n, axis=0) * (n / m)

@@ -4,7 +4,8 @@ Elements in :mod:`~flexpin.fem.elements`, the structure and its dof map in
 :mod:`~flexpin.fem.structure`, assembly in :mod:`~flexpin.fem.assembly`, constant-matrix solvers in
 :mod:`~flexpin.fem.solvers`, time-varying (sampled over a period) solvers in :mod:`~flexpin.fem.series`,
 internal forces and stresses in :mod:`~flexpin.fem.recovery`, rigid links (master-slave constraints) in
-:mod:`~flexpin.fem.constraints`.
+:mod:`~flexpin.fem.constraints`, Ritz reduction in :mod:`~flexpin.fem.reduction`, trigonometric
+interpolation of periodic samples in :mod:`~flexpin.fem.fourier`.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from flexpin.fem.elements import (
     stiffness_local,
     transformation,
 )
+from flexpin.fem.fourier import resample, spectral_tail
 from flexpin.fem.recovery import end_forces, nodal_displacements, section_forces, stresses
 from flexpin.fem.reduction import project, ritz_basis
 from flexpin.fem.series import SeriesResult, periodic_series, quasistatic_series, transient_series
@@ -54,7 +56,9 @@ __all__ = [
     "SeriesResult",
     "assemble",
     "project",
+    "resample",
     "ritz_basis",
+    "spectral_tail",
     "assemble_geometric",
     "assemble_series",
     "buckling",
