@@ -66,7 +66,10 @@ def test_planar_seed_through_the_spatial_model_equals_the_planar_result():
     for name, link in planar.links.items():  # the Ritz bases differ at their cut-off (1e-10)
         assert spatial.links[name]["max_stress_pa"] == pytest.approx(link["max_stress_pa"], rel=1e-7)
     # the full (unreduced) models agree on the stresses to round-off
-    full = [elastic_response(r.structure, r.rigid, r.path.period_s, reduced=False) for r in (planar, spatial)]
+    full = [
+        elastic_response(r.structure, r.rigid, r.path.period_s, reduced=False, steps=r.steps)
+        for r in (planar, spatial)
+    ]
     peak = full[0].stress_pa.max()
     assert np.abs(full[1].stress_pa - full[0].stress_pa).max() < 1e-9 * peak
     # every in-plane mode is a mode of the spatial model (which adds the out-of-plane ones)

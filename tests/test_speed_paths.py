@@ -20,14 +20,14 @@ def test_ritz_reduction_is_within_a_thousandth_of_the_full_model(case):
     r = flexpin.analyze(study)
     a = study.analysis
     args = (r.structure, r.rigid, r.path.period_s, a.method, a.damping_ratio, a.modes, a.cycles)
-    full = elastic_response(*args, reduced=False)
-    reduced = elastic_response(*args, reduced=True)
+    full = elastic_response(*args, reduced=False, steps=r.steps)
+    reduced = elastic_response(*args, reduced=True, steps=r.steps)
     dev_full = np.einsum("ij,ij->i", full.end_deflection_m, r.path.deviation_direction)
     dev_red = np.einsum("ij,ij->i", reduced.end_deflection_m, r.path.deviation_direction)
     assert np.abs(dev_red - dev_full).max() < 1e-3 * np.abs(dev_full).max()
     assert np.abs(reduced.stress_pa - full.stress_pa).max() < 1e-3 * full.stress_pa.max()
-    transient = elastic_response(*args[:3], "transient", *args[4:], reduced=True)
-    transient_full = elastic_response(*args[:3], "transient", *args[4:], reduced=False)
+    transient = elastic_response(*args[:3], "transient", *args[4:], reduced=True, steps=r.steps)
+    transient_full = elastic_response(*args[:3], "transient", *args[4:], reduced=False, steps=r.steps)
     assert (
         np.abs(transient.end_deflection_m - transient_full.end_deflection_m).max()
         < 1e-3 * np.abs(full.end_deflection_m).max()
@@ -111,3 +111,26 @@ def test_resectioned_arm_is_the_rebuilt_arm_bit_for_bit(mass):
             assert np.array_equal(x, y) if isinstance(x, np.ndarray) else x == y, f.name
     changed = not np.array_equal(a.model.inertias[1].matrix(), fresh.model.inertias[1].matrix())
     assert changed == (mass == "section")  # mode urdf keeps the URDF's inertias
+
+
+@pytest.mark.parametrize(
+    "case, method",
+    [("seed_circle", "periodic"), ("seed_circle", "transient"), ("panda_circle", "periodic")],
+)
+def test_interpolating_between_output_samples_is_within_a_thousandth_of_every_step(case, method, monkeypatch):
+    """Smooth motions are solved at every step from matrices interpolated between the output samples;
+    against the rigid stages and the structure computed at every step, the deviation agrees."""
+    study = flexpin.load_study(EXAMPLES / f"{case}.toml", {"analysis.method": method})
+    coarse = flexpin.analyze(study)
+    assert coarse.stride == 1 and coarse.steps > coarse.time_s.size  # interpolated in time
+    monkeypatch.setattr(flexpin.analysis, "resolves_in_time", lambda structure: False)
+    every = flexpin.analyze(study)
+    assert every.stride * every.time_s.size == every.steps == coarse.steps
+    scale = np.abs(every.deviation_m).max()
+    assert np.abs(coarse.deviation_m - every.deviation_m).max() < 1e-3 * scale
+    np.testing.assert_allclose(coarse.arm_frequencies_hz, every.arm_frequencies_hz, rtol=1e-6)
+
+
+def test_abrupt_loads_are_solved_on_the_rigid_motion_at_every_step():
+    line = flexpin.analyze(flexpin.load_study(EXAMPLES / "seed_line.toml"))
+    assert line.stride > 1 and line.stride * line.time_s.size == line.steps  # the switching payload

@@ -1,11 +1,13 @@
 """The whole analysis of a study: ``analyze(study) -> Result`` (the fields of the result file contract).
 
-Stages: arm model, task path, IK, RNEA at the output samples; the whole-arm structure there gives the
-first arm mode, which sets the solver's time resolution (:func:`steps_per_period`); the rigid stages
-run again at that resolution, the structure is built and solved, and the result is reported at the
+Stages: arm model, task path, IK, RNEA and the whole-arm structure at the output samples; its first
+arm mode sets the solver's time resolution (``steps`` per period, :func:`steps_per_period`). When the
+output samples resolve the structure in time (smooth motions, :func:`flexpin.elastic.resolves_in_time`)
+the solver interpolates the reduced matrices and loads between them; otherwise (abrupt loads) the rigid
+stages run again at every solver step and the structure is built there. The result is reported at the
 output samples. ``internal`` fields (``arm``, ``path``, ``rigid``, ``structure``, ``elastic``: at the
-solver resolution, every ``stride``-th sample is an output sample) are kept for plots and animation
-but not written to the result file.
+structure's samples, every ``stride``-th of which is an output sample; ``steps``) are kept for plots and
+animation but not written to the result file.
 """
 
 from __future__ import annotations
@@ -21,7 +23,13 @@ from flexpin import fem
 from flexpin._limits import check_memory
 from flexpin.deflection import deviation
 from flexpin.dynamics import RigidMotion, rigid_motion
-from flexpin.elastic import ElasticResponse, elastic_response, link_frequency_hz, resonance_warnings
+from flexpin.elastic import (
+    ElasticResponse,
+    elastic_response,
+    link_frequency_hz,
+    resolves_in_time,
+    resonance_warnings,
+)
 from flexpin.errors import StudyError
 from flexpin.kinematics import JointMotion, solve_ik
 from flexpin.robot import ArmModel, build_arm
@@ -41,7 +49,7 @@ __all__ = [
 
 SCHEMA = "flexpin.result/1"
 #: Fields kept on the Result for later stages but not written to the result file.
-_INTERNAL = ("arm", "path", "rigid", "structure", "elastic", "stride")
+_INTERNAL = ("arm", "path", "rigid", "structure", "elastic", "stride", "steps")
 
 
 class _StructureOptions(TypedDict):
@@ -88,6 +96,7 @@ class Result:
     structure: ArmStructure | None = field(default=None, repr=False, compare=False)
     elastic: ElasticResponse | None = field(default=None, repr=False, compare=False)
     stride: int = field(default=1, repr=False, compare=False)
+    steps: int = field(default=0, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         n = np.shape(self.time_s)[0]
@@ -288,17 +297,11 @@ def _rigid_stage(
     return path, rigid
 
 
-def _internal_steps(study: Study, arm: ArmModel, options: _StructureOptions, timing: dict[str, float]) -> int:
-    """The solver resolution; the automatic one needs the first arm mode at the first sample only."""
+def _internal_steps(study: Study, structure: ArmStructure) -> int:
+    """The solver resolution; the automatic one follows the first arm mode at the first sample."""
     a = study.analysis
     if a.steps_per_period is not None or a.method == "quasistatic":
         return steps_per_period(study, 0.0)
-    t0 = time.perf_counter()
-    full = sample_path(study.trajectory, study.payload, study.trajectory.samples)
-    first = full.take(slice(0, 1))
-    rigid = rigid_motion(arm, first, solve_ik(arm, first, study.ik, study.initial_q_rad))
-    structure = build_structure(arm, rigid, **options)
-    timing["structure"] = time.perf_counter() - t0
     return steps_per_period(study, float(fem.modes(structure.K[0], structure.M[0], 1)[0][0]))
 
 
@@ -384,13 +387,21 @@ def analyze(study: Study, arm: ArmModel | None = None) -> Result:
         "timoshenko": study.analysis.timoshenko,
         "spatial": study.analysis.spatial,
     }
-    n_int = _internal_steps(study, arm, options, timing)
-    if n_int != n_out:
-        check_memory(arm, n_int, "analysis.steps_per_period", spatial=study.analysis.spatial)
-    path, rigid = _rigid_stage(study, arm, n_int, timing)
+    path, rigid = _rigid_stage(study, arm, n_out, timing)
     t0 = time.perf_counter()
     structure = build_structure(arm, rigid, **options)
-    timing["structure"] = timing.get("structure", 0.0) + time.perf_counter() - t0
+    n_int = _internal_steps(study, structure)
+    timing["structure"] = time.perf_counter() - t0
+    if n_int != n_out:
+        check_memory(arm, n_int, "analysis.steps_per_period", spatial=study.analysis.spatial)
+    if n_int != n_out and not resolves_in_time(structure):
+        # abrupt loads: the rigid motion and the structure at every solver step; smooth ones are
+        # interpolated between the output samples by the solver
+        path, rigid = _rigid_stage(study, arm, n_int, timing)
+        t0 = time.perf_counter()
+        structure = build_structure(arm, rigid, **options)
+        timing["structure"] += time.perf_counter() - t0
+    stride = path.time_s.size // n_out
     t0 = time.perf_counter()
     a = study.analysis
     response = elastic_response(
@@ -402,11 +413,12 @@ def analyze(study: Study, arm: ArmModel | None = None) -> Result:
         a.modes,
         a.cycles,
         geometric_stiffness=a.geometric_stiffness,
-        check_every=n_int // n_out,
+        check_every=stride,
+        steps=n_int,
     )
     timing["solve"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    out = slice(None, None, n_int // n_out)
+    out = slice(None, None, stride)
     dev = deviation(rigid.end_position_m[out], response.end_deflection_m[out], path.deviation_direction[out])
     links = _link_table(structure, response)
     warnings = resonance_warnings(structure, path.period_s, response.arm_frequencies_hz)
@@ -437,7 +449,8 @@ def analyze(study: Study, arm: ArmModel | None = None) -> Result:
         rigid=rigid,
         structure=structure,
         elastic=response,
-        stride=n_int // n_out,
+        stride=stride,
+        steps=n_int,
     )
 
 

@@ -30,6 +30,7 @@ __all__ = [
     "link_diagrams",
     "link_frequency_hz",
     "resonance_warnings",
+    "resolves_in_time",
     "with_geometric_stiffness",
     "world_fields",
 ]
@@ -264,6 +265,23 @@ def with_geometric_stiffness(structure: ArmStructure) -> ArmStructure:
     return replace(structure, K=structure.K + K_G)
 
 
+#: The spectral tail (:func:`flexpin.fem.spectral_tail`) below which samples resolve a structure in time.
+TIME_RESOLUTION_TAIL = 1e-4
+
+
+def resolves_in_time(structure: ArmStructure, tail: float = TIME_RESOLUTION_TAIL) -> bool:
+    """Whether the structure's N samples resolve its motion in time.
+
+    They do when the matrices and loads between the samples follow from trigonometric interpolation to
+    about ``tail`` of their size (:func:`flexpin.fem.spectral_tail`). Checked on what the solvers see:
+    K, M, the loads and the element axes and angular velocities (the co-rotational damping); smooth
+    motions (a circle, a smooth line) pass at 32 samples per period, abrupt loads (the seed line's
+    switching payload) do not.
+    """
+    stacks = (structure.K, structure.M, structure.F, structure.element_axes, structure.element_omega)
+    return all(fem.spectral_tail(A) <= tail for A in stacks)
+
+
 def elastic_response(
     structure: ArmStructure,
     rigid: Any,
@@ -275,6 +293,7 @@ def elastic_response(
     geometric_stiffness: bool = False,
     reduced: bool = True,
     check_every: int = 1,
+    steps: int | None = None,
 ) -> ElasticResponse:
     """Solve the arm's elastic motion and recover what the result needs.
 
@@ -291,6 +310,10 @@ def elastic_response(
         reduced: Solve the dynamic methods on a Ritz basis (quasi-static deflections plus the low modes
             of the configurations passed, :func:`flexpin.fem.ritz_basis`) instead of the full model.
         check_every: Check the equilibrium at every n-th sample (the output samples suffice).
+        steps: Time steps per period of the dynamic methods, a multiple of the structure's N samples
+            (default N): the (reduced) matrices and loads are interpolated trigonometrically between
+            the samples (:func:`flexpin.fem.resample`; exact when :func:`resolves_in_time` holds) and
+            the response is kept at the N samples.
 
     Returns:
         The :class:`ElasticResponse`.
@@ -311,10 +334,17 @@ def elastic_response(
         basis = fem.ritz_basis(K, M, F) if reduced else None
         if basis is not None:
             K, M, G, F = fem.project(basis, K, M, G, F)
+        n = F.shape[0]
+        fine = n if steps is None else int(steps)
+        if fine % n:
+            raise ValueError(f"elastic_response: steps = {fine} is not a multiple of the {n} samples")
+        if fine != n:
+            K, M, G, F = (fem.resample(A, fine) for A in (K, M, G, F))
         if method == "periodic":
             q = fem.periodic_series(M, beta * K, K + G, F, period_s).u
         else:
-            q = fem.transient_series(M, beta * K, K + G, F, period_s, cycles).u[-F.shape[0] :]
+            q = fem.transient_series(M, beta * K, K + G, F, period_s, cycles).u[-fine:]
+        q = q[:: fine // n]
         u = q if basis is None else q @ basis.T
     else:  # validated by the study; kept as a guard for library callers
         raise ValueError(f"unknown analysis method {method!r}")

@@ -208,8 +208,8 @@ def _task(arm: ArmModel, path: TaskPath, q0: NDArray[np.float64]) -> _Task:
     return _Task(S, posture_rows(S @ J0), q0, R_des if fixed else None, max(1.0, outer))
 
 
-def _check_reach(arm: ArmModel, path: TaskPath, q0: NDArray[np.float64], scale: float) -> None:
-    """Raise :class:`Unreachable` at the first sample off a planar arm's plane or outside the reach."""
+def _unreachable(arm: ArmModel, path: TaskPath, q0: NDArray[np.float64], scale: float) -> Unreachable | None:
+    """The :class:`Unreachable` of the first sample off a planar arm's plane or outside the reach."""
     import pinocchio as pin
 
     base, outer, inner = reach(arm, q0)
@@ -226,14 +226,14 @@ def _check_reach(arm: ArmModel, path: TaskPath, q0: NDArray[np.float64], scale: 
     off_plane = np.abs(off) > 1e-9 * scale
     bad = np.flatnonzero(off_plane | (dist > outer * (1 + 1e-9)) | (dist < inner * (1 - 1e-9)))
     if not bad.size:
-        return
+        return None
     k = int(bad[0])
     pt = _Point(X[k])
     if off_plane[k]:
-        raise Unreachable(
+        return Unreachable(
             f"sample {k}: point ({pt}) m is {off[k]:.3g} m off the plane of the planar arm", k, X[k]
         )
-    raise Unreachable(
+    return Unreachable(
         f"sample {k}: point ({pt}) m lies {dist[k]:.6g} m from the base, outside the reach "
         f"[{inner:.6g}, {outer:.6g}] m of the arm",
         k,
@@ -452,7 +452,12 @@ def solve_ik(
     model = arm.model
     q0 = pin.neutral(model) if initial_q is None else np.asarray(initial_q, dtype=float).copy()
     task = _task(arm, path, q0)
-    _check_reach(arm, path, q0, task.scale)
+    unreachable = _unreachable(arm, path, q0, task.scale)
+    if unreachable is not None:  # the samples before it are solved and checked first
+        if unreachable.sample == 0:
+            raise unreachable
+        path = path.take(slice(0, unreachable.sample))
+        guesses = None if guesses is None else guesses[: unreachable.sample]
     evaluate = _Evaluator(arm, task)
     if guesses is None:
         Q, Js, res, iters, solved = _newton_sequential(evaluate, path, options)
@@ -464,5 +469,7 @@ def solve_ik(
         Q, Js, res, iters, solved = _newton_batched(evaluate, path, options, guesses)
     part = slice(0, solved)
     U, sv, Vt = _check_solutions(arm, path, task, Q[part], Js[part], res[part], iters[part])
+    if unreachable is not None:
+        raise unreachable
     V, A = _rates(arm, path, task, Q, U, sv, Vt)
     return JointMotion(path.time_s, Q, V, A, iters)
