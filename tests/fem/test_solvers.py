@@ -160,3 +160,39 @@ def test_damping_ratios():
     zeta = np.einsum("ik,ij,jk->k", phi, C.toarray(), phi) / (2 * w)
     assert zeta[:2] == pytest.approx([0.03, 0.03], rel=1e-9)
     assert zeta[2] > 0.03
+
+
+def _plain_newmark(M, C, K, F, period_s, steps, substeps, u, v):
+    """Newmark average acceleration one step at a time, matrices and loads linear between samples."""
+    n = len(F)
+    h = period_s / (n * substeps)
+    c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
+
+    def at(X, j):  # value at the end of step j
+        k, theta = divmod(j + 1, substeps)
+        theta /= substeps
+        return (1.0 - theta) * X[k % n] + theta * X[(k + 1) % n]
+
+    a = np.linalg.solve(M[0], F[0] - C[0] @ v - K[0] @ u)
+    us = [u]
+    for j in range(steps):
+        Mj, Cj, Kj, fj = at(M, j), at(C, j), at(K, j), at(F, j)
+        rhs = fj + Mj @ (c0 * u + c1 * v + a) + Cj @ (c2 * u + v)
+        un = np.linalg.solve(Kj + c2 * Cj + c0 * Mj, rhs)
+        v, a, u = c2 * (un - u) - v, c0 * (un - u) - c1 * v - a, un
+        us.append(u)
+    return np.array(us)
+
+
+@pytest.mark.parametrize("substeps", [1, 2])
+def test_time_varying_transient_is_plain_newmark_step_by_step(substeps):
+    s = arm()
+    n = 16
+    K, M = assemble_series(s, moving_axes(s, n))
+    C = stiffness_proportional(K, M, 0.05)
+    F = tip_loads(s, n)
+    u0 = static(K[0], F[0])
+    v0 = 0.1 * u0
+    fast = transient_series(M, C, K, F, PERIOD_S, 2, u0=u0, v0=v0, substeps=substeps)
+    plain = _plain_newmark(M, C, K, F, PERIOD_S, (2 * n - 1) * substeps, substeps, u0, v0)
+    assert rel(fast.u, plain[::substeps]) < 1e-10

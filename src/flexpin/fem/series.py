@@ -51,11 +51,9 @@ def _inputs(M: ArrayLike, C: ArrayLike | None, K: ArrayLike, F: ArrayLike, perio
 
 
 def _interp(A: Array, n: int, s: int) -> Array:
-    """Values at the ends of the n s steps of one period: t = (j + 1) h, j = 0..n s - 1 (periodic)."""
+    """Values at the ends of the n s > n steps of one period: t = (j + 1) h, j = 0..n s - 1 (periodic)."""
     if len(A) == 1:
         return A
-    if s == 1:
-        return np.roll(A, -1, axis=0)
     theta = (np.arange(1, s + 1) / s)[None, :]
     k = np.arange(n)[:, None]
     lo, hi = A[k], A[(k + 1) % n]
@@ -64,64 +62,77 @@ def _interp(A: Array, n: int, s: int) -> Array:
     return out.reshape((n * s,) + A.shape[1:])
 
 
-def _step_operators(Ms: Array, Cs: Array, Ks: Array, f: Array, h: float, n: int, s: int):
-    """Per step: H = G [M | C], g = G f with G = (K + 2/h C + 4/h^2 M)^-1 at the step end."""
+def _step_operators(Ms: Array, Cs: Array, Ks: Array, f: Array, h: float, n: int, s: int) -> tuple[Array, int]:
+    """Per step the affine map [H_M | H_C | g] = G [M | C | f] with G = (K + c2 C + c0 M)^-1 at its end.
+
+    Returns the (n', nf, 2 nf + 1) maps and the shift: step j uses map (j + shift) % n'. With s = 1 the
+    maps are those at the samples (step j ends at sample j + 1, shift 1); with s > 1 those at the ends
+    of the n s steps (shift 0).
+    """
     c0, c2 = 4.0 / h**2, 2.0 / h
-    if s == 1:  # step j ends at sample j + 1: build at the samples, then shift by one
-        G = np.linalg.inv(Ks + c2 * Cs + c0 * Ms)
-        H = G @ np.concatenate(np.broadcast_arrays(Ms, Cs), axis=2)
-        g = np.einsum("nij,nj->ni", np.broadcast_to(G, (n, *G.shape[1:])), f)
-        return np.broadcast_to(np.roll(H, -1, axis=0), (n, *H.shape[1:])), np.roll(g, -1, axis=0)
-    Me, Ce, Ke, fe = _interp(Ms, n, s), _interp(Cs, n, s), _interp(Ks, n, s), _interp(f, n, s)
-    G = np.linalg.inv(Ke + c2 * Ce + c0 * Me)
-    H = G @ np.concatenate(np.broadcast_arrays(Me, Ce), axis=2)
-    g = np.einsum("nij,nj->ni", np.broadcast_to(G, (len(fe), *G.shape[1:])), fe)
-    return np.broadcast_to(H, (n * s, *H.shape[1:])), g
+    if s > 1:
+        Ms, Cs, Ks, f = _interp(Ms, n, s), _interp(Cs, n, s), _interp(Ks, n, s), _interp(f, n, s)
+    G = np.linalg.inv(Ks + c2 * Cs + c0 * Ms)
+    count, nf = f.shape
+    H = np.empty((count, nf, 2 * nf + 1))
+    np.matmul(G, Ms, out=H[..., :nf])
+    np.matmul(G, Cs, out=H[..., nf : 2 * nf])
+    H[..., -1] = np.einsum("nij,nj->ni", np.broadcast_to(G, (count, nf, nf)), f)
+    return H, 1 if s == 1 else 0
 
 
 def _initial_acc(Ms: Array, Cs: Array, Ks: Array, f0: Array, u0: Array, v0: Array) -> Array:
     return np.linalg.solve(Ms[0], f0 - Cs[0] @ v0 - Ks[0] @ u0)
 
 
-def _run(
+def _march(
     H: Array,
-    g: Array,
+    shift: int,
     h: float,
-    s: int,
     steps: int,
+    every: int,
     u: Array,
     v: Array,
     a: Array,
-    keep: bool = True,
-    load_column: bool = False,
-):
-    """March ``steps`` Newmark steps from (u, v, a); keep every s-th state (or only the last).
+    w: Array | None = None,
+) -> tuple[Array, Array, Array]:
+    """March ``steps`` Newmark steps of the maps H (:func:`_step_operators`) from (u, v, a).
 
-    A 1-D u is a state (loads included); a 2-D u is a block of columns of the linear part, whose last
-    column carries the loads too when ``load_column``.
+    u, v, a are one state (nf,) or m columns (nf, m) marched at once; w (m,) is 1 for a column that
+    carries the loads (a state, the default) and 0 for one of the linear part (a column of the
+    monodromy). A step is four array operations on a work array with rows [p; q; w; u; d; v; a]:
+    [p; q] = [c0 u + c1 v + a; c2 u + v], u' = H_j [p; q; w], d = u' - u and
+    [v'; a'] = [c2 d - v; c0 d - c1 v - a], the sums in this order (the round-off of Newmark's own).
+
+    Returns:
+        u, v, a (k, nf) or (k, nf, m) at the start and every ``every``-th step (``every = 0``: the last
+        state only, k = 1).
     """
+    if u.ndim == 1:
+        U, V, Acc = _march(H, shift, h, steps, every, u[:, None], v[:, None], a[:, None])
+        return U[..., 0], V[..., 0], Acc[..., 0]
     c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
-    nper = len(H)
-    keep_u, keep_v, keep_a = [u], [v], [a]
-    affine = u.ndim == 1
+    nf, m = u.shape
+    into = np.array([[c0, 0.0, c1, 1.0], [c2, 0.0, 1.0, 0.0]])  # [p; q] from [u; d; v; a]
+    out = np.array([[c2, -1.0, 0.0], [c0, -c1, -1.0]])  # [v'; a'] from [d; v; a]
+    w_row = 2 * nf  # work rows: p, q, then w, then the state u, d, v, a
+    pq, pqw = slice(0, w_row), slice(0, w_row + 1)
+    state, un = slice(w_row + 1, None), slice(w_row + 1, w_row + 1 + nf)
+    d, dva, va = slice(un.stop, un.stop + nf), slice(un.stop, None), slice(un.stop + nf, None)
+    cur, nxt = np.zeros((6 * nf + 1, m)), np.zeros((6 * nf + 1, m))
+    cur[un], cur[va] = u, np.concatenate([v, a])
+    cur[w_row] = nxt[w_row] = 1.0 if w is None else w
+    kept = [cur[state].copy()]
     for j in range(steps):
-        i = j % nper
-        w = np.concatenate([c0 * u + c1 * v + a, c2 * u + v])
-        un = H[i] @ w
-        if affine:
-            un = un + g[i]
-        elif load_column:
-            un[:, -1] += g[i]
-        vn = c2 * (un - u) - v
-        a = c0 * (un - u) - c1 * v - a
-        u, v = un, vn
-        if keep and (j + 1) % s == 0:
-            keep_u.append(u)
-            keep_v.append(v)
-            keep_a.append(a)
-    if not keep:
-        return u[None], v[None], a[None]
-    return np.array(keep_u), np.array(keep_v), np.array(keep_a)
+        np.matmul(into, cur[state].reshape(4, nf * m), out=cur[pq].reshape(2, nf * m))
+        np.matmul(H[(j + shift) % len(H)], cur[pqw], out=nxt[un])
+        np.subtract(nxt[un], cur[un], out=cur[d])
+        np.matmul(out, cur[dva].reshape(3, nf * m), out=nxt[va].reshape(2, nf * m))
+        cur, nxt = nxt, cur
+        if every and (j + 1) % every == 0:
+            kept.append(cur[state].copy())
+    states = np.array(kept) if every else cur[None, state]
+    return states[:, :nf], states[:, 2 * nf : 3 * nf], states[:, 3 * nf :]
 
 
 def quasistatic_series(
@@ -191,13 +202,13 @@ def transient_series(
         raise ModelError(f"transient_series: cycles must be >= 1, got {cycles!r}")
     s = int(substeps)
     h = period_s / (n * s)
-    H, g = _step_operators(Ms, Cs, Ks, f, h, n, s)
+    H, shift = _step_operators(Ms, Cs, Ks, f, h, n, s)
     u = np.zeros(nf) if u0 is None else np.asarray(u0, dtype=float).reshape(nf)
     v = np.zeros(nf) if v0 is None else np.asarray(v0, dtype=float).reshape(nf)
     a = _initial_acc(Ms, Cs, Ks, f[0], u, v)
     total = int(cycles) * n
-    U, V, A = _run(H, g, h, s, (total - 1) * s, u, v, a)
-    return SeriesResult(np.arange(total) * period_s / n, U, V, A)
+    U, V, Acc = _march(H, shift, h, (total - 1) * s, s, u, v, a)
+    return SeriesResult(np.arange(total) * period_s / n, U, V, Acc)
 
 
 def periodic_series(
@@ -230,7 +241,7 @@ def periodic_series(
     check_regular(0.5 * (Ks[0] + Ks[0].T), where="periodic_series")  # K may carry a non-symmetric part
     s = int(substeps)
     h = period_s / (n * s)
-    H, g = _step_operators(Ms, Cs, Ks, f, h, n, s)
+    H, shift = _step_operators(Ms, Cs, Ks, f, h, n, s)
     m0_inv = np.linalg.inv(Ms[0])
     # one march of 2 nf + 1 columns: the unit states z = (u0, v0) with a0 = -M0^-1 (K0 u0 + C0 v0),
     # and last the load part from rest
@@ -238,7 +249,9 @@ def periodic_series(
     Ub = np.concatenate([eye, zero, none], axis=1)
     Vb = np.concatenate([zero, eye, none], axis=1)
     Ab = np.concatenate([-m0_inv @ np.concatenate([Ks[0], Cs[0]], axis=1), (m0_inv @ f[0])[:, None]], axis=1)
-    Ul, Vl, _ = _run(H, g, h, s, n * s, Ub, Vb, Ab, keep=False, load_column=True)
+    load = np.zeros(2 * nf + 1)
+    load[-1] = 1.0
+    Ul, Vl, _ = _march(H, shift, h, n * s, 0, Ub, Vb, Ab, load)
     Phi = np.concatenate([Ul[-1][:, :-1], Vl[-1][:, :-1]], axis=0)
     p = np.concatenate([Ul[-1][:, -1], Vl[-1][:, -1]])
     try:
@@ -252,7 +265,7 @@ def periodic_series(
     # the large accelerations of stiff modes); its end state checks the fixed point, refined if need be
     for sweep in range(refine + 1):
         u0, v0 = z[:nf], z[nf:]
-        u, v, a = _run(H, g, h, s, n * s, u0, v0, _initial_acc(Ms, Cs, Ks, f[0], u0, v0))
+        u, v, a = _march(H, shift, h, n * s, s, u0, v0, _initial_acc(Ms, Cs, Ks, f[0], u0, v0))
         r = np.concatenate([u[-1], v[-1]]) - z
         if sweep == refine or np.abs(r[:nf]).max() <= 1e-12 * max(np.abs(z[:nf]).max(), 1e-300):
             break
