@@ -197,6 +197,30 @@ def test_link_table_and_first_frequency_of_a_link_alone():
     assert r.arm_frequencies_hz[0] < 0.5 * min(link["first_frequency_hz"] for link in r.links.values())
 
 
+def _link_alone_hz(structure, k):
+    """The link as its own clamped FrameStructure, rotated as at the first sample, sparse assembly."""
+    mesh, frame = structure.links[k], structure.frame
+    local = np.arange(len(mesh.nodes))
+    alone = fem.FrameStructure(
+        nodes_m=frame.nodes_m[mesh.nodes],
+        elements=np.stack([local[:-1], local[1:]], axis=1),
+        properties=tuple(frame.properties[e] for e in mesh.elements),
+        planar=frame.planar,
+        element_axes=frame.element_axes[mesh.elements],
+        clamped=(0,),
+        timoshenko=frame.timoshenko,
+    )
+    return float(fem.modes(*fem.assemble(alone), 1)[0][0])
+
+
+@pytest.mark.parametrize("over", [{}, {"analysis__spatial": True}, {"analysis__timoshenko": True}])
+def test_link_frequency_is_that_of_the_link_built_alone_and_rotated(over):
+    r = _run("line", **over)
+    for k, mesh in enumerate(r.structure.links):
+        alone = _link_alone_hz(r.structure, k)
+        assert _rel(r.links[mesh.name]["first_frequency_hz"], alone) < 1e-9
+
+
 def test_resonance_warning_names_the_harmonic_and_the_mode():
     near = _run("circle")  # 600 cpm: the 5th harmonic, 50 Hz, lies within 2 % of the 49 Hz mode
     assert any("harmonic 5" in w and "arm mode 1" in w for w in near.warnings)

@@ -11,7 +11,7 @@ must equal the wrench RNEA says the joint transmits (Pinocchio ``data.f``), what
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -140,24 +140,22 @@ def equilibrium_residual(structure: ArmStructure, rigid: Any, every: int = 1) ->
 
 
 def link_frequency_hz(structure: ArmStructure, link: int) -> float:
-    """First natural frequency of one flexible link alone, clamped at its root [Hz]."""
+    """First natural frequency of one flexible link alone, clamped at its root [Hz].
+
+    The link's elements form a chain along one straight axis, so its frequencies do not depend on
+    where the link points: the element matrices of the frame (element frame) are assembled densely
+    along the chain, the root node's dofs removed.
+    """
     mesh = structure.links[link]
     frame = structure.frame
-    nodes = frame.nodes_m[mesh.nodes]
-    local = np.arange(len(mesh.nodes))
-    props = cast(tuple[fem.BeamProperties, ...], frame.properties)  # a tuple after __post_init__
-    axes = cast(FloatArray, frame.element_axes)  # filled by default_axes in __post_init__
-    alone = fem.FrameStructure(
-        nodes_m=nodes,
-        elements=np.stack([local[:-1], local[1:]], axis=1),
-        properties=tuple(props[e] for e in mesh.elements),
-        planar=frame.planar,
-        element_axes=axes[mesh.elements],
-        clamped=(0,),
-        timoshenko=frame.timoshenko,
-    )
-    K, M = fem.assemble(alone)
-    freqs, _ = fem.modes(K, M, 1)
+    dpn = frame.dpn
+    size = (len(mesh.elements) + 1) * dpn
+    K, M = np.zeros((size, size)), np.zeros((size, size))
+    for k, e in enumerate(mesh.elements):
+        block = slice(k * dpn, (k + 2) * dpn)
+        K[block, block] += frame.k_local[e]
+        M[block, block] += frame.m_local[e]
+    freqs, _ = fem.modes(K[dpn:, dpn:], M[dpn:, dpn:], 1)
     return float(freqs[0])
 
 
