@@ -36,6 +36,15 @@ def test_cut_wrenches_equal_rnea_joint_wrenches(case, mass):
         assert np.abs(cut[:, 1, k] - ref[:, 1, k]).max() <= 1e-8 * scale[[0, 1, 5]].max()
 
 
+def test_cut_wrenches_take_the_quasistatic_solution_when_given():
+    st = _run("circle").structure
+    every = 4
+    u = fem.quasistatic_series(st.K[::every], st.F[::every]).u
+    rigid = _run("circle").rigid
+    for given, solved in zip(cut_wrenches(st, rigid, every, u), cut_wrenches(st, rigid, every), strict=True):
+        np.testing.assert_array_equal(given, solved)
+
+
 def test_equilibrium_check_fails_when_the_beam_mass_differs_from_the_model():
     from dataclasses import replace
 

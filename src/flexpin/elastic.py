@@ -97,15 +97,20 @@ def _cut_wrenches_world(structure: ArmStructure, end_forces: FloatArray, k: slic
     return np.stack(out, axis=1)
 
 
-def cut_wrenches(structure: ArmStructure, rigid: Any, every: int = 1) -> tuple[FloatArray, FloatArray]:
+def cut_wrenches(
+    structure: ArmStructure, rigid: Any, every: int = 1, u_static: FloatArray | None = None
+) -> tuple[FloatArray, FloatArray]:
     """Quasi-static internal wrench at the cut past each flexible link's root joint, and RNEA's.
 
     Both (N / every, n_links, 6), world axes, (force, moment about the link's root node); the first is
     the force the upstream structure exerts on the link's subtree under K u = f, the second Pinocchio's
-    ``data.f`` of the link's joint transported to the same point. ``every``: use every n-th sample.
+    ``data.f`` of the link's joint transported to the same point. ``every``: use every n-th sample;
+    ``u_static``: the solution of K u = f at those samples (N / every, nf) when already solved.
     """
     k = slice(None, None, every)
-    u = structure.frame_dofs(fem.quasistatic_series(structure.K[k], structure.F[k]).u, k)
+    if u_static is None:
+        u_static = fem.quasistatic_series(structure.K[k], structure.F[k]).u
+    u = structure.frame_dofs(u_static, k)
     ends = fem.end_forces(structure.frame, u, structure.element_axes[k], structure.element_loads[k])
     cut = _cut_wrenches_world(structure, ends, k)
     ref = []
@@ -118,13 +123,16 @@ def cut_wrenches(structure: ArmStructure, rigid: Any, every: int = 1) -> tuple[F
     return cut, np.stack(ref, axis=1)
 
 
-def equilibrium_residual(structure: ArmStructure, rigid: Any, every: int = 1) -> float:
+def equilibrium_residual(
+    structure: ArmStructure, rigid: Any, every: int = 1, u_static: FloatArray | None = None
+) -> float:
     """Max relative difference between the quasi-static cut wrenches and RNEA's joint wrenches.
 
     Forces and moments are scaled separately by their largest magnitude over samples and joints; a
     planar structure is compared on what it carries (in-plane force, moment about the normal).
+    ``every``, ``u_static``: as for :func:`cut_wrenches`.
     """
-    cut, ref = cut_wrenches(structure, rigid, every)
+    cut, ref = cut_wrenches(structure, rigid, every, u_static)
     if structure.planar:
         P = structure.world_to_fe
         ref = np.concatenate([ref[..., :3] @ P.T, ref[..., 3:] @ P.T], axis=-1)[..., [0, 1, 5]]
@@ -301,8 +309,10 @@ def elastic_response(
     # its out-of-plane modes at rest, and they do not set the damping)
     excited = excited_modes(shapes, structure.F)
     beta = 2.0 * damping_ratio / (2.0 * np.pi * float(freqs[excited[0] if excited.size else 0]))
+    u_static = None  # K u = f at the checked samples, when the method solves it anyway
     if method == "quasistatic":
         u = fem.quasistatic_series(structure.K, structure.F).u
+        u_static = u[::check_every]
     elif method in ("periodic", "transient"):
         K, M, F = structure.K, structure.M, structure.F
         G = corotational_damping(structure, beta)
@@ -330,5 +340,5 @@ def elastic_response(
         stress_pa=stress,
         arm_frequencies_hz=np.asarray(freqs, dtype=float),
         damping_beta_s=float(beta),
-        equilibrium_residual=equilibrium_residual(structure, rigid, check_every),
+        equilibrium_residual=equilibrium_residual(structure, rigid, check_every, u_static),
     )
