@@ -86,15 +86,4 @@ def ritz_basis(
 
 def project(basis: Array, *stacks: Array) -> tuple[Array, ...]:
     """Phi^T A Phi for (N, nf, nf) stacks, f Phi for (N, nf) loads (batched matrix products)."""
-    out = []
-    nf, r = basis.shape
-    for A in stacks:
-        if A.ndim != 3:
-            out.append(A @ basis)
-            continue
-        # two plain matrix products (BLAS) instead of a broadcast over the samples
-        n = A.shape[0]
-        right = (A.reshape(n * nf, nf) @ basis).reshape(n, nf, r)
-        both = basis.T @ right.transpose(1, 0, 2).reshape(nf, n * r)
-        out.append(np.ascontiguousarray(both.reshape(r, n, r).transpose(1, 0, 2)))
-    return tuple(out)
+    return tuple(basis.T @ (A @ basis) if A.ndim == 3 else A @ basis for A in stacks)
