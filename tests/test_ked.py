@@ -45,6 +45,25 @@ def test_cut_wrenches_take_the_quasistatic_solution_when_given():
         np.testing.assert_array_equal(given, solved)
 
 
+@pytest.mark.parametrize("spatial", [False, True])
+def test_corotational_damping_is_minus_beta_t_k_w_t(spatial):
+    from flexpin.elastic import corotational_damping
+    from flexpin.rigidfield import skew
+
+    st = _run("circle", analysis__spatial=spatial).structure
+    frame, beta = st.frame, 0.003
+    w_loc = np.einsum("neji,nej->nei", st.element_axes, st.element_omega)
+    dpn = frame.dpn
+    W = np.zeros((*w_loc.shape[:2], 2 * dpn, 2 * dpn))
+    for o in range(0, 2 * dpn, 3):
+        W[:, :, o : o + 3, o : o + 3] = skew(w_loc)
+    if not spatial:  # planar triples are (ux, uy, rz): only the in-plane rotation of (ux, uy)
+        W[:, :, 2, :] = W[:, :, :, 2] = W[:, :, 5, :] = W[:, :, :, 5] = 0.0
+    plain = -beta * fem.transform_series(frame, frame.k_local @ W, st.element_axes)
+    G = corotational_damping(st, beta)
+    assert np.abs(G - plain).max() <= 1e-13 * np.abs(plain).max()
+
+
 def test_equilibrium_check_fails_when_the_beam_mass_differs_from_the_model():
     from dataclasses import replace
 

@@ -236,22 +236,32 @@ def corotational_damping(structure: ArmStructure, beta: float) -> FloatArray:
         return np.zeros_like(structure.K)
     frame = structure.frame
     w_loc = np.einsum("neji,nej->nei", structure.element_axes, structure.element_omega)  # axes^T omega
-    n, ne = w_loc.shape[:2]
-    dpn = frame.dpn
-    W = np.zeros((n, ne, 2 * dpn, 2 * dpn))
-    if frame.planar:
-        for node in range(2):
-            o = node * dpn
-            W[:, :, o, o + 1], W[:, :, o + 1, o] = -w_loc[..., 2], w_loc[..., 2]
-    else:
-        from flexpin.rigidfield import skew
-
-        S = skew(w_loc)
-        for block in range(4):
-            o = 3 * block
-            W[:, :, o : o + 3, o : o + 3] = S
-    local = np.einsum("eij,nejk->neik", frame.k_local, W)
+    local = _times_rotation_rate(np.asarray(frame.k_local), w_loc, frame.planar)
     return -beta * structure.frame_matrices(fem.transform_series(frame, local, structure.element_axes))
+
+
+def _times_rotation_rate(k: FloatArray, w_loc: FloatArray, planar: bool) -> FloatArray:
+    """The products k W_loc of element matrices k (ne, ke, ke) and element-frame rates (N, ne, 3).
+
+    W_loc = blockdiag([omega]x) on the element's translation and rotation triples (planar: the in-plane
+    rotation [[0, -w], [w, 0]] of each node's (ux, uy)). Column by column: row i of k [omega]x is
+    k_i x omega on each triple, so no product with the mostly-zero W is formed.
+    """
+    n, ne = w_loc.shape[:2]
+    out = np.zeros((n, ne, *k.shape[1:]))
+    if planar:
+        w = w_loc[..., 2, None]
+        for o in (0, 3):  # node i, node j: columns ux, uy
+            out[..., o] = k[None, :, :, o + 1] * w
+            out[..., o + 1] = -k[None, :, :, o] * w
+        return out
+    w = w_loc[:, :, None, :]
+    for o in range(0, k.shape[-1], 3):  # (k_x, k_y, k_z) x (w_x, w_y, w_z) on each triple
+        kx, ky, kz = (k[None, :, :, o + c] for c in range(3))
+        out[..., o] = ky * w[..., 2] - kz * w[..., 1]
+        out[..., o + 1] = kz * w[..., 0] - kx * w[..., 2]
+        out[..., o + 2] = kx * w[..., 1] - ky * w[..., 0]
+    return out
 
 
 def with_geometric_stiffness(structure: ArmStructure) -> ArmStructure:

@@ -193,10 +193,8 @@ def transform_series(structure: FrameStructure, local: ArrayLike, element_axes: 
     B, rows = _free_map(structure)
     if rows is not None:  # B selects dofs: add each element straight onto the free dofs
         out = np.zeros((len(axes), structure.n_free, structure.n_free))
-        for e, (local_idx, free_idx) in enumerate(_element_free_dofs(structure)):
-            out[:, free_idx[:, None], free_idx[None, :]] += glob[:, e][
-                :, local_idx[:, None], local_idx[None, :]
-            ]
+        for e, local_rows, local_cols, free_rows, free_cols in _element_scatter(structure):
+            out[:, free_rows, free_cols] += glob[:, e][:, local_rows, local_cols]
         return out
     n_full = structure.dof_map.shape[0]
     full = np.zeros((len(axes), n_full, n_full))
@@ -217,6 +215,27 @@ def _element_free_dofs(structure: FrameStructure) -> tuple[tuple[NDArray[np.int6
             (np.array([p[0] for p in pairs], dtype=np.int64), np.array([p[1] for p in pairs], dtype=np.int64))
         )
     return tuple(out)
+
+
+_Index = slice | NDArray[np.int64]
+
+
+def _block_index(idx: NDArray[np.int64]) -> tuple[_Index, _Index]:
+    """Row and column indices of the block idx x idx: slices when idx is a run (no copies), else arrays."""
+    if np.all(np.diff(idx) == 1):
+        run = slice(int(idx[0]), int(idx[-1]) + 1)
+        return run, run
+    return idx[:, None], idx[None, :]
+
+
+@lru_cache(maxsize=32)
+def _element_scatter(structure: FrameStructure) -> tuple[tuple[int, _Index, _Index, _Index, _Index], ...]:
+    """Per element with free dofs: (e, rows, cols in the element matrix, rows, cols in the free matrix)."""
+    return tuple(
+        (e, *_block_index(local_idx), *_block_index(free_idx))
+        for e, (local_idx, free_idx) in enumerate(_element_free_dofs(structure))
+        if len(free_idx)
+    )
 
 
 @lru_cache(maxsize=32)
