@@ -36,6 +36,34 @@ def test_cut_wrenches_equal_rnea_joint_wrenches(case, mass):
         assert np.abs(cut[:, 1, k] - ref[:, 1, k]).max() <= 1e-8 * scale[[0, 1, 5]].max()
 
 
+def test_cut_wrenches_take_the_quasistatic_solution_when_given():
+    st = _run("circle").structure
+    every = 4
+    u = fem.quasistatic_series(st.K[::every], st.F[::every]).u
+    rigid = _run("circle").rigid
+    for given, solved in zip(cut_wrenches(st, rigid, every, u), cut_wrenches(st, rigid, every), strict=True):
+        np.testing.assert_array_equal(given, solved)
+
+
+@pytest.mark.parametrize("spatial", [False, True])
+def test_corotational_damping_is_minus_beta_t_k_w_t(spatial):
+    from flexpin.elastic import corotational_damping
+    from flexpin.rigidfield import skew
+
+    st = _run("circle", analysis__spatial=spatial).structure
+    frame, beta = st.frame, 0.003
+    w_loc = np.einsum("neji,nej->nei", st.element_axes, st.element_omega)
+    dpn = frame.dpn
+    W = np.zeros((*w_loc.shape[:2], 2 * dpn, 2 * dpn))
+    for o in range(0, 2 * dpn, 3):
+        W[:, :, o : o + 3, o : o + 3] = skew(w_loc)
+    if not spatial:  # planar triples are (ux, uy, rz): only the in-plane rotation of (ux, uy)
+        W[:, :, 2, :] = W[:, :, :, 2] = W[:, :, 5, :] = W[:, :, :, 5] = 0.0
+    plain = -beta * fem.transform_series(frame, frame.k_local @ W, st.element_axes)
+    G = corotational_damping(st, beta)
+    assert np.abs(G - plain).max() <= 1e-13 * np.abs(plain).max()
+
+
 def test_equilibrium_check_fails_when_the_beam_mass_differs_from_the_model():
     from dataclasses import replace
 
@@ -195,6 +223,30 @@ def test_link_table_and_first_frequency_of_a_link_alone():
         assert link["max_stress_pa"] > 0 and link["max_tip_deflection_m"] > 0
     # the whole arm's first mode lies far below either link's
     assert r.arm_frequencies_hz[0] < 0.5 * min(link["first_frequency_hz"] for link in r.links.values())
+
+
+def _link_alone_hz(structure, k):
+    """The link as its own clamped FrameStructure, rotated as at the first sample, sparse assembly."""
+    mesh, frame = structure.links[k], structure.frame
+    local = np.arange(len(mesh.nodes))
+    alone = fem.FrameStructure(
+        nodes_m=frame.nodes_m[mesh.nodes],
+        elements=np.stack([local[:-1], local[1:]], axis=1),
+        properties=tuple(frame.properties[e] for e in mesh.elements),
+        planar=frame.planar,
+        element_axes=frame.element_axes[mesh.elements],
+        clamped=(0,),
+        timoshenko=frame.timoshenko,
+    )
+    return float(fem.modes(*fem.assemble(alone), 1)[0][0])
+
+
+@pytest.mark.parametrize("over", [{}, {"analysis__spatial": True}, {"analysis__timoshenko": True}])
+def test_link_frequency_is_that_of_the_link_built_alone_and_rotated(over):
+    r = _run("line", **over)
+    for k, mesh in enumerate(r.structure.links):
+        alone = _link_alone_hz(r.structure, k)
+        assert _rel(r.links[mesh.name]["first_frequency_hz"], alone) < 1e-9
 
 
 def test_resonance_warning_names_the_harmonic_and_the_mode():

@@ -11,7 +11,7 @@ must equal the wrench RNEA says the joint transmits (Pinocchio ``data.f``), what
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -98,15 +98,20 @@ def _cut_wrenches_world(structure: ArmStructure, end_forces: FloatArray, k: slic
     return np.stack(out, axis=1)
 
 
-def cut_wrenches(structure: ArmStructure, rigid: Any, every: int = 1) -> tuple[FloatArray, FloatArray]:
+def cut_wrenches(
+    structure: ArmStructure, rigid: Any, every: int = 1, u_static: FloatArray | None = None
+) -> tuple[FloatArray, FloatArray]:
     """Quasi-static internal wrench at the cut past each flexible link's root joint, and RNEA's.
 
     Both (N / every, n_links, 6), world axes, (force, moment about the link's root node); the first is
     the force the upstream structure exerts on the link's subtree under K u = f, the second Pinocchio's
-    ``data.f`` of the link's joint transported to the same point. ``every``: use every n-th sample.
+    ``data.f`` of the link's joint transported to the same point. ``every``: use every n-th sample;
+    ``u_static``: the solution of K u = f at those samples (N / every, nf) when already solved.
     """
     k = slice(None, None, every)
-    u = structure.frame_dofs(fem.quasistatic_series(structure.K[k], structure.F[k]).u, k)
+    if u_static is None:
+        u_static = fem.quasistatic_series(structure.K[k], structure.F[k]).u
+    u = structure.frame_dofs(u_static, k)
     ends = fem.end_forces(structure.frame, u, structure.element_axes[k], structure.element_loads[k])
     cut = _cut_wrenches_world(structure, ends, k)
     ref = []
@@ -119,13 +124,16 @@ def cut_wrenches(structure: ArmStructure, rigid: Any, every: int = 1) -> tuple[F
     return cut, np.stack(ref, axis=1)
 
 
-def equilibrium_residual(structure: ArmStructure, rigid: Any, every: int = 1) -> float:
+def equilibrium_residual(
+    structure: ArmStructure, rigid: Any, every: int = 1, u_static: FloatArray | None = None
+) -> float:
     """Max relative difference between the quasi-static cut wrenches and RNEA's joint wrenches.
 
     Forces and moments are scaled separately by their largest magnitude over samples and joints; a
     planar structure is compared on what it carries (in-plane force, moment about the normal).
+    ``every``, ``u_static``: as for :func:`cut_wrenches`.
     """
-    cut, ref = cut_wrenches(structure, rigid, every)
+    cut, ref = cut_wrenches(structure, rigid, every, u_static)
     if structure.planar:
         P = structure.world_to_fe
         ref = np.concatenate([ref[..., :3] @ P.T, ref[..., 3:] @ P.T], axis=-1)[..., [0, 1, 5]]
@@ -141,24 +149,22 @@ def equilibrium_residual(structure: ArmStructure, rigid: Any, every: int = 1) ->
 
 
 def link_frequency_hz(structure: ArmStructure, link: int) -> float:
-    """First natural frequency of one flexible link alone, clamped at its root [Hz]."""
+    """First natural frequency of one flexible link alone, clamped at its root [Hz].
+
+    The link's elements form a chain along one straight axis, so its frequencies do not depend on
+    where the link points: the element matrices of the frame (element frame) are assembled densely
+    along the chain, the root node's dofs removed.
+    """
     mesh = structure.links[link]
     frame = structure.frame
-    nodes = frame.nodes_m[mesh.nodes]
-    local = np.arange(len(mesh.nodes))
-    props = cast(tuple[fem.BeamProperties, ...], frame.properties)  # a tuple after __post_init__
-    axes = cast(FloatArray, frame.element_axes)  # filled by default_axes in __post_init__
-    alone = fem.FrameStructure(
-        nodes_m=nodes,
-        elements=np.stack([local[:-1], local[1:]], axis=1),
-        properties=tuple(props[e] for e in mesh.elements),
-        planar=frame.planar,
-        element_axes=axes[mesh.elements],
-        clamped=(0,),
-        timoshenko=frame.timoshenko,
-    )
-    K, M = fem.assemble(alone)
-    freqs, _ = fem.modes(K, M, 1)
+    dpn = frame.dpn
+    size = (len(mesh.elements) + 1) * dpn
+    K, M = np.zeros((size, size)), np.zeros((size, size))
+    for k, e in enumerate(mesh.elements):
+        block = slice(k * dpn, (k + 2) * dpn)
+        K[block, block] += frame.k_local[e]
+        M[block, block] += frame.m_local[e]
+    freqs, _ = fem.modes(K[dpn:, dpn:], M[dpn:, dpn:], 1)
     return float(freqs[0])
 
 
@@ -231,22 +237,32 @@ def corotational_damping(structure: ArmStructure, beta: float) -> FloatArray:
         return np.zeros_like(structure.K)
     frame = structure.frame
     w_loc = np.einsum("neji,nej->nei", structure.element_axes, structure.element_omega)  # axes^T omega
-    n, ne = w_loc.shape[:2]
-    dpn = frame.dpn
-    W = np.zeros((n, ne, 2 * dpn, 2 * dpn))
-    if frame.planar:
-        for node in range(2):
-            o = node * dpn
-            W[:, :, o, o + 1], W[:, :, o + 1, o] = -w_loc[..., 2], w_loc[..., 2]
-    else:
-        from flexpin.rigidfield import skew
-
-        S = skew(w_loc)
-        for block in range(4):
-            o = 3 * block
-            W[:, :, o : o + 3, o : o + 3] = S
-    local = np.einsum("eij,nejk->neik", frame.k_local, W)
+    local = _times_rotation_rate(np.asarray(frame.k_local), w_loc, frame.planar)
     return -beta * structure.frame_matrices(fem.transform_series(frame, local, structure.element_axes))
+
+
+def _times_rotation_rate(k: FloatArray, w_loc: FloatArray, planar: bool) -> FloatArray:
+    """The products k W_loc of element matrices k (ne, ke, ke) and element-frame rates (N, ne, 3).
+
+    W_loc = blockdiag([omega]x) on the element's translation and rotation triples (planar: the in-plane
+    rotation [[0, -w], [w, 0]] of each node's (ux, uy)). Column by column: row i of k [omega]x is
+    k_i x omega on each triple, so no product with the mostly-zero W is formed.
+    """
+    n, ne = w_loc.shape[:2]
+    out = np.zeros((n, ne, *k.shape[1:]))
+    if planar:
+        w = w_loc[..., 2, None]
+        for o in (0, 3):  # node i, node j: columns ux, uy
+            out[..., o] = k[None, :, :, o + 1] * w
+            out[..., o + 1] = -k[None, :, :, o] * w
+        return out
+    w = w_loc[:, :, None, :]
+    for o in range(0, k.shape[-1], 3):  # (k_x, k_y, k_z) x (w_x, w_y, w_z) on each triple
+        kx, ky, kz = (k[None, :, :, o + c] for c in range(3))
+        out[..., o] = ky * w[..., 2] - kz * w[..., 1]
+        out[..., o + 1] = kz * w[..., 0] - kx * w[..., 2]
+        out[..., o + 2] = kx * w[..., 1] - ky * w[..., 0]
+    return out
 
 
 def with_geometric_stiffness(structure: ArmStructure) -> ArmStructure:
@@ -326,8 +342,10 @@ def elastic_response(
     # its out-of-plane modes at rest, and they do not set the damping)
     excited = excited_modes(shapes, structure.F)
     beta = 2.0 * damping_ratio / (2.0 * np.pi * float(freqs[excited[0] if excited.size else 0]))
+    u_static = None  # K u = f at the checked samples, when the method solves it anyway
     if method == "quasistatic":
         u = fem.quasistatic_series(structure.K, structure.F).u
+        u_static = u[::check_every]
     elif method in ("periodic", "transient"):
         K, M, F = structure.K, structure.M, structure.F
         G = corotational_damping(structure, beta)
@@ -362,5 +380,5 @@ def elastic_response(
         stress_pa=stress,
         arm_frequencies_hz=np.asarray(freqs, dtype=float),
         damping_beta_s=float(beta),
-        equilibrium_residual=equilibrium_residual(structure, rigid, check_every),
+        equilibrium_residual=equilibrium_residual(structure, rigid, check_every, u_static),
     )
