@@ -74,9 +74,21 @@ def test_signal_during_a_run_leaves_no_file(tmp_path, sig, code):
     out = tmp_path / "r.json"
     out.write_bytes(b"keep")
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
-    cmd = [sys.executable, "-m", "flexpin", "run", "--set", "trajectory.speed_cpm=20", "--json", str(out)]
+    # the seed line's switching payload is solved on the rigid motion at every one of its ~8000 steps
+    study = str(ROOT / "examples" / "seed_line.toml")
+    cmd = [
+        sys.executable,
+        "-m",
+        "flexpin",
+        "run",
+        study,
+        "--set",
+        "trajectory.speed_cpm=20",
+        "--json",
+        str(out),
+    ]
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(2.5)  # the study takes several seconds; imports take a fraction of one
+    time.sleep(2.5)  # the study takes about ten seconds; imports take a fraction of one
     assert proc.poll() is None, "the run finished before the signal"
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)

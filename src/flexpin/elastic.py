@@ -327,9 +327,9 @@ def elastic_response(
             of the configurations passed, :func:`flexpin.fem.ritz_basis`) instead of the full model.
         check_every: Check the equilibrium at every n-th sample (the output samples suffice).
         steps: Time steps per period of the dynamic methods, a multiple of the structure's N samples
-            (default N): the (reduced) matrices and loads are interpolated trigonometrically between
-            the samples (:func:`flexpin.fem.resample`; exact when :func:`resolves_in_time` holds) and
-            the response is kept at the N samples.
+            (default N): the Newmark step maps of the (reduced) system are interpolated
+            trigonometrically between the samples (exact when :func:`resolves_in_time` holds); the
+            response is kept at the N samples.
 
     Returns:
         The :class:`ElasticResponse`.
@@ -353,16 +353,17 @@ def elastic_response(
         if basis is not None:
             K, M, G, F = fem.project(basis, K, M, G, F)
         n = F.shape[0]
-        fine = n if steps is None else int(steps)
-        if fine % n:
-            raise ValueError(f"elastic_response: steps = {fine} is not a multiple of the {n} samples")
-        if fine != n:
-            K, M, G, F = (fem.resample(A, fine) for A in (K, M, G, F))
+        sub = 1 if steps is None else int(steps) // n
+        if sub * n != (n if steps is None else int(steps)):
+            raise ValueError(f"elastic_response: steps = {steps} is not a multiple of the {n} samples")
+        between = "trigonometric"
         if method == "periodic":
-            q = fem.periodic_series(M, beta * K, K + G, F, period_s).u
+            q = fem.periodic_series(M, beta * K, K + G, F, period_s, sub, interpolation=between).u
         else:
-            q = fem.transient_series(M, beta * K, K + G, F, period_s, cycles).u[-fine:]
-        q = q[:: fine // n]
+            march = fem.transient_series(
+                M, beta * K, K + G, F, period_s, cycles, substeps=sub, interpolation=between
+            )
+            q = march.u[-n:]
         u = q if basis is None else q @ basis.T
     else:  # validated by the study; kept as a guard for library callers
         raise ValueError(f"unknown analysis method {method!r}")

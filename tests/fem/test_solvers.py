@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from flexpin.errors import ModelError
 from flexpin.fem import (
     FrameStructure,
     assemble,
@@ -196,3 +197,30 @@ def test_time_varying_transient_is_plain_newmark_step_by_step(substeps):
     fast = transient_series(M, C, K, F, PERIOD_S, 2, u0=u0, v0=v0, substeps=substeps)
     plain = _plain_newmark(M, C, K, F, PERIOD_S, (2 * n - 1) * substeps, substeps, u0, v0)
     assert rel(fast.u, plain[::substeps]) < 1e-10
+
+
+@pytest.mark.parametrize("method", ["periodic", "transient"])
+def test_trigonometric_step_maps_from_coarse_samples_equal_the_system_at_every_step(method):
+    """A smooth periodic system given at 24 samples, solved with 8 steps per interval from the
+    interpolated step maps, equals the same system sampled at all 192 steps (at the 24 samples)."""
+    s = arm()
+    n, sub = 24, 8
+    fine = n * sub
+
+    def system(count):
+        K, M = assemble_series(s, moving_axes(s, count, amplitude_rad=0.3))
+        return M, stiffness_proportional(K, M, 0.05), K, tip_loads(s, count)
+
+    coarse, every = system(n), system(fine)
+    if method == "periodic":
+        got = periodic_series(*coarse, PERIOD_S, substeps=sub, interpolation="trigonometric").u
+        want = periodic_series(*every, PERIOD_S).u[::sub]
+        linear = periodic_series(*coarse, PERIOD_S, substeps=sub).u
+    else:
+        got = transient_series(*coarse, PERIOD_S, 2, substeps=sub, interpolation="trigonometric").u
+        want = transient_series(*every, PERIOD_S, 2).u[::sub]
+        linear = transient_series(*coarse, PERIOD_S, 2, substeps=sub).u
+    assert rel(got, want) < 1e-6
+    assert rel(linear, want) > 10 * rel(got, want)  # linear interpolation misses the curvature
+    with pytest.raises(ModelError, match="interpolation"):
+        periodic_series(*coarse, PERIOD_S, substeps=sub, interpolation="cubic")

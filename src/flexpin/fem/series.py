@@ -1,7 +1,8 @@
 """Solvers for a time-periodic system given at N samples over one period: quasi-static, transient, periodic.
 
-M(t) u'' + C(t) u' + K(t) u = f(t), with (N, nf, nf) stacks at t_k = k T / N. Between samples the
-matrices and loads are interpolated linearly in time (with ``substeps`` Newmark steps per interval).
+M(t) u'' + C(t) u' + K(t) u = f(t), with (N, nf, nf) stacks at t_k = k T / N. Between samples (with
+``substeps`` Newmark steps per interval) the matrices and loads are interpolated linearly in time, or
+the step maps trigonometrically (smooth motions resolved by the samples).
 The periodic steady state is the fixed point of the one-period Newmark map (shooting): with
 z = (u_0, v_0) and a_0 from equilibrium, x_N = Phi z + p (Phi the monodromy matrix, propagated as a
 block of 2 nf columns through the N steps), and z solves (P Phi - I) z = -P p. It is therefore exactly
@@ -19,6 +20,7 @@ import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
 from flexpin.errors import ModelError
+from flexpin.fem.fourier import resample
 from flexpin.fem.solvers import SeriesResult, check_regular, static
 
 __all__ = ["SeriesResult", "quasistatic_series", "transient_series", "periodic_series"]
@@ -62,15 +64,22 @@ def _interp(A: Array, n: int, s: int) -> Array:
     return out.reshape((n * s,) + A.shape[1:])
 
 
-def _step_operators(Ms: Array, Cs: Array, Ks: Array, f: Array, h: float, n: int, s: int) -> tuple[Array, int]:
+def _step_operators(
+    Ms: Array, Cs: Array, Ks: Array, f: Array, h: float, n: int, s: int, interpolation: str = "linear"
+) -> tuple[Array, int]:
     """Per step the affine map [H_M | H_C | g] = G [M | C | f] with G = (K + c2 C + c0 M)^-1 at its end.
 
     Returns the (n', nf, 2 nf + 1) maps and the shift: step j uses map (j + shift) % n'. With s = 1 the
-    maps are those at the samples (step j ends at sample j + 1, shift 1); with s > 1 those at the ends
-    of the n s steps (shift 0).
+    maps are those at the samples (step j ends at sample j + 1, shift 1); with s > 1 and linear
+    interpolation those from the matrices interpolated to the ends of the n s steps (shift 0); with
+    trigonometric interpolation the maps at the samples, interpolated to the n s step instants
+    (:func:`flexpin.fem.fourier.resample`, shift 1).
     """
+    if interpolation not in ("linear", "trigonometric"):
+        raise ModelError(f"interpolation must be 'linear' or 'trigonometric', got {interpolation!r}")
     c0, c2 = 4.0 / h**2, 2.0 / h
-    if s > 1:
+    trigonometric = s > 1 and interpolation == "trigonometric"
+    if s > 1 and not trigonometric:
         Ms, Cs, Ks, f = _interp(Ms, n, s), _interp(Cs, n, s), _interp(Ks, n, s), _interp(f, n, s)
     G = np.linalg.inv(Ks + c2 * Cs + c0 * Ms)
     count, nf = f.shape
@@ -78,6 +87,8 @@ def _step_operators(Ms: Array, Cs: Array, Ks: Array, f: Array, h: float, n: int,
     np.matmul(G, Ms, out=H[..., :nf])
     np.matmul(G, Cs, out=H[..., nf : 2 * nf])
     H[..., -1] = np.einsum("nij,nj->ni", np.broadcast_to(G, (count, nf, nf)), f)
+    if trigonometric:
+        return resample(H, n * s), 1
     return H, 1 if s == 1 else 0
 
 
@@ -180,6 +191,7 @@ def transient_series(
     u0: ArrayLike | None = None,
     v0: ArrayLike | None = None,
     substeps: int = 1,
+    interpolation: str = "linear",
 ) -> SeriesResult:
     """Newmark average acceleration through ``cycles`` periods of the sampled periodic system.
 
@@ -192,7 +204,10 @@ def transient_series(
         cycles: Number of periods to march.
         u0: (nf,) displacement at t = 0 (default 0); a_0 from equilibrium.
         v0: (nf,) velocity at t = 0 (default 0).
-        substeps: Newmark steps per sample interval (matrices and loads linear in time between samples).
+        substeps: Newmark steps per sample interval.
+        interpolation: Between samples, ``"linear"``: matrices and loads linear in time;
+            ``"trigonometric"``: the step maps interpolated trigonometrically (exact for smooth
+            periodic data resolved by the samples, see :func:`flexpin.fem.fourier.spectral_tail`).
 
     Returns:
         u, v, a at the sample instants of every cycle: (cycles N, nf), t = 0 .. (cycles N - 1) T / N.
@@ -202,7 +217,7 @@ def transient_series(
         raise ModelError(f"transient_series: cycles must be >= 1, got {cycles!r}")
     s = int(substeps)
     h = period_s / (n * s)
-    H, shift = _step_operators(Ms, Cs, Ks, f, h, n, s)
+    H, shift = _step_operators(Ms, Cs, Ks, f, h, n, s, interpolation)
     u = np.zeros(nf) if u0 is None else np.asarray(u0, dtype=float).reshape(nf)
     v = np.zeros(nf) if v0 is None else np.asarray(v0, dtype=float).reshape(nf)
     a = _initial_acc(Ms, Cs, Ks, f[0], u, v)
@@ -219,6 +234,7 @@ def periodic_series(
     period_s: float,
     substeps: int = 1,
     refine: int = 2,
+    interpolation: str = "linear",
 ) -> SeriesResult:
     """Steady periodic response of the sampled time-periodic system by shooting on the Newmark map.
 
@@ -230,6 +246,7 @@ def periodic_series(
         period_s: T [s].
         substeps: Newmark steps per sample interval.
         refine: At most this many iterative-refinement sweeps of the fixed point (one period each).
+        interpolation: Between samples, as for :func:`transient_series`.
 
     Returns:
         u, v, a at the N samples of the periodic orbit.
@@ -241,7 +258,7 @@ def periodic_series(
     check_regular(0.5 * (Ks[0] + Ks[0].T), where="periodic_series")  # K may carry a non-symmetric part
     s = int(substeps)
     h = period_s / (n * s)
-    H, shift = _step_operators(Ms, Cs, Ks, f, h, n, s)
+    H, shift = _step_operators(Ms, Cs, Ks, f, h, n, s, interpolation)
     m0_inv = np.linalg.inv(Ms[0])
     # one march of 2 nf + 1 columns: the unit states z = (u0, v0) with a0 = -M0^-1 (K0 u0 + C0 v0),
     # and last the load part from rest
