@@ -32,3 +32,11 @@ def test_abrupt_signal_has_a_large_tail():
     assert spectral_tail(np.sign(np.sin(2 * np.pi * t) + 1e-9)) > 1e-2
     assert spectral_tail(np.full((32, 3), 4.0)) < 1e-15  # a constant has no varying part to miss
     assert spectral_tail(np.zeros(32)) == 0.0
+
+
+def test_matrix_and_fft_paths_agree():
+    from flexpin.fem.fourier import _resample_fft
+
+    x = _analytic(np.arange(40) / 40)[:, None] * np.arange(1, 4)
+    for n in (40, 96, 20, 10000):  # up, down, and beyond the matrix size (FFT)
+        np.testing.assert_allclose(resample(x, n), _resample_fft(x, n), atol=1e-13)

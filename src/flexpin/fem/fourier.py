@@ -7,6 +7,8 @@ the harmonics decay geometrically, and the top of the resolved spectrum bounds w
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -28,6 +30,26 @@ def resample(samples: Array, n: int) -> Array:
     m = samples.shape[0]
     if n == m:
         return np.array(samples)
+    if m * n <= _MATRIX_SIZE:  # one matrix product (BLAS) beats a short FFT per column
+        flat = np.reshape(samples, (m, -1))
+        return np.asarray(_interpolation_matrix(m, n) @ flat).reshape((n, *np.shape(samples)[1:]))
+    return _resample_fft(np.asarray(samples), n)
+
+
+#: Up to this many entries the interpolation matrix is formed (cached per (N, n)).
+_MATRIX_SIZE = 2**18
+
+
+@lru_cache(maxsize=16)
+def _interpolation_matrix(m: int, n: int) -> Array:
+    """(n, m) matrix W with resample(x, n) = W x (the periodic Dirichlet kernel), read-only."""
+    W = _resample_fft(np.eye(m), n)
+    W.setflags(write=False)
+    return W
+
+
+def _resample_fft(samples: Array, n: int) -> Array:
+    m = samples.shape[0]
     spectrum = np.fft.rfft(samples, axis=0)
     if m % 2 == 0:  # split the Nyquist term so that the interpolant is real and symmetric
         spectrum[-1] *= 0.5 if n > m else 1.0
