@@ -167,6 +167,7 @@ class _Cache:
 
 
 _IK_CACHE, _RIGID_CACHE, _ARM_CACHE, _KINEMATIC_ARM_CACHE = _Cache(), _Cache(), _Cache(), _Cache()
+_SMOOTH_CACHE = _Cache()
 
 #: The study tables the arm model depends on (with the URDF file's bytes).
 _ARM_TABLES = ("robot", "material", "section", "links", "geometry", "joints")
@@ -310,8 +311,19 @@ def loads_are_smooth(study: Study, harmonics: int = 16, share: float = 1e-6) -> 
 
     Both are sampled finely over a period; they are smooth when the spectral energy above the
     ``harmonics``-th harmonic is below ``share`` of the energy of the varying part. A circle with a
-    tangential payload is (one harmonic); the seed line's switching payload is not.
+    tangential payload is (one harmonic); the seed line's switching payload is not. The answer is kept
+    per path and payload (a sweep over sections asks once).
     """
+    import json
+
+    key = json.dumps([study.raw["trajectory"], study.raw["payload"], harmonics, share], default=str)
+    smooth = _SMOOTH_CACHE.get(key)
+    if smooth is None:
+        smooth = _SMOOTH_CACHE.put(key, _band_limited(study, harmonics, share))
+    return bool(smooth)
+
+
+def _band_limited(study: Study, harmonics: int, share: float) -> bool:
     path = sample_path(study.trajectory, study.payload, 4096)
     for signal in (path.acceleration_m_s2, path.payload_force_n, path.payload_moment_nm):
         power = np.sum(np.abs(np.fft.rfft(signal, axis=0)[1:]) ** 2, axis=1)

@@ -225,6 +225,8 @@ def run_sweep(
     wrap = progress or (lambda it, n: it)
     closer = None
     if executor is None and workers > 1:
+        import flexpin.analysis  # noqa: F401  (imported once here: forked workers inherit it)
+
         executor, closer = make_executor(workers)
     try:
         if executor is None:
