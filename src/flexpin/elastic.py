@@ -237,7 +237,9 @@ def corotational_damping(structure: ArmStructure, beta: float) -> FloatArray:
     frame = structure.frame
     w_loc = np.einsum("neji,nej->nei", structure.element_axes, structure.element_omega)  # axes^T omega
     local = _times_rotation_rate(np.asarray(frame.k_local), w_loc, frame.planar)
-    return -beta * structure.frame_matrices(fem.transform_series(frame, local, structure.element_axes))
+    G = structure.frame_matrices(fem.transform_series(frame, local, structure.element_axes))
+    G *= -beta
+    return G
 
 
 def _times_rotation_rate(k: FloatArray, w_loc: FloatArray, planar: bool) -> FloatArray:

@@ -20,6 +20,7 @@ the payload at the end frame and the inertial wrenches of the rigid bodies.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -184,11 +185,13 @@ def _psd_part(inertia: FloatArray) -> FloatArray:
     return (V * np.clip(w, 0.0, None)[..., None, :]) @ np.swapaxes(V, -1, -2)
 
 
+@lru_cache(maxsize=64)
 def _unit_load_maps(length_m: float, planar: bool) -> tuple[FloatArray, FloatArray]:
     """Linear maps from end values of q (force/length) and m (moment/length) to element loads.
 
     Returns:
-        ``(Bq, Bm)``: f_e = Bq @ [q_start, q_end] + Bm @ [m_start, m_end] (local components).
+        ``(Bq, Bm)``: f_e = Bq @ [q_start, q_end] + Bm @ [m_start, m_end] (local components), read-only
+        (cached per element length).
     """
     nq, nm = (2, 1) if planar else (3, 3)
     cols_q, cols_m = [], []
@@ -203,7 +206,9 @@ def _unit_load_maps(length_m: float, planar: bool) -> tuple[FloatArray, FloatArr
             cols_m.append(
                 fem.distributed_load_local(length_m, np.zeros(nq), np.zeros(nq), m[0], m[1], planar=planar)
             )
-    return np.array(cols_q).T, np.array(cols_m).T
+    Bq, Bm = np.array(cols_q).T, np.array(cols_m).T
+    Bq.flags.writeable = Bm.flags.writeable = False
+    return Bq, Bm
 
 
 def _joint_axis_in_joint(model, joint_id: int) -> FloatArray:

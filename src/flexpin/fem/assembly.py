@@ -61,8 +61,16 @@ def _to_global(structure: FrameStructure, local: Array, axes: Array) -> Array:
     ne = structure.n_elements
     lb = local.reshape(local.shape[:-2] + (n_blk, 3, n_blk, 3))
     spec = "eapbq" if local.ndim == 3 else "neapbq"
-    out = np.einsum(f"neip,{spec},nejq->neaibj", r, lb, r, optimize=True)
-    return out.reshape(len(axes), ne, 3 * n_blk, 3 * n_blk)
+    out = np.empty((len(axes), ne, 3 * n_blk, 3 * n_blk))  # written in place: no copy of the result
+    np.einsum(
+        f"neip,{spec},nejq->neaibj",
+        r,
+        lb,
+        r,
+        optimize=True,
+        out=out.reshape(len(axes), ne, n_blk, 3, n_blk, 3),
+    )
+    return out
 
 
 @lru_cache(maxsize=32)
@@ -268,8 +276,8 @@ def assemble_series(
     n_samples, nf = len(axes), structure.n_free
     K = transform_series(structure, structure.k_local, axes)
     M = transform_series(structure, structure.m_local, axes)
-    springs = _reduce(structure, _spring_matrix(structure)).toarray()
-    K += springs[None]
+    if structure.springs:
+        K += _reduce(structure, _spring_matrix(structure)).toarray()[None]
     nb = len(structure.body_nodes)
     if nb:
         bodies = structure.body_masses if body_masses is None else body_masses

@@ -14,6 +14,7 @@ The element equation is ``k_e u_e = f_e + (end forces)``; ``u_local = T u_global
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import cast
 
 import numpy as np
@@ -150,8 +151,15 @@ def _layout(planar: bool) -> dict[str, list[int]]:
     return {"ax": [0, 6], "tor": [3, 9], "xy": [1, 5, 7, 11], "xz": [2, 4, 8, 10]}
 
 
+@lru_cache(maxsize=64)
+def _block_positions(idx: tuple[int, ...], n: int) -> NDArray[np.intp]:
+    """Flat positions in an (n, n) matrix of the block idx x idx, row-major."""
+    rows = np.array(idx, dtype=np.intp)
+    return (rows[:, None] * n + rows[None, :]).ravel()
+
+
 def _place(out: Array, idx: list[int], block: Array) -> None:
-    out[np.ix_(idx, idx)] += block
+    out.reshape(-1)[_block_positions(tuple(idx), out.shape[0])] += block.ravel()
 
 
 def stiffness_local(props: BeamProperties, length_m: float, planar: bool, timoshenko: bool = False) -> Array:
