@@ -124,3 +124,13 @@ def test_one_axis_joint_is_rigid_about_other_axes():
     u = tip_solution(s, [0.0, 0.0, P_N, 3.0, 0, 0])
     ur = tip_solution(rigid, [0.0, 0.0, P_N, 3.0, 0, 0])
     assert np.allclose(u[-1], ur[-1], rtol=1e-10, atol=1e-16)
+
+
+def test_structures_of_one_topology_share_the_dof_map_and_a_joint_axis_is_part_of_it():
+    about_z = jointed_chain(False, RotationalSpring(1, 2, 2e3, axis=[0.0, 0.0, 1.0]))
+    stiffer = jointed_chain(False, RotationalSpring(1, 2, 5e3, axis=[0.0, 0.0, 1.0]))
+    about_y = jointed_chain(False, RotationalSpring(1, 2, 2e3, axis=[0.0, 1.0, 0.0]))
+    assert stiffer.dof_map is about_z.dof_map
+    B_z, B_y = about_z.dof_map.toarray(), about_y.dof_map.toarray()
+    phi = about_z.dof_names.index("joint 1-2 phi")
+    assert B_z[2 * 6 + 5, phi] == 1.0 and B_y[2 * 6 + 4, phi] == 1.0 and B_y[2 * 6 + 5, phi] == 0.0

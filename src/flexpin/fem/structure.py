@@ -9,6 +9,7 @@ supported dofs are zero rows, the translations of a spring's second node repeat 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 import scipy.sparse as sp
@@ -114,6 +115,106 @@ def _readonly(a: ArrayLike, dtype: type = float) -> NDArray:
     return out
 
 
+_Spring = tuple[int, int, tuple[float, ...] | None]  # node_a, node_b, axis of a one-axis joint
+
+
+@lru_cache(maxsize=32)
+def _dof_map(
+    n: int,
+    dpn: int,
+    planar: bool,
+    clamped: tuple[int, ...],
+    supports: tuple[tuple[int, int], ...],
+    springs: tuple[_Spring, ...],
+) -> tuple[sp.csr_matrix, tuple[str, ...]]:
+    """The dof map B and the free dofs' names of a topology (see the module docstring).
+
+    Cached: every sample and every analysis of one mesh share it (B is not to be modified).
+    """
+    n_trans = 2 if planar else 3
+    fixed = {c * dpn + k for c in clamped for k in range(dpn)}
+    for node, dof in supports:
+        if not (0 <= node < n and 0 <= dof < dpn):
+            raise ModelError(f"FrameStructure: support {(node, dof)} is outside {n} nodes x {dpn} dofs")
+        fixed.add(node * dpn + dof)
+    tied: dict[int, int] = {}
+    one_axis: list[tuple[int, int, tuple[float, ...]]] = []
+    for node_a, node_b, axis in springs:
+        if not (0 <= node_a < n and 0 <= node_b < n):
+            raise ModelError(f"FrameStructure: spring nodes {(node_a, node_b)} outside [0, {n - 1}]")
+        for k in range(n_trans):
+            tied[node_b * dpn + k] = node_a * dpn + k
+        if axis is not None:
+            if planar:
+                if abs(abs(axis[2]) - 1.0) > 1e-9:
+                    raise ModelError(f"FrameStructure: planar spring axis must be +-z, got {np.array(axis)}")
+            else:
+                one_axis.append((node_a, node_b, axis))
+                for k in range(3, 6):
+                    tied[node_b * dpn + k] = -1  # resolved below
+    cols: dict[int, int] = {}
+    names: list[str] = []
+    for d in range(n * dpn):
+        if d not in fixed and d not in tied:
+            cols[d] = len(names)
+            names.append(f"node {d // dpn} {_NAMES[dpn][d % dpn]}")
+    phi_col = {}
+    for i, (node_a, node_b, _) in enumerate(one_axis):
+        phi_col[i] = len(names)
+        names.append(f"joint {node_a}-{node_b} phi")
+    n_full = n * dpn + len(one_axis)
+    rows: dict[int, dict[int, float]] = {}
+
+    def row(d: int, depth: int = 0) -> dict[int, float]:
+        if depth > n * dpn:
+            raise ModelError("FrameStructure: springs tie nodes in a loop")
+        if d in rows:
+            return rows[d]
+        if d in fixed:
+            r: dict[int, float] = {}
+        elif d in cols:
+            r = {cols[d]: 1.0}
+        else:
+            r = dict(row(tied[d], depth + 1)) if tied[d] >= 0 else {}
+        rows[d] = r
+        return r
+
+    for i, (node_a, node_b, axis) in enumerate(one_axis):
+        for k in range(3):
+            d = node_b * dpn + 3 + k
+            if d in fixed:
+                rows[d] = {}
+                continue
+            r = dict(row(node_a * dpn + 3 + k))
+            r[phi_col[i]] = r.get(phi_col[i], 0.0) + axis[k]
+            rows[d] = r
+    ri, ci, vi = [], [], []
+    for d in range(n * dpn):
+        for c, v in row(d).items():
+            ri.append(d)
+            ci.append(c)
+            vi.append(v)
+    for i in range(len(one_axis)):
+        ri.append(n * dpn + i)
+        ci.append(phi_col[i])
+        vi.append(1.0)
+    if not names:
+        raise ModelError("FrameStructure: every dof is fixed; nothing to solve")
+    B = sp.csr_matrix((vi, (ri, ci)), shape=(n_full, len(names)))
+    return B, tuple(names)
+
+
+@lru_cache(maxsize=256)
+def _element_matrices(
+    props: BeamProperties, length_m: float, planar: bool, timoshenko: bool, lumped: bool, rotary_inertia: bool
+) -> tuple[Array, Array]:
+    """Stiffness and mass of one element, element frame (cached per properties and length; read-only)."""
+    k = stiffness_local(props, length_m, planar=planar, timoshenko=timoshenko)
+    m = mass_local(props, length_m, planar=planar, lumped=lumped, rotary_inertia=rotary_inertia)
+    k.flags.writeable = m.flags.writeable = False
+    return k, m
+
+
 @dataclass(frozen=True, eq=False)
 class FrameStructure:
     """Frame structure description (built once; solvers and assembly never change it).
@@ -189,17 +290,10 @@ class FrameStructure:
         put(self, "properties", props)
         put(self, "body_masses", _readonly(bodies))
         put(self, "clamped", tuple(int(c) for c in self.clamped))
-        opts = {"planar": self.planar}
-        k = [
-            stiffness_local(p, L, timoshenko=self.timoshenko, **opts)
-            for p, L in zip(props, lengths, strict=True)
-        ]
-        m = [
-            mass_local(p, L, lumped=self.lumped, rotary_inertia=self.rotary_inertia, **opts)
-            for p, L in zip(props, lengths, strict=True)
-        ]
-        put(self, "k_local", _readonly(np.array(k)))
-        put(self, "m_local", _readonly(np.array(m)))
+        options = (bool(self.planar), bool(self.timoshenko), bool(self.lumped), bool(self.rotary_inertia))
+        km = [_element_matrices(p, float(L), *options) for p, L in zip(props, lengths, strict=True)]
+        put(self, "k_local", _readonly(np.array([k for k, _ in km])))
+        put(self, "m_local", _readonly(np.array([m for _, m in km])))
         node_dofs = elems[:, :, None] * dpn + np.arange(dpn)
         put(self, "element_dofs", _readonly(node_dofs.reshape(len(elems), 2 * dpn), np.int64))
         dof_map, names = self._build_map(len(nodes), dpn)
@@ -236,77 +330,12 @@ class FrameStructure:
 
     # -- dof map ------------------------------------------------------------------------------------
     def _build_map(self, n: int, dpn: int) -> tuple[sp.csr_matrix, tuple[str, ...]]:
-        n_trans = 2 if self.planar else 3
-        fixed = {c * dpn + k for c in self.clamped for k in range(dpn)}
-        for node, dof in self.supports:
-            if not (0 <= node < n and 0 <= dof < dpn):
-                raise ModelError(f"FrameStructure: support {(node, dof)} is outside {n} nodes x {dpn} dofs")
-            fixed.add(node * dpn + dof)
-        tied: dict[int, int] = {}
-        one_axis: list[RotationalSpring] = []
-        for s in self.springs:
-            if not (0 <= s.node_a < n and 0 <= s.node_b < n):
-                raise ModelError(f"FrameStructure: spring nodes {(s.node_a, s.node_b)} outside [0, {n - 1}]")
-            for k in range(n_trans):
-                tied[s.node_b * dpn + k] = s.node_a * dpn + k
-            if s.axis is not None:
-                if self.planar:
-                    if abs(abs(s.axis[2]) - 1.0) > 1e-9:
-                        raise ModelError(f"FrameStructure: planar spring axis must be +-z, got {s.axis}")
-                else:
-                    one_axis.append(s)
-                    for k in range(3, 6):
-                        tied[s.node_b * dpn + k] = -1  # resolved below
-        cols: dict[int, int] = {}
-        names: list[str] = []
-        for d in range(n * dpn):
-            if d not in fixed and d not in tied:
-                cols[d] = len(names)
-                names.append(f"node {d // dpn} {_NAMES[dpn][d % dpn]}")
-        phi_col = {}
-        for i, s in enumerate(one_axis):
-            phi_col[i] = len(names)
-            names.append(f"joint {s.node_a}-{s.node_b} phi")
-        n_full = n * dpn + len(one_axis)
-        rows: dict[int, dict[int, float]] = {}
-
-        def row(d: int, depth: int = 0) -> dict[int, float]:
-            if depth > n * dpn:
-                raise ModelError("FrameStructure: springs tie nodes in a loop")
-            if d in rows:
-                return rows[d]
-            if d in fixed:
-                r: dict[int, float] = {}
-            elif d in cols:
-                r = {cols[d]: 1.0}
-            else:
-                r = dict(row(tied[d], depth + 1)) if tied[d] >= 0 else {}
-            rows[d] = r
-            return r
-
-        for i, s in enumerate(one_axis):
-            for k in range(3):
-                d = s.node_b * dpn + 3 + k
-                if d in fixed:
-                    rows[d] = {}
-                    continue
-                r = dict(row(s.node_a * dpn + 3 + k))
-                r[phi_col[i]] = r.get(phi_col[i], 0.0) + float(s.axis[k])  # type: ignore[index]
-                rows[d] = r
-        ri, ci, vi = [], [], []
-        for d in range(n * dpn):
-            for c, v in row(d).items():
-                ri.append(d)
-                ci.append(c)
-                vi.append(v)
-        for i in range(len(one_axis)):
-            ri.append(n * dpn + i)
-            ci.append(phi_col[i])
-            vi.append(1.0)
-        if not names:
-            raise ModelError("FrameStructure: every dof is fixed; nothing to solve")
-        B = sp.csr_matrix((vi, (ri, ci)), shape=(n_full, len(names)))
-        return B, tuple(names)
+        springs = tuple(
+            (s.node_a, s.node_b, None if s.axis is None else tuple(float(x) for x in s.axis))
+            for s in self.springs
+        )
+        supports = tuple((int(node), int(dof)) for node, dof in self.supports)
+        return _dof_map(n, dpn, bool(self.planar), self.clamped, supports, springs)
 
     def one_axis_springs(self) -> list[RotationalSpring]:
         """The spatial one-axis joints, in the order of their ``phi`` dofs."""
