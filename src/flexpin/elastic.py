@@ -250,19 +250,14 @@ def _times_rotation_rate(k: FloatArray, w_loc: FloatArray, planar: bool) -> Floa
     k_i x omega on each triple, so no product with the mostly-zero W is formed.
     """
     n, ne = w_loc.shape[:2]
+    if not planar:  # row i of k as (k_x, k_y, k_z) triples, each crossed with omega
+        triples = k.reshape(1, ne, k.shape[1], -1, 3)
+        return np.cross(triples, w_loc[:, :, None, None, :]).reshape(n, ne, *k.shape[1:])
     out = np.zeros((n, ne, *k.shape[1:]))
-    if planar:
-        w = w_loc[..., 2, None]
-        for o in (0, 3):  # node i, node j: columns ux, uy
-            out[..., o] = k[None, :, :, o + 1] * w
-            out[..., o + 1] = -k[None, :, :, o] * w
-        return out
-    w = w_loc[:, :, None, :]
-    for o in range(0, k.shape[-1], 3):  # (k_x, k_y, k_z) x (w_x, w_y, w_z) on each triple
-        kx, ky, kz = (k[None, :, :, o + c] for c in range(3))
-        out[..., o] = ky * w[..., 2] - kz * w[..., 1]
-        out[..., o + 1] = kz * w[..., 0] - kx * w[..., 2]
-        out[..., o + 2] = kx * w[..., 1] - ky * w[..., 0]
+    w = w_loc[..., 2, None]
+    for o in (0, 3):  # node i, node j: columns ux, uy
+        out[..., o] = k[None, :, :, o + 1] * w
+        out[..., o + 1] = -k[None, :, :, o] * w
     return out
 
 
