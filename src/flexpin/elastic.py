@@ -322,10 +322,11 @@ def elastic_response(
         u_static = u[::check_every]
     elif method in ("periodic", "transient"):
         K, M, F = structure.K, structure.M, structure.F
-        G = corotational_damping(structure, beta)
         basis = fem.ritz_basis(K, M, F) if reduced else None
-        if basis is not None:
-            K, M, G, F = fem.project(basis, K, M, G, F)
+        G = corotational_damping(structure, beta)
+        if basis is not None:  # G first, while the stack it was just written to is in the cache
+            (G,) = fem.project(basis, G)
+            K, M, F = fem.project(basis, K, M, F)
         if method == "periodic":
             q = fem.periodic_series(M, beta * K, K + G, F, period_s).u
         else:

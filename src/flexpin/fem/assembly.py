@@ -60,17 +60,18 @@ def _to_global(structure: FrameStructure, local: Array, axes: Array) -> Array:
     r = _rot_blocks(structure, axes)
     ne = structure.n_elements
     lb = local.reshape(local.shape[:-2] + (n_blk, 3, n_blk, 3))
-    spec = "eapbq" if local.ndim == 3 else "neapbq"
+    spec = f"neip,{'eapbq' if local.ndim == 3 else 'neapbq'},nejq->neaibj"
     out = np.empty((len(axes), ne, 3 * n_blk, 3 * n_blk))  # written in place: no copy of the result
-    np.einsum(
-        f"neip,{spec},nejq->neaibj",
-        r,
-        lb,
-        r,
-        optimize=True,
-        out=out.reshape(len(axes), ne, n_blk, 3, n_blk, 3),
-    )
+    path = _einsum_path(spec, r.shape, lb.shape, r.shape)
+    np.einsum(spec, r, lb, r, optimize=path, out=out.reshape(len(axes), ne, n_blk, 3, n_blk, 3))
     return out
+
+
+@lru_cache(maxsize=32)
+def _einsum_path(spec: str, *shapes: tuple[int, ...]) -> list[str | tuple[int, ...]]:
+    """The contraction order ``optimize=True`` picks for operands of these shapes, found once."""
+    operands = [np.broadcast_to(0.0, shape) for shape in shapes]
+    return np.einsum_path(spec, *operands, optimize=True)[0]
 
 
 @lru_cache(maxsize=32)
