@@ -134,3 +134,19 @@ def test_structures_of_one_topology_share_the_dof_map_and_a_joint_axis_is_part_o
     B_z, B_y = about_z.dof_map.toarray(), about_y.dof_map.toarray()
     phi = about_z.dof_names.index("joint 1-2 phi")
     assert B_z[2 * 6 + 5, phi] == 1.0 and B_y[2 * 6 + 4, phi] == 1.0 and B_y[2 * 6 + 5, phi] == 0.0
+
+
+def test_series_assembly_equals_the_sparse_one_with_a_single_dof_support():
+    """A support inside an element's dofs breaks their run: that element is added by fancy indexing."""
+    from flexpin.fem.assembly import _element_scatter
+
+    nodes = np.zeros((4, 3))
+    nodes[:, 0] = np.linspace(0.0, A_M + B_M, 4)
+    for supports in ((), ((2, 1),)):
+        s = FrameStructure(nodes, chain(3), square(), planar=True, clamped=(0,), supports=supports)
+        runs = [isinstance(plan[1], slice) for plan in _element_scatter(s)]
+        assert all(runs) == (not supports)
+        K0, M0 = assemble(s)
+        Ks, Ms = assemble_series(s, np.asarray(s.element_axes)[None])
+        assert np.allclose(Ks[0], K0.toarray(), rtol=0, atol=1e-12 * abs(K0).max())
+        assert np.allclose(Ms[0], M0.toarray(), rtol=0, atol=1e-12 * abs(M0).max())
