@@ -116,22 +116,35 @@ def _march(
     into = np.array([[c0, 0.0, c1, 1.0], [c2, 0.0, 1.0, 0.0]])  # [p; q] from [u; d; v; a]
     out = np.array([[c2, -1.0, 0.0], [c0, -c1, -1.0]])  # [v'; a'] from [d; v; a]
     w_row = 2 * nf  # work rows: p, q, then w, then the state u, d, v, a
-    pq, pqw = slice(0, w_row), slice(0, w_row + 1)
-    state, un = slice(w_row + 1, None), slice(w_row + 1, w_row + 1 + nf)
-    d, dva, va = slice(un.stop, un.stop + nf), slice(un.stop, None), slice(un.stop + nf, None)
-    cur, nxt = np.zeros((6 * nf + 1, m)), np.zeros((6 * nf + 1, m))
-    cur[un], cur[va] = u, np.concatenate([v, a])
-    cur[w_row] = nxt[w_row] = 1.0 if w is None else w
-    kept = [cur[state].copy()]
+    work = np.zeros((2, 6 * nf + 1, m))  # the current state and the next one, alternately
+    work[0, w_row + 1 : w_row + 1 + nf], work[0, 4 * nf + 1 :] = u, np.concatenate([v, a])
+    work[:, w_row] = 1.0 if w is None else w
+    # the views a step uses, made once per work array: the state [u; d; v; a] (rows, and 4 blocks),
+    # [p; q] (2 blocks), [p; q; w], u, d, [d; v; a] (3 blocks), [v; a] (2 blocks)
+    rows = [
+        (
+            X[w_row + 1 :],
+            X[w_row + 1 :].reshape(4, nf * m),
+            X[:w_row].reshape(2, nf * m),
+            X[: w_row + 1],
+            X[w_row + 1 : 3 * nf + 1],
+            X[3 * nf + 1 : 4 * nf + 1],
+            X[3 * nf + 1 :].reshape(3, nf * m),
+            X[4 * nf + 1 :].reshape(2, nf * m),
+        )
+        for X in work
+    ]
+    kept = [work[0, w_row + 1 :].copy()]
     for j in range(steps):
-        np.matmul(into, cur[state].reshape(4, nf * m), out=cur[pq].reshape(2, nf * m))
-        np.matmul(H[(j + shift) % len(H)], cur[pqw], out=nxt[un])
-        np.subtract(nxt[un], cur[un], out=cur[d])
-        np.matmul(out, cur[dva].reshape(3, nf * m), out=nxt[va].reshape(2, nf * m))
-        cur, nxt = nxt, cur
+        _, state, pq, pqw, u_now, d, dva, _ = rows[j % 2]
+        nxt_state, _, _, _, u_next, _, _, va_next = rows[(j + 1) % 2]
+        np.matmul(into, state, out=pq)
+        np.matmul(H[(j + shift) % len(H)], pqw, out=u_next)
+        np.subtract(u_next, u_now, out=d)
+        np.matmul(out, dva, out=va_next)
         if every and (j + 1) % every == 0:
-            kept.append(cur[state].copy())
-    states = np.array(kept) if every else cur[None, state]
+            kept.append(nxt_state.copy())
+    states = np.array(kept) if every else rows[steps % 2][0][None]
     return states[:, :nf], states[:, 2 * nf : 3 * nf], states[:, 3 * nf :]
 
 
