@@ -134,3 +134,12 @@ def test_interpolating_between_output_samples_is_within_a_thousandth_of_every_st
 def test_abrupt_loads_are_solved_on_the_rigid_motion_at_every_step():
     line = flexpin.analyze(flexpin.load_study(EXAMPLES / "seed_line.toml"))
     assert line.stride > 1 and line.stride * line.time_s.size == line.steps  # the switching payload
+
+
+def test_fast_cross_product_is_numpys_bit_for_bit():
+    from flexpin._arrays import cross
+
+    rng = np.random.default_rng(5)
+    a, b = rng.normal(size=(7, 4, 3)), rng.normal(size=(4, 3))
+    np.testing.assert_array_equal(cross(a, b), np.cross(a, b))
+    np.testing.assert_array_equal(cross(a[0, 0], b[1]), np.cross(a[0, 0], b[1]))

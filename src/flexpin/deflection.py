@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from flexpin._arrays import cross
+
 __all__ = ["Deviation", "end_deflection", "deviation"]
 
 FloatArray = NDArray[np.float64]
@@ -61,7 +63,7 @@ def end_deflection(
         (N, 3) displacement of the point [m].
     """
     offset = np.broadcast_to(offset_m, node_translation_m.shape)
-    return node_translation_m + np.cross(node_rotation_rad, offset)
+    return node_translation_m + cross(node_rotation_rad, offset)
 
 
 def deviation(rigid_path_m: FloatArray, deflection_m: FloatArray, direction: FloatArray) -> Deviation:

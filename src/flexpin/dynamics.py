@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from flexpin._arrays import cross
 from flexpin.kinematics import JointMotion
 from flexpin.rigidfield import dalembert_wrench, rotate_inertia
 from flexpin.robot import ArmModel, LinkBeam
@@ -119,7 +120,7 @@ def body_load_world(
     r_m = R @ (np.asarray(beam.start_in_joint_m) + L / 2 * beam.rotation_beam_in_joint[:, 0])
 
     def acc(r: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.cross(alpha, r) + np.cross(omega, np.cross(omega, r))
+        return cross(alpha, r) + cross(omega, cross(omega, r))
 
     a_m = a0 + acc(r_m)
     sec = beam.section
@@ -128,9 +129,7 @@ def body_load_world(
     a_e = np.einsum("ni,ni->n", alpha, e)[:, None]
     out[:, :3] += mu * L * a_m
     out[:, 3:] += (
-        mu * L * np.cross(r_m, a_m)
-        + mu * L**3 / 12 * np.cross(e, acc(e))
-        + it * (a_e * e + np.cross(omega, w_e * e))
+        mu * L * cross(r_m, a_m) + mu * L**3 / 12 * cross(e, acc(e)) + it * (a_e * e + cross(omega, w_e * e))
     )
     return out
 
@@ -174,7 +173,7 @@ def rigid_motion(arm: ArmModel, path: TaskPath, joints: JointMotion) -> RigidMot
     Rj, lever = R_all[:, jend], out["end_position_m"] - o_all[:, jend]
     Fp, Mp = path.payload_force_n, path.payload_moment_nm
     payload_local = np.concatenate(
-        [np.einsum("nji,nj->ni", Rj, Fp), np.einsum("nji,nj->ni", Rj, Mp + np.cross(lever, Fp))], axis=1
+        [np.einsum("nji,nj->ni", Rj, Fp), np.einsum("nji,nj->ni", Rj, Mp + cross(lever, Fp))], axis=1
     )
     for k in range(n):
         fext[jend] = pin.Force(payload_local[k])
@@ -187,7 +186,7 @@ def rigid_motion(arm: ArmModel, path: TaskPath, joints: JointMotion) -> RigidMot
     v_lin, v_ang = (np.einsum("nkij,nkj->nki", R_all, v_local[..., s]) for s in (slice(0, 3), slice(3, 6)))
     a_lin, a_ang = (np.einsum("nkij,nkj->nki", R_all, a_local[..., s]) for s in (slice(0, 3), slice(3, 6)))
     out["omega_world"], out["alpha_world"], out["velocity_origin_world"] = v_ang, a_ang, v_lin
-    out["acceleration_origin_world"] = a_lin + np.cross(v_ang, v_lin)
+    out["acceleration_origin_world"] = a_lin + cross(v_ang, v_lin)
     # free-body check of every body: what its parent and children apply, the payload, its inertia
     f_world = np.einsum("nkij,nkj->nki", R_all, f_local[..., :3])
     m_world = np.einsum("nkij,nkj->nki", R_all, f_local[..., 3:])
@@ -195,11 +194,11 @@ def rigid_motion(arm: ArmModel, path: TaskPath, joints: JointMotion) -> RigidMot
         bal = np.concatenate([f_world[:, i], m_world[:, i]], axis=1)
         if i == jend:
             lever = out["end_position_m"] - o_all[:, i]
-            bal += np.concatenate([Fp, Mp + np.cross(lever, Fp)], axis=1)
+            bal += np.concatenate([Fp, Mp + cross(lever, Fp)], axis=1)
         for c in range(i + 1, nj):
             if model.parents[c] == i:
                 lever = o_all[:, c] - o_all[:, i]
-                bal -= np.concatenate([f_world[:, c], m_world[:, c] + np.cross(lever, f_world[:, c])], axis=1)
+                bal -= np.concatenate([f_world[:, c], m_world[:, c] + cross(lever, f_world[:, c])], axis=1)
         bal -= body_load_world(
             beams.get(i),
             model.inertias[i].matrix(),

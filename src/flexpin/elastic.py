@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flexpin import fem
+from flexpin._arrays import cross
 from flexpin.deflection import end_deflection
 from flexpin.fem.reduction import excited_modes
 from flexpin.structure import ArmStructure
@@ -120,7 +121,7 @@ def cut_wrenches(
         force = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[k, j, :3])
         moment = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[k, j, 3:])
         lever = rigid.position_joint_m[k, j] - structure.node_positions_m[k, structure.links[b].nodes[0]]
-        ref.append(np.concatenate([force, moment + np.cross(lever, force)], axis=1))
+        ref.append(np.concatenate([force, moment + cross(lever, force)], axis=1))
     return cut, np.stack(ref, axis=1)
 
 
@@ -253,7 +254,7 @@ def _times_rotation_rate(k: FloatArray, w_loc: FloatArray, planar: bool) -> Floa
     n, ne = w_loc.shape[:2]
     if not planar:  # row i of k as (k_x, k_y, k_z) triples, each crossed with omega
         triples = k.reshape(1, ne, k.shape[1], -1, 3)
-        return np.cross(triples, w_loc[:, :, None, None, :]).reshape(n, ne, *k.shape[1:])
+        return cross(triples, w_loc[:, :, None, None, :]).reshape(n, ne, *k.shape[1:])
     out = np.zeros((n, ne, *k.shape[1:]))
     w = w_loc[..., 2, None]
     for o in (0, 3):  # node i, node j: columns ux, uy

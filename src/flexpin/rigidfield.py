@@ -21,6 +21,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from flexpin._arrays import cross
+
 __all__ = [
     "point_acceleration",
     "point_velocity",
@@ -46,7 +48,7 @@ def skew(v: FloatArray) -> FloatArray:
 def point_velocity(v_origin: FloatArray, omega: FloatArray, r: FloatArray) -> FloatArray:
     """Velocity v_P = v_O + omega x r of points at offsets r (N, ..., 3) from the origin."""
     shape = (v_origin.shape[0],) + (1,) * (r.ndim - 2) + (3,)
-    return v_origin.reshape(shape) + np.cross(omega.reshape(shape), r)
+    return v_origin.reshape(shape) + cross(omega.reshape(shape), r)
 
 
 def point_acceleration(
@@ -65,7 +67,7 @@ def point_acceleration(
     """
     shape = (a_origin.shape[0],) + (1,) * (r.ndim - 2) + (3,)
     w = omega.reshape(shape)
-    return a_origin.reshape(shape) + np.cross(alpha.reshape(shape), r) + np.cross(w, np.cross(w, r))
+    return a_origin.reshape(shape) + cross(alpha.reshape(shape), r) + cross(w, cross(w, r))
 
 
 def spatial_inertia(mass_kg: FloatArray, com_m: FloatArray, inertia_com: FloatArray) -> FloatArray:
@@ -127,8 +129,8 @@ def dalembert_wrench(
         (N, 6) wrench (force, moment about P) that the bodies' inertia exerts, -(Y A + v x* Y v).
     """
     v = np.concatenate([v_p, omega], axis=-1)
-    acc = np.concatenate([a_p - np.cross(omega, v_p), alpha], axis=-1)
+    acc = np.concatenate([a_p - cross(omega, v_p), alpha], axis=-1)
     h = np.einsum("nij,nj->ni", inertia_p, v)
     h_lin, h_ang = h[:, :3], h[:, 3:]
-    cross = np.concatenate([np.cross(omega, h_lin), np.cross(v_p, h_lin) + np.cross(omega, h_ang)], axis=-1)
-    return -(np.einsum("nij,nj->ni", inertia_p, acc) + cross)
+    bias = np.concatenate([cross(omega, h_lin), cross(v_p, h_lin) + cross(omega, h_ang)], axis=-1)
+    return -(np.einsum("nij,nj->ni", inertia_p, acc) + bias)

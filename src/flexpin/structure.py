@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flexpin import fem
+from flexpin._arrays import cross
 from flexpin.errors import RobotError
 from flexpin.rigidfield import (
     dalembert_wrench,
@@ -141,7 +142,7 @@ def _plane_basis(normal: FloatArray) -> FloatArray:
     if np.linalg.norm(x) < 1e-6:
         x = np.array([0.0, 1.0, 0.0]) - z[1] * z
     x /= np.linalg.norm(x)
-    return np.vstack([x, np.cross(z, x), z])
+    return np.vstack([x, cross(z, x), z])
 
 
 def beam_properties(beam, planar_swap: bool = False) -> fem.BeamProperties:
@@ -255,7 +256,7 @@ def _joint_wrench_world(rigid, joint_id: int, point_m: FloatArray) -> FloatArray
     force = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[:, joint_id, :3])
     moment = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[:, joint_id, 3:])
     lever = rigid.position_joint_m[:, joint_id] - point_m
-    return np.concatenate([force, moment + np.cross(lever, force)], axis=1)
+    return np.concatenate([force, moment + cross(lever, force)], axis=1)
 
 
 def build_structure(
@@ -363,7 +364,7 @@ def build_structure(
         ex = np.einsum("ij,nj->ni", P, axes_w[:, :, 0])
         if planar:
             ez = np.broadcast_to(np.array([0.0, 0.0, 1.0]), ex.shape)
-            frame = np.stack([ex, np.cross(ez, ex), ez], axis=2)
+            frame = np.stack([ex, cross(ez, ex), ez], axis=2)
             normal_w = P[2]
             swap = abs(axes_w[0, :, 1] @ normal_w) > abs(axes_w[0, :, 2] @ normal_w)
         else:
@@ -390,8 +391,7 @@ def build_structure(
             e = axes_w[:, :, 0]
             w, al = rigid.omega_world[:, i], rigid.alpha_world[:, i]
             m_world = -it * (
-                np.einsum("ni,ni->n", al, e)[:, None] * e
-                + np.einsum("ni,ni->n", w, e)[:, None] * np.cross(w, e)
+                np.einsum("ni,ni->n", al, e)[:, None] * e + np.einsum("ni,ni->n", w, e)[:, None] * cross(w, e)
             )
             m_local = np.einsum("nji,jk,nk->ni", frame, P, m_world)
             f_el = f_el + (Bm @ np.concatenate([m_local, m_local], axis=1).T).T[:, None, :]
@@ -443,12 +443,12 @@ def build_structure(
         fc = np.einsum("nij,nj->ni", Rc, rigid.wrench_in_joint[:, c, :3])
         mc = np.einsum("nij,nj->ni", Rc, rigid.wrench_in_joint[:, c, 3:])
         lever = rigid.position_joint_m[:, c] - positions[end_node]
-        body_loads.append((end_node, -np.concatenate([fc, mc + np.cross(lever, fc)], axis=1), len(beams) - 1))
+        body_loads.append((end_node, -np.concatenate([fc, mc + cross(lever, fc)], axis=1), len(beams) - 1))
         body_nodes.append(end_node)
         body_series.append(_subtree_inertia_world(model, rigid, c, positions[end_node]))
     else:
         F = rigid.payload_force_n
-        moment = rigid.payload_moment_nm + np.cross(end_offset, F)
+        moment = rigid.payload_moment_nm + cross(end_offset, F)
         body_loads.append((end_node, np.concatenate([F, moment], axis=1), len(beams) - 1))
     if stiff:
         raise RobotError(f"joint stiffness given for {sorted(stiff)}, which join no two flexible links")
