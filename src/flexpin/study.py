@@ -12,6 +12,7 @@ import math
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -187,13 +188,22 @@ def load_study(path: str | Path | None = None, overrides: Mapping[str, Any] | No
             f"study file {str(file)!r} is not UTF-8 text: {exc.reason} at byte {exc.start}"
         ) from None
     try:
-        tables = tomllib.loads(text)
+        tables = _toml(text)
     except tomllib.TOMLDecodeError as exc:
         raise StudyError(f"study file {str(file)!r} is not valid TOML: {exc}") from None
     try:
         return parse_study(tables, file, overrides)
     except StudyError as exc:
         raise StudyError(f"{exc} ({_place(exc.key, file, overrides)})", key=exc.key) from None
+
+
+@lru_cache(maxsize=16)
+def _toml(text: str) -> dict[str, Any]:
+    """The parsed TOML of a study text.
+
+    Kept because a sweep reads its study at every point; never mutated (:func:`parse_study` copies).
+    """
+    return tomllib.loads(text)
 
 
 def _place(key: str | None, file: Path, overrides: Mapping[str, Any] | None) -> str:
