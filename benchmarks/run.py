@@ -137,7 +137,7 @@ def main(argv=None) -> int:
         study = flexpin.load_study(None, {"trajectory.samples": n, "links.elements": el})
         reps = rep if n <= 4096 else max(1, rep // 2)
         t, r = _median(lambda s=study: _cold(s), reps)
-        steps = r.stride * n
+        steps = r.steps
         if n == 32 and el == 8:
             base_t = t
         ratio = f" ({t / base_t:.0f} x)" if base_t else ""
