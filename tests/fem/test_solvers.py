@@ -224,3 +224,15 @@ def test_trigonometric_step_maps_from_coarse_samples_equal_the_system_at_every_s
     assert rel(linear, want) > 10 * rel(got, want)  # linear interpolation misses the curvature
     with pytest.raises(ModelError, match="interpolation"):
         periodic_series(*coarse, PERIOD_S, substeps=sub, interpolation="cubic")
+
+
+def test_quasistatic_series_solves_with_the_checking_factors():
+    rng = np.random.default_rng(2)
+    A = rng.normal(size=(5, 6, 6))
+    K = A @ np.swapaxes(A, 1, 2) + 6 * np.eye(6)
+    F = rng.normal(size=(5, 6))
+    np.testing.assert_allclose(
+        quasistatic_series(K, F).u, np.linalg.solve(K, F[..., None])[..., 0], rtol=1e-12
+    )
+    one = quasistatic_series(K[0], F).u  # one matrix for every sample
+    np.testing.assert_allclose(one, np.linalg.solve(K[0], F.T).T, rtol=1e-12)

@@ -12,12 +12,13 @@ the orbit a long damped :func:`transient_series` settles on (see docs/theory.md)
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import cast
+from typing import Any, cast
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import lapack
 
 from flexpin.errors import ModelError
 from flexpin.fem.fourier import resample
@@ -180,17 +181,22 @@ def quasistatic_series(
             raise ModelError(f"quasistatic_series: K is {K.shape}, loads are {f.shape}")
         return SeriesResult(np.arange(len(f), dtype=float), static(K, f.T, dof_names).T)
     Ks = _stack(K, len(f), f.shape[1], "quasistatic_series: K")
+    L: Any = None
     try:
         L = np.linalg.cholesky(Ks)
         pivots = np.diagonal(L, axis1=1, axis2=2) ** 2
         diag = np.abs(np.diagonal(Ks, axis1=1, axis2=2)).max(axis=1)
         bad = np.flatnonzero(pivots.min(axis=1) <= 1e-11 * diag)
-    except np.linalg.LinAlgError:
+    except np.linalg.LinAlgError:  # not positive definite (e.g. compressive geometric stiffness)
         bad = np.array([0])
     if bad.size:
         for k in range(len(Ks)):
             check_regular(Ks[k], dof_names, where=f"quasistatic_series (sample {k})")
-    u = np.linalg.solve(np.broadcast_to(Ks, (len(f), *Ks.shape[1:])), f[..., None])[..., 0]
+    if L is None:
+        u = np.linalg.solve(np.broadcast_to(Ks, (len(f), *Ks.shape[1:])), f[..., None])[..., 0]
+    else:  # the factors that checked K solve it too (LAPACK potrs per sample, no second factorisation)
+        L = np.broadcast_to(L, (len(f), *L.shape[1:]))
+        u = np.array([lapack.dpotrs(L[k], f[k], lower=1)[0] for k in range(len(f))]).reshape(f.shape)
     return SeriesResult(np.arange(len(f), dtype=float), u)
 
 
