@@ -129,6 +129,9 @@ def test_interpolating_between_output_samples_is_within_a_thousandth_of_every_st
     scale = np.abs(every.deviation_m).max()
     assert np.abs(coarse.deviation_m - every.deviation_m).max() < 1e-3 * scale
     np.testing.assert_allclose(coarse.arm_frequencies_hz, every.arm_frequencies_hz, rtol=1e-6)
+    for name, link in every.links.items():  # peaks over the solver's steps, not only the output samples
+        for key in ("max_stress_pa", "max_tip_deflection_m"):
+            assert coarse.links[name][key] == pytest.approx(link[key], rel=1e-3)
 
 
 def test_abrupt_loads_are_solved_on_the_rigid_motion_at_every_step():

@@ -363,15 +363,15 @@ def steps_per_period(study: Study, first_frequency_hz: float) -> int:
 def _link_table(structure: ArmStructure, response: ElasticResponse) -> dict[str, dict[str, float]]:
     out = {}
     for k, mesh in enumerate(structure.links):
-        tip = response.translation_m[:, mesh.nodes[-1]]
+        tip = float(response.peak_translation_m[mesh.nodes[-1]])
         props = cast(tuple[fem.BeamProperties, ...], structure.frame.properties)  # a tuple once built
         mu = props[mesh.elements[0]].mu_kg_m
         out[mesh.name] = {
             "length_m": mesh.length_m,
             "mass_kg": mu * mesh.length_m,
             "first_frequency_hz": link_frequency_hz(structure, k),
-            "max_stress_pa": float(response.stress_pa[:, mesh.elements].max()),
-            "max_tip_deflection_m": float(np.linalg.norm(tip, axis=1).max()),
+            "max_stress_pa": float(response.peak_stress_pa[mesh.elements].max()),
+            "max_tip_deflection_m": tip,
         }
     return out
 

@@ -49,6 +49,10 @@ class ElasticResponse:
         end_deflection_m: (N, 3) elastic displacement of the end frame [m].
         end_forces: (N, n_el, 2, dpn) forces the nodes exert on each element, element frame.
         stress_pa: (N, n_el) largest extreme-fibre stress of each element [Pa].
+        peak_stress_pa: (n_el,) the largest stress of each element over the solver's steps [Pa]
+            (between the N samples: from the trigonometric interpolant of the end forces).
+        peak_translation_m: (n_nodes,) the largest elastic translation of each node over the solver's
+            steps [m] (likewise).
         arm_frequencies_hz: Natural frequencies of the arm frozen at the first sample [Hz].
         damping_beta_s: The stiffness-proportional damping coefficient beta [s].
         equilibrium_residual: Relative difference of the joint-cut wrenches from RNEA's.
@@ -59,6 +63,8 @@ class ElasticResponse:
     end_deflection_m: FloatArray
     end_forces: FloatArray = field(repr=False)
     stress_pa: FloatArray = field(repr=False)
+    peak_stress_pa: FloatArray = field(repr=False)
+    peak_translation_m: FloatArray = field(repr=False)
     arm_frequencies_hz: FloatArray
     damping_beta_s: float
     equilibrium_residual: float
@@ -372,12 +378,18 @@ def elastic_response(
     stress = fem.stresses(structure.frame, ends)
     trans, rot = world_fields(structure, u)
     end = end_deflection(trans[:, structure.end_node], rot[:, structure.end_node], structure.end_offset_m)
+    peak_stress, peak_trans = stress.max(axis=0), np.linalg.norm(trans, axis=-1).max(axis=0)
+    if steps is not None and int(steps) > len(u):  # the resolved response between the samples
+        peak_stress = fem.stresses(structure.frame, fem.resample(ends, int(steps))).max(axis=0)
+        peak_trans = np.linalg.norm(fem.resample(trans, int(steps)), axis=-1).max(axis=0)
     return ElasticResponse(
         translation_m=trans,
         rotation_rad=rot,
         end_deflection_m=end,
         end_forces=ends,
         stress_pa=stress,
+        peak_stress_pa=peak_stress,
+        peak_translation_m=peak_trans,
         arm_frequencies_hz=np.asarray(freqs, dtype=float),
         damping_beta_s=float(beta),
         equilibrium_residual=equilibrium_residual(structure, rigid, check_every, u_static),
