@@ -3,11 +3,11 @@
 Stages: arm model, task path, IK, RNEA and the whole-arm structure at the output samples; its first
 arm mode sets the solver's time resolution (``steps`` per period, :func:`steps_per_period`). When the
 output samples resolve the structure in time (smooth motions, :func:`flexpin.elastic.resolves_in_time`)
-the solver interpolates the reduced matrices and loads between them; otherwise (abrupt loads) the rigid
-stages run again at every solver step and the structure is built there. The result is reported at the
-output samples. ``internal`` fields (``arm``, ``path``, ``rigid``, ``structure``, ``elastic``: at the
-structure's samples, every ``stride``-th of which is an output sample; ``steps``) are kept for plots and
-animation but not written to the result file.
+the solver interpolates the reduced system's Newmark step maps between them; otherwise (abrupt loads)
+the rigid stages run again at every solver step and the structure is built there. The result is
+reported at the output samples. ``internal`` fields (``arm``, ``path``, ``rigid``, ``structure``,
+``elastic``: at the structure's samples, every ``stride``-th of which is an output sample; ``steps``)
+are kept for plots and animation but not written to the result file.
 """
 
 from __future__ import annotations
