@@ -120,20 +120,32 @@ class _Point:
         return format(self, "")
 
 
-def check_limits(arm: ArmModel, q: NDArray[np.float64], k: int, x: NDArray[np.float64]) -> None:
-    """Raise :class:`Unreachable` naming the joint, sample and limit if ``q`` leaves the model's limits.
+def _limited_joints(model: Any) -> list[tuple[int, int, float, float]]:
+    """(joint, q index, lower, upper) of every joint whose limits are checked.
 
-    Revolute joints whose range spans a full turn or more (URDF +-2 pi, the seed arm, a spinning arm)
-    are not checked: every orientation of such a joint is in its range up to a whole turn.
+    Continuous joints (cos, sin) have no limit; revolute joints whose range spans a full turn or more
+    (URDF +-2 pi, the seed arm, a spinning arm) are not checked: every orientation is in range up to a
+    whole turn.
     """
-    model = arm.model
+    out = []
     for j in range(1, model.njoints):
         if model.joints[j].nq != 1:
-            continue  # continuous joints (cos, sin) have no limit
+            continue
         i = model.joints[j].idx_q
         lo, hi = float(model.lowerPositionLimit[i]), float(model.upperPositionLimit[i])
         if model.joints[j].shortname().startswith("JointModelR") and hi - lo >= 2 * np.pi - 1e-3:
-            continue  # a full turn or more: every angle is in range up to a turn (spinning arms)
+            continue
+        out.append((j, i, lo, hi))
+    return out
+
+
+def check_limits(arm: ArmModel, q: NDArray[np.float64], k: int, x: NDArray[np.float64]) -> None:
+    """Raise :class:`Unreachable` naming the joint, sample and limit if ``q`` leaves the model's limits.
+
+    The joints checked are those of :func:`_limited_joints`.
+    """
+    model = arm.model
+    for j, i, lo, hi in _limited_joints(model):
         if not (lo - 1e-9 <= q[i] <= hi + 1e-9):
             pt = ", ".join(f"{c:.6g}" for c in x)
             raise Unreachable(
@@ -154,6 +166,8 @@ class _Task:
     q0: NDArray[np.float64]
     R_task: NDArray[np.float64] | None  # desired orientation (fixed orientation only)
     scale: float  # max(1, reach) [m]: residual tolerances are relative to it
+    reach: tuple[NDArray[np.float64], float, float]  # base point, outer and inner reach [m] (see reach)
+    end0: NDArray[np.float64]  # end frame position at q0 [m]
 
 
 class _Evaluator:
@@ -203,27 +217,25 @@ def _task(arm: ArmModel, path: TaskPath, q0: NDArray[np.float64]) -> _Task:
     pin.framesForwardKinematics(model, data, q0)
     J0 = pin.computeFrameJacobian(model, data, q0, arm.end_frame_id, pin.LOCAL_WORLD_ALIGNED)
     R0 = np.array(data.oMf[arm.end_frame_id].rotation)
+    end0 = np.array(data.oMf[arm.end_frame_id].translation)
     R_des = np.asarray(path.rotation_world) if path.rotation_world is not None else R0
-    _, outer, _ = reach(arm, q0)
-    return _Task(S, posture_rows(S @ J0), q0, R_des if fixed else None, max(1.0, outer))
+    reaches = reach(arm, q0)
+    Z = posture_rows(S @ J0)
+    return _Task(S, Z, q0, R_des if fixed else None, max(1.0, reaches[1]), reaches, end0)
 
 
-def _unreachable(arm: ArmModel, path: TaskPath, q0: NDArray[np.float64], scale: float) -> Unreachable | None:
+def _unreachable(arm: ArmModel, path: TaskPath, task: _Task) -> Unreachable | None:
     """The :class:`Unreachable` of the first sample off a planar arm's plane or outside the reach."""
-    import pinocchio as pin
-
-    base, outer, inner = reach(arm, q0)
+    base, outer, inner = task.reach
     X = path.position_m
     rel = X - base
     off = np.zeros(len(X))
     if arm.plane_normal is not None:
         normal = np.asarray(arm.plane_normal)
-        data = arm.model.createData()
-        pin.framesForwardKinematics(arm.model, data, q0)
-        off = X @ normal - float(normal @ data.oMf[arm.end_frame_id].translation)
+        off = X @ normal - float(normal @ task.end0)
         rel = rel - np.outer(rel @ normal, normal)
     dist = np.linalg.norm(rel, axis=1)
-    off_plane = np.abs(off) > 1e-9 * scale
+    off_plane = np.abs(off) > 1e-9 * task.scale
     bad = np.flatnonzero(off_plane | (dist > outer * (1 + 1e-9)) | (dist < inner * (1 - 1e-9)))
     if not bad.size:
         return None
@@ -243,15 +255,8 @@ def _unreachable(arm: ArmModel, path: TaskPath, q0: NDArray[np.float64], scale: 
 
 def _limit_violations(arm: ArmModel, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
     """(n,) whether each configuration leaves a limit :func:`check_limits` checks."""
-    model = arm.model
     bad = np.zeros(len(Q), bool)
-    for j in range(1, model.njoints):
-        if model.joints[j].nq != 1:
-            continue
-        i = model.joints[j].idx_q
-        lo, hi = float(model.lowerPositionLimit[i]), float(model.upperPositionLimit[i])
-        if model.joints[j].shortname().startswith("JointModelR") and hi - lo >= 2 * np.pi - 1e-3:
-            continue
+    for _, i, lo, hi in _limited_joints(arm.model):
         bad |= (Q[:, i] < lo - 1e-9) | (Q[:, i] > hi + 1e-9)
     return bad
 
@@ -266,11 +271,11 @@ def _integrate(model: Any, Q: NDArray[np.float64], dQ: NDArray[np.float64]) -> N
 
 
 def _newton_step(
-    Jt: NDArray[np.float64], r: NDArray[np.float64], res: NDArray[np.float64]
+    A: NDArray[np.float64], r: NDArray[np.float64], res: NDArray[np.float64]
 ) -> NDArray[np.float64]:
     """Damped least-squares steps ``(A^T A + |r|^2 I)^-1 A^T r`` for stacks A (n, nv, nv), r (n, nv)."""
-    At = np.swapaxes(Jt, 1, 2)
-    N = At @ Jt + (res**2)[:, None, None] * np.eye(Jt.shape[2])
+    At = np.swapaxes(A, 1, 2)
+    N = At @ A + (res**2)[:, None, None] * np.eye(A.shape[2])
     return np.asarray(np.linalg.solve(N, (At @ r[..., None]))[..., 0], dtype=np.float64)
 
 
@@ -452,7 +457,7 @@ def solve_ik(
     model = arm.model
     q0 = pin.neutral(model) if initial_q is None else np.asarray(initial_q, dtype=float).copy()
     task = _task(arm, path, q0)
-    unreachable = _unreachable(arm, path, q0, task.scale)
+    unreachable = _unreachable(arm, path, task)
     if unreachable is not None:  # the samples before it are solved and checked first
         if unreachable.sample == 0:
             raise unreachable
