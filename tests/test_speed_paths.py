@@ -146,3 +146,18 @@ def test_fast_cross_product_is_numpys_bit_for_bit():
     a, b = rng.normal(size=(7, 4, 3)), rng.normal(size=(4, 3))
     np.testing.assert_array_equal(cross(a, b), np.cross(a, b))
     np.testing.assert_array_equal(cross(a[0, 0], b[1]), np.cross(a[0, 0], b[1]))
+
+
+def test_user_model_arm_is_resectioned_like_a_rebuild():
+    import pinocchio as pin
+
+    from flexpin._arm_build import resection
+    from flexpin.robot import build_arm
+
+    study = flexpin.load_study(None, {})
+    model, _, _ = pin.buildModelsFromUrdf(str(study.urdf_path))
+    wider = flexpin.load_study(None, {"section.area_m2": 900e-6})
+    swapped, fresh = resection(build_arm(study, model=model), wider), build_arm(wider, model=model)
+    for j in range(1, fresh.model.njoints):
+        np.testing.assert_array_equal(swapped.model.inertias[j].matrix(), fresh.model.inertias[j].matrix())
+    assert [b.mass_per_length_kg_m for b in swapped.beams] == [b.mass_per_length_kg_m for b in fresh.beams]

@@ -261,7 +261,7 @@ def build(study: Study) -> ArmModel:
         model1 = _pin_model(ue.to_xml(urdf), where)
         segs = link_segments(model1, urdf, _end_frame_id(model1, study.end_frame), study.link_overrides)
     if study.mass_mode == "section":
-        for name in flexible:  # the beams are added on the model (add_beam_inertias)
+        for name in flexible:  # the beams are added on the model (add_beam_inertia)
             ue.clear_inertial(urdf, name)
     xml = ue.to_xml(urdf)
     model = _pin_model(xml, where)

@@ -19,13 +19,14 @@ from flexpin._arm_build import (
     _beam_frame,
     _check_serial,
     _end_frame_id,
+    add_beam_inertia,
     arm_model,
     make_beams,
     props,
     select_flexible,
 )
 from flexpin.errors import FrameNotFound, RobotError, StudyError
-from flexpin.robot import ArmModel, beam_inertia, link_segments
+from flexpin.robot import ArmModel, link_segments
 from flexpin.study import Study
 
 __all__ = ["build_from_model", "link_inertia_in_joint"]
@@ -96,16 +97,29 @@ def build_from_model(study: Study, model: Any, visual_model: Any = None) -> ArmM
     segs = link_segments(model, None, end_id, study.link_overrides)
     _, flexible, rigid = select_flexible(study, segs)
     masses = {k: float(link_inertia_in_joint(model, k).mass) for k in flexible}
-    if study.mass_mode == "section":
+    beam_free = None
+    if study.mass_mode == "section":  # the link's own inertia swapped for its beam's, as in build()
+        beam_free = []
         for name in flexible:
             seg = segs[name]
             mat, sec, _ = props(study, name)
             L = float(np.linalg.norm(seg["end"] - seg["start"]))
-            m, c, Ic = beam_inertia(mat.density_kg_m3 * sec.area_m2, L, sec, seg["start"], _beam_frame(seg))
             jid = seg["joint_id"]
-            model.inertias[jid] = (
-                model.inertias[jid] - link_inertia_in_joint(model, name) + pin.Inertia(m, c, Ic)
-            )
+            free = (model.inertias[jid] - link_inertia_in_joint(model, name)).toDynamicParameters()
+            beam = (mat.density_kg_m3 * sec.area_m2, L, sec, seg["start"], _beam_frame(seg))
+            add_beam_inertia(model, jid, free, beam)
+            beam_free.append(free)
     model.gravity = pin.Motion(np.asarray(study.gravity_m_s2, dtype=float), np.zeros(3))
     beams = make_beams(study, model, segs, flexible, masses.__getitem__)
-    return arm_model(study, model, "", end_id, joint_names, beams, frozen, rigid, visual_model)
+    return arm_model(
+        study,
+        model,
+        "",
+        end_id,
+        joint_names,
+        beams,
+        frozen,
+        rigid,
+        visual_model,
+        beam_free=None if beam_free is None else tuple(beam_free),
+    )

@@ -17,7 +17,7 @@ from flexpin.errors import RobotError, StudyError
 __all__ = [
     "load_urdf",
     "set_beam_length",
-    "set_uniform_beam_inertia",
+    "clear_inertial",
     "beam_rotation",
     "stretched_inertia",
     "to_xml",
@@ -139,22 +139,6 @@ def stretched_inertia(inertial: Any, start: NDArray[np.float64], e: NDArray[np.f
     new[:3, 3] = start + S @ (c - start)
     inertial.origin = new
     inertial.inertia = np.trace(sigma) * np.eye(3) - sigma
-
-
-def set_uniform_beam_inertia(
-    urdf: Any,
-    link: str,
-    mass_kg: float,
-    center_in_link: NDArray[np.float64],
-    inertia_in_link: NDArray[np.float64],
-) -> None:
-    """Replace the inertial of ``link`` by a uniform beam's (in place)."""
-    import yourdfpy
-
-    lk = next(li for li in urdf.robot.links if li.name == link)
-    origin = np.eye(4)
-    origin[:3, 3] = center_in_link
-    lk.inertial = yourdfpy.Inertial(origin=origin, mass=float(mass_kg), inertia=np.array(inertia_in_link))
 
 
 def clear_inertial(urdf: Any, link: str) -> None:
