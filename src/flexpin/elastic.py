@@ -338,6 +338,10 @@ def elastic_response(
     Returns:
         The :class:`ElasticResponse`.
     """
+    samples = structure.F.shape[0]
+    fine = samples if steps is None else int(steps)
+    if fine % samples:
+        raise ValueError(f"elastic_response: steps = {fine} is not a multiple of the {samples} samples")
     if geometric_stiffness:
         structure = with_geometric_stiffness(structure)
     K0, M0 = structure.K[0], structure.M[0]
@@ -358,9 +362,7 @@ def elastic_response(
             (G,) = fem.project(basis, G)
             K, M, F = fem.project(basis, K, M, F)
         n = F.shape[0]
-        sub = 1 if steps is None else int(steps) // n
-        if sub * n != (n if steps is None else int(steps)):
-            raise ValueError(f"elastic_response: steps = {steps} is not a multiple of the {n} samples")
+        sub = fine // n
         between = "trigonometric"
         if method == "periodic":
             q = fem.periodic_series(M, beta * K, K + G, F, period_s, sub, interpolation=between).u
@@ -379,9 +381,9 @@ def elastic_response(
     trans, rot = world_fields(structure, u)
     end = end_deflection(trans[:, structure.end_node], rot[:, structure.end_node], structure.end_offset_m)
     peak_stress, peak_trans = stress.max(axis=0), np.linalg.norm(trans, axis=-1).max(axis=0)
-    if steps is not None and int(steps) > len(u):  # the resolved response between the samples
-        peak_stress = fem.stresses(structure.frame, fem.resample(ends, int(steps))).max(axis=0)
-        peak_trans = np.linalg.norm(fem.resample(trans, int(steps)), axis=-1).max(axis=0)
+    if fine > len(u):  # the resolved response between the samples
+        peak_stress = fem.stresses(structure.frame, fem.resample(ends, fine)).max(axis=0)
+        peak_trans = np.linalg.norm(fem.resample(trans, fine), axis=-1).max(axis=0)
     return ElasticResponse(
         translation_m=trans,
         rotation_rad=rot,
