@@ -27,9 +27,11 @@ def cross(a: Any, b: Any) -> NDArray[np.float64]:
     """``a x b`` over the last axis (length 3), broadcasting.
 
     The products and differences of ``np.cross`` in its order (the same bits), without its axis
-    bookkeeping, which dominates for short stacks.
+    bookkeeping, which dominates for short stacks: component i is ``a[i+1] b[i+2] - a[i+2] b[i+1]``,
+    all three at once from the cyclically permuted components (four gathers, three operations).
     """
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+    return a.take(_NEXT, axis=-1) * b.take(_AFTER, axis=-1) - a.take(_AFTER, axis=-1) * b.take(_NEXT, axis=-1)
+
+
+_NEXT, _AFTER = np.array([1, 2, 0]), np.array([2, 0, 1])  # components i + 1 and i + 2 (mod 3)

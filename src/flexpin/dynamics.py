@@ -163,10 +163,12 @@ def rigid_motion(arm: ArmModel, path: TaskPath, joints: JointMotion) -> RigidMot
     Q, V, A = joints.q, joints.v, joints.a
     bodies = range(1, nj)
     placements = np.zeros((n, nj, 4, 4))
-    for k in range(n):  # Pinocchio per sample; everything else on the whole stack
-        pin.framesForwardKinematics(model, data, Q[k])
+    for k in range(n):  # Pinocchio per sample (kinematics, then RNEA); everything else on the stack
+        pin.forwardKinematics(model, data, Q[k], V[k], A[k])
         placements[k, 1:] = [data.oMi[i].homogeneous for i in bodies]
-        out["end_position_m"][k] = data.oMf[fid].translation
+        v_local[k, 1:] = [data.v[i].vector for i in bodies]
+        a_local[k, 1:] = [data.a[i].vector for i in bodies]
+        out["end_position_m"][k] = pin.updateFramePlacement(model, data, fid).translation
     out["rotation_joint_to_world"] = R_all = np.ascontiguousarray(placements[..., :3, :3])
     out["position_joint_m"] = o_all = np.ascontiguousarray(placements[..., :3, 3])
     # the payload at the end frame, as a wrench in the local frame of the end frame's parent joint
@@ -179,17 +181,13 @@ def rigid_motion(arm: ArmModel, path: TaskPath, joints: JointMotion) -> RigidMot
         fext[jend] = pin.Force(payload_local[k])
         tau[k] = pin.rnea(model, data, Q[k], V[k], A[k], fext)
         f_local[k, 1:] = [data.f[i].vector for i in bodies]
-        pin.forwardKinematics(model, data, Q[k], V[k], A[k])
-        v_local[k, 1:] = [data.v[i].vector for i in bodies]
-        a_local[k, 1:] = [data.a[i].vector for i in bodies]
     out["wrench_in_joint"] = f_local
-    v_lin, v_ang = (np.einsum("nkij,nkj->nki", R_all, v_local[..., s]) for s in (slice(0, 3), slice(3, 6)))
-    a_lin, a_ang = (np.einsum("nkij,nkj->nki", R_all, a_local[..., s]) for s in (slice(0, 3), slice(3, 6)))
+    # the six local 3-vectors of every body (v, omega, a, alpha, force, moment) to world axes at once
+    local = np.concatenate([v_local, a_local, f_local], axis=-1).reshape(n, nj, 6, 3)
+    v_lin, v_ang, a_lin, a_ang, f_world, m_world = np.moveaxis(R_all @ np.swapaxes(local, -1, -2), -1, 0)
     out["omega_world"], out["alpha_world"], out["velocity_origin_world"] = v_ang, a_ang, v_lin
     out["acceleration_origin_world"] = a_lin + cross(v_ang, v_lin)
     # free-body check of every body: what its parent and children apply, the payload, its inertia
-    f_world = np.einsum("nkij,nkj->nki", R_all, f_local[..., :3])
-    m_world = np.einsum("nkij,nkj->nki", R_all, f_local[..., 3:])
     for i in range(1, nj):
         bal = np.concatenate([f_world[:, i], m_world[:, i]], axis=1)
         if i == jend:
