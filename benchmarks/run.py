@@ -36,6 +36,14 @@ def _cold(study):
     return flexpin.analyze(study)
 
 
+def _arm_loaded(study):
+    """Analyse with the arm already built (URDF parsed, Pinocchio model made): IK, RNEA, structure and
+    solve all run, as for a study on an arm loaded once."""
+    for cache in (_IK_CACHE, _RIGID_CACHE):
+        cache.items.clear()
+    return flexpin.analyze(study)
+
+
 def _new_section(studies):
     """Analyse the next of ``studies`` (each a new area): what a point of an area sweep costs."""
     return flexpin.analyze(next(studies))
@@ -91,31 +99,36 @@ def main(argv=None) -> int:
         "## (a) The seed circle in-process, per method",
         "",
         "After loading (study parsed, modules imported). *Cold*: every per-process cache emptied (URDF",
-        "parsed, arm built, IK and RNEA run, as on a first analysis); *new section*: the area changes",
-        "from the previous analysis (a sweep point: arm re-sectioned, IK reused, RNEA and everything",
-        "after it run again); *repeat*: the same study again (arm, IK and RNEA reused).",
+        "parsed, arm built, IK and RNEA run, as on a first analysis); *arm loaded*: the arm built once,",
+        "IK, RNEA, structure and solve run on every call (the figure the targets of issue #6 refer to:",
+        "the analysis of a loaded arm); *new section*: the area changes from the previous analysis (a",
+        "sweep point: arm re-sectioned, IK reused, RNEA and everything after it run again); *repeat*:",
+        "the same study again (arm, IK and RNEA reused).",
         "",
-        "| method | cold [ms] | new section [ms] | repeat [ms] |",
-        "| --- | --- | --- | --- |",
+        "| method | cold [ms] | arm loaded [ms] | new section [ms] | repeat [ms] |",
+        "| --- | --- | --- | --- | --- |",
     ]
     stages = {}
     for method in ("periodic", "quasistatic", "transient"):
         study = flexpin.load_study(None, {"analysis.method": method})
         flexpin.analyze(study)  # warm: imports
         t, r = _median(lambda s=study: _cold(s), rep)
+        t_arm, _ = _median(lambda s=study: _arm_loaded(s), 3 * rep)
         fresh = iter(
             [
                 flexpin.load_study(None, {"analysis.method": method, "section.area_m2": 5e-4 + k * 1e-6})
-                for k in range(rep)
+                for k in range(3 * rep)
             ]
         )
-        t_sec, _ = _median(lambda c=fresh: _new_section(c), rep)
-        t_rep, _ = _median(lambda s=study: flexpin.analyze(s), rep)
-        lines.append(f"| {method} | {t * 1e3:.1f} | {t_sec * 1e3:.1f} | {t_rep * 1e3:.1f} |")
+        t_sec, _ = _median(lambda c=fresh: _new_section(c), 3 * rep)
+        t_rep, _ = _median(lambda s=study: flexpin.analyze(s), 3 * rep)
+        lines.append(
+            f"| {method} | {t * 1e3:.1f} | {t_arm * 1e3:.1f} | {t_sec * 1e3:.1f} | {t_rep * 1e3:.1f} |"
+        )
         stages[method] = r.timing_s
         print(
-            f"(a) {method}: cold {t * 1e3:.1f} ms, new section {t_sec * 1e3:.1f} ms, "
-            f"repeat {t_rep * 1e3:.1f} ms",
+            f"(a) {method}: cold {t * 1e3:.1f} ms, arm loaded {t_arm * 1e3:.1f} ms, "
+            f"new section {t_sec * 1e3:.1f} ms, repeat {t_rep * 1e3:.1f} ms",
             flush=True,
         )
     lines += [
