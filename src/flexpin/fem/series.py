@@ -112,9 +112,11 @@ def _march(
 
     u, v, a are one state (nf,) or m columns (nf, m) marched at once; w (m,) is 1 for a column that
     carries the loads (a state, the default) and 0 for one of the linear part (a column of the
-    monodromy). A step is four array operations on a work array with rows [p; q; w; u; d; v; a]:
-    [p; q] = [c0 u + c1 v + a; c2 u + v], u' = H_j [p; q; w], d = u' - u and
-    [v'; a'] = [c2 d - v; c0 d - c1 v - a], the sums in this order (the round-off of Newmark's own).
+    monodromy). A step is three array operations on a work array with the blocks [v; a; p; q; W; u; d]
+    (W: the row w, padded with zeros to nf rows): u' = H_j [p; q; w], d = u' - u, and
+    [v'; a'; p'; q'] from [v; a; u; d] in one product, with v' = c2 d - v, a' = c0 d - c1 v - a (the
+    round-off of Newmark's own) and p' = c0 u + 4 c0 d - 2 c1 v - a, q' = c2 u + 2 c2 d - v (the
+    predictors c0 u' + c1 v' + a', c2 u' + v' of the next step, as c1 c2 = 2 c0).
 
     Returns:
         u, v, a (k, nf) or (k, nf, m) at the start and every ``every``-th step (``every = 0``: the last
@@ -125,39 +127,71 @@ def _march(
         return U[..., 0], V[..., 0], Acc[..., 0]
     c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
     nf, m = u.shape
-    into = np.array([[c0, 0.0, c1, 1.0], [c2, 0.0, 1.0, 0.0]])  # [p; q] from [u; d; v; a]
-    out = np.array([[c2, -1.0, 0.0], [c0, -c1, -1.0]])  # [v'; a'] from [d; v; a]
-    w_row = 2 * nf  # work rows: p, q, then w, then the state u, d, v, a
-    work = np.zeros((2, 6 * nf + 1, m))  # the current state and the next one, alternately
-    work[0, w_row + 1 : w_row + 1 + nf], work[0, 4 * nf + 1 :] = u, np.concatenate([v, a])
-    work[:, w_row] = 1.0 if w is None else w
-    # the views a step uses, made once per work array: the state [u; d; v; a] (rows, and 4 blocks),
-    # [p; q] (2 blocks), [p; q; w], u, d, [d; v; a] (3 blocks), [v; a] (2 blocks)
-    rows = [
-        (
-            X[w_row + 1 :],
-            X[w_row + 1 :].reshape(4, nf * m),
-            X[:w_row].reshape(2, nf * m),
-            X[: w_row + 1],
-            X[w_row + 1 : 3 * nf + 1],
-            X[3 * nf + 1 : 4 * nf + 1],
-            X[3 * nf + 1 :].reshape(3, nf * m),
-            X[4 * nf + 1 :].reshape(2, nf * m),
-        )
-        for X in work
-    ]
-    kept = [work[0, w_row + 1 :].copy()]
+    # [v'; a'; p'; q'] from the blocks [v; a; p; q; W; u'; d]
+    update = np.array(
+        [
+            [-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, c2],
+            [-c1, -1.0, 0.0, 0.0, 0.0, 0.0, c0],
+            [-2.0 * c1, -1.0, 0.0, 0.0, 0.0, c0, 4.0 * c0],
+            [-1.0, 0.0, 0.0, 0.0, 0.0, c2, 2.0 * c2],
+        ]
+    )
+    work = np.zeros((2, 7, nf, m))  # the current step and the next, alternately
+    work[0, 0], work[0, 1], work[0, 5] = v, a, u
+    work[0, 2], work[0, 3] = c0 * u + c1 * v + a, c2 * u + v
+    work[:, 4, 0] = 1.0 if w is None else w
+    pqw = [X.reshape(7 * nf, m)[2 * nf : 4 * nf + 1] for X in work]
+    blocks = [X.reshape(7, nf * m) for X in work]
+    head = [X.reshape(7, nf * m)[:4] for X in work]
+    u_of, d_of = [X[5] for X in work], [X[6] for X in work]
+    maps = [H[(j + shift) % len(H)] for j in range(min(steps, len(H)))]
+    count = len(maps)
+    kept = [work[0, [5, 0, 1]].copy()]
+    dot, subtract = np.dot, np.subtract  # (np.dot: less call overhead than np.matmul here)
     for j in range(steps):
-        _, state, pq, pqw, u_now, d, dva, _ = rows[j % 2]
-        nxt_state, _, _, _, u_next, _, _, va_next = rows[(j + 1) % 2]
-        np.matmul(into, state, out=pq)
-        np.matmul(H[(j + shift) % len(H)], pqw, out=u_next)
-        np.subtract(u_next, u_now, out=d)
-        np.matmul(out, dva, out=va_next)
+        b, c = j & 1, 1 - (j & 1)
+        dot(maps[j % count], pqw[b], out=u_of[c])
+        subtract(u_of[c], u_of[b], out=d_of[b])
+        dot(update, blocks[b], out=head[c])
         if every and (j + 1) % every == 0:
-            kept.append(nxt_state.copy())
-    states = np.array(kept) if every else rows[steps % 2][0][None]
-    return states[:, :nf], states[:, 2 * nf : 3 * nf], states[:, 3 * nf :]
+            kept.append(work[c, [5, 0, 1]].copy())
+    states = np.array(kept) if every else work[steps % 2, [5, 0, 1]][None]
+    return states[:, 0], states[:, 1], states[:, 2]
+
+
+def _march_pq(
+    H: Array, shift: int, h: float, steps: int, u: Array, p: Array, q: Array, w: Array
+) -> tuple[Array, Array, Array]:
+    """March ``steps`` Newmark steps of the maps H on the predictors (p, q) of m columns (nf, m).
+
+    With p = c0 u + c1 v + a and q = c2 u + v, Newmark's step u' = H_j [p; q; w],
+    v' = c2 (u' - u) - v, a' = c0 (u' - u) - c1 v - a becomes p' = 4 c0 u' - p - c1 q, q' = 2 c2 u' - q
+    (c1 c2 = 2 c0): two matrix products a step, the second on the blocks [p; q; W; u'] of a work
+    array (W: the row w, padded to nf rows with zeros). Cheaper than :func:`_march`, but v = q - c2 u
+    carries the round-off of c2 u (used for the monodromy, whose fixed point the orbit march refines).
+
+    Returns:
+        u, p, q (nf, m) after the last step (u given for ``steps = 0``).
+    """
+    c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
+    nf, m = p.shape
+    update = np.array([[-1.0, -c1, 0.0, 4.0 * c0], [0.0, -1.0, 0.0, 2.0 * c2]])  # [p'; q'] from [p; q; W; u']
+    work = np.zeros((2, 4, nf, m))  # the current step and the next, alternately: p, q, W, u'
+    work[0, 0], work[0, 1], work[1, 3] = p, q, u
+    work[:, 2, 0] = w
+    pqw = [X.reshape(4 * nf, m)[: 2 * nf + 1] for X in work]
+    blocks = [X.reshape(4, nf * m) for X in work]
+    pq = [X.reshape(4, nf * m)[:2] for X in work]
+    u_next = [X[3] for X in work]
+    maps = [H[(j + shift) % len(H)] for j in range(min(steps, len(H)))]
+    count = len(maps)
+    dot = np.dot  # (np.dot: less call overhead than np.matmul on these small products)
+    for j in range(steps):
+        b = j & 1
+        dot(maps[j % count], pqw[b], out=u_next[b])
+        dot(update, blocks[b], out=pq[1 - b])
+    last = work[steps % 2]
+    return work[(steps - 1) % 2, 3].copy(), last[0].copy(), last[1].copy()
 
 
 def quasistatic_series(
@@ -245,6 +279,12 @@ def transient_series(
     return SeriesResult(np.arange(total) * period_s / n, U, V, Acc)
 
 
+def _converged(r: Array, z: Array, nf: int, rtol: float = 1e-12) -> bool:
+    """Whether the fixed-point residual r of z = (u0, v0) is below ``rtol`` of z, in u and in v."""
+    scale_u, scale_v = (max(float(np.abs(x).max()), 1e-300) for x in (z[:nf], z[nf:]))
+    return bool(np.abs(r[:nf]).max() <= rtol * scale_u and np.abs(r[nf:]).max() <= rtol * scale_v)
+
+
 def periodic_series(
     M: ArrayLike,
     C: ArrayLike | None,
@@ -287,9 +327,10 @@ def periodic_series(
     Ab = np.concatenate([-m0_inv @ np.concatenate([Ks[0], Cs[0]], axis=1), (m0_inv @ f[0])[:, None]], axis=1)
     load = np.zeros(2 * nf + 1)
     load[-1] = 1.0
-    Ul, Vl, _ = _march(H, shift, h, n * s, 0, Ub, Vb, Ab, load)
-    Phi = np.concatenate([Ul[-1][:, :-1], Vl[-1][:, :-1]], axis=0)
-    p = np.concatenate([Ul[-1][:, -1], Vl[-1][:, -1]])
+    c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
+    Ul, _, Ql = _march_pq(H, shift, h, n * s, Ub, c0 * Ub + c1 * Vb + Ab, c2 * Ub + Vb, load)
+    end = np.concatenate([Ul, Ql - c2 * Ul], axis=0)  # (u, v) at T of every column
+    Phi, p = end[:, :-1], end[:, -1]
     try:
         lu = sla.lu_factor(Phi - np.eye(2 * nf), check_finite=True)
         z = sla.lu_solve(lu, -p)
@@ -303,7 +344,7 @@ def periodic_series(
         u0, v0 = z[:nf], z[nf:]
         u, v, a = _march(H, shift, h, n * s, s, u0, v0, _initial_acc(Ms, Cs, Ks, f[0], u0, v0))
         r = np.concatenate([u[-1], v[-1]]) - z
-        if sweep == refine or np.abs(r[:nf]).max() <= 1e-12 * max(np.abs(z[:nf]).max(), 1e-300):
+        if sweep == refine or _converged(r, z, nf):
             break
         z = z - sla.lu_solve(lu, r)
     u, v, a = u[:-1], v[:-1], a[:-1]
