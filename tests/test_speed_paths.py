@@ -161,3 +161,15 @@ def test_user_model_arm_is_resectioned_like_a_rebuild():
     for j in range(1, fresh.model.njoints):
         np.testing.assert_array_equal(swapped.model.inertias[j].matrix(), fresh.model.inertias[j].matrix())
     assert [b.mass_per_length_kg_m for b in swapped.beams] == [b.mass_per_length_kg_m for b in fresh.beams]
+
+
+def test_elastic_response_takes_the_arm_modes_it_is_given():
+    study = flexpin.load_study(EXAMPLES / "seed_circle.toml")
+    r = flexpin.analyze(study)
+    a = study.analysis
+    args = (r.structure, r.rigid, r.path.period_s, a.method, a.damping_ratio, a.modes, a.cycles)
+    own = elastic_response(*args, steps=r.steps)
+    K0, M0 = r.structure.K[0], r.structure.M[0]
+    given = elastic_response(*args, steps=r.steps, arm_modes=flexpin.fem.modes(K0, M0, a.modes))
+    np.testing.assert_array_equal(given.arm_frequencies_hz, own.arm_frequencies_hz)
+    np.testing.assert_array_equal(given.end_deflection_m, own.end_deflection_m)

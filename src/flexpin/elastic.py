@@ -314,6 +314,7 @@ def elastic_response(
     reduced: bool = True,
     check_every: int = 1,
     steps: int | None = None,
+    arm_modes: tuple[FloatArray, FloatArray] | None = None,
 ) -> ElasticResponse:
     """Solve the arm's elastic motion and recover what the result needs.
 
@@ -334,6 +335,8 @@ def elastic_response(
             (default N): the Newmark step maps of the (reduced) system are interpolated
             trigonometrically between the samples (exact when :func:`resolves_in_time` holds); the
             response is kept at the N samples.
+        arm_modes: ``fem.modes(K[0], M[0], min(modes, nf))`` of the structure solved (after the
+            geometric stiffness), when the caller has it already.
 
     Returns:
         The :class:`ElasticResponse`.
@@ -345,7 +348,7 @@ def elastic_response(
     if geometric_stiffness:
         structure = with_geometric_stiffness(structure)
     K0, M0 = structure.K[0], structure.M[0]
-    freqs, shapes = fem.modes(K0, M0, min(modes, K0.shape[0]))
+    freqs, shapes = fem.modes(K0, M0, min(modes, K0.shape[0])) if arm_modes is None else arm_modes
     # the damping ratio holds for the first mode the loads excite (a planar arm analysed in 3D keeps
     # its out-of-plane modes at rest, and they do not set the damping)
     excited = excited_modes(shapes, structure.F)
