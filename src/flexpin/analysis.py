@@ -298,12 +298,31 @@ def _rigid_stage(
     return path, rigid
 
 
-def _internal_steps(study: Study, structure: ArmStructure) -> int:
+_Modes = tuple[NDArray[np.float64], NDArray[np.float64]]  # frequencies [Hz], shapes (nf, m)
+
+
+def _arm_modes(study: Study, structure: ArmStructure) -> _Modes | None:
+    """The arm's first modes at the first sample, for the solver resolution and the response.
+
+    ``None`` with geometric stiffness: the response's modes are then those of K + K_G.
+    """
+    if study.analysis.geometric_stiffness:
+        return None
+    K0, M0 = structure.K[0], structure.M[0]
+    return fem.modes(K0, M0, min(study.analysis.modes, K0.shape[0]))
+
+
+def _internal_steps(
+    study: Study,
+    structure: ArmStructure,
+    arm_modes: _Modes | None = None,
+) -> int:
     """The solver resolution; the automatic one follows the first arm mode at the first sample."""
     a = study.analysis
     if a.steps_per_period is not None or a.method == "quasistatic":
         return steps_per_period(study, 0.0)
-    return steps_per_period(study, float(fem.modes(structure.K[0], structure.M[0], 1)[0][0]))
+    freqs = (arm_modes or fem.modes(structure.K[0], structure.M[0], 1))[0]
+    return steps_per_period(study, float(freqs[0]))
 
 
 def loads_are_smooth(study: Study, harmonics: int = 16, share: float = 1e-6) -> bool:
@@ -402,8 +421,11 @@ def analyze(study: Study, arm: ArmModel | None = None) -> Result:
     path, rigid = _rigid_stage(study, arm, n_out, timing)
     t0 = time.perf_counter()
     structure = build_structure(arm, rigid, **options)
-    n_int = _internal_steps(study, structure)
     timing["structure"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    arm_modes = _arm_modes(study, structure)
+    n_int = _internal_steps(study, structure, arm_modes)
+    timing["solve"] = time.perf_counter() - t0
     if n_int != n_out:
         check_memory(arm, n_int, "analysis.steps_per_period", spatial=study.analysis.spatial)
     if n_int != n_out and not resolves_in_time(structure):
@@ -413,6 +435,7 @@ def analyze(study: Study, arm: ArmModel | None = None) -> Result:
         t0 = time.perf_counter()
         structure = build_structure(arm, rigid, **options)
         timing["structure"] += time.perf_counter() - t0
+        arm_modes = _arm_modes(study, structure)
     stride = path.time_s.size // n_out
     t0 = time.perf_counter()
     a = study.analysis
@@ -427,8 +450,9 @@ def analyze(study: Study, arm: ArmModel | None = None) -> Result:
         geometric_stiffness=a.geometric_stiffness,
         check_every=stride,
         steps=n_int,
+        arm_modes=arm_modes,
     )
-    timing["solve"] = time.perf_counter() - t0
+    timing["solve"] += time.perf_counter() - t0
     t0 = time.perf_counter()
     out = slice(None, None, stride)
     dev = deviation(rigid.end_position_m[out], response.end_deflection_m[out], path.deviation_direction[out])
