@@ -136,16 +136,105 @@ def test_structures_of_one_topology_share_the_dof_map_and_a_joint_axis_is_part_o
     assert B_z[2 * 6 + 5, phi] == 1.0 and B_y[2 * 6 + 4, phi] == 1.0 and B_y[2 * 6 + 5, phi] == 0.0
 
 
+@pytest.mark.parametrize(
+    ("planar", "spring"),
+    [
+        (True, RotationalSpring(1, 2, 2e3)),  # tied translations: two full dofs on one free dof
+        (False, RotationalSpring(1, 2, 2e3, axis=[0.0, 0.6, 0.8])),  # weighted rows of B
+    ],
+)
+def test_series_assembly_with_springs_and_bodies_equals_the_sparse_one(planar, spring):
+    """Scatter plans with tied and weighted dof maps, rigid bodies, per-sample element matrices."""
+    from flexpin.fem import element_loads_to_global, rigid_body_mass, transform_series
+
+    base = jointed_chain(planar, spring)
+    c, d = np.cos(0.7), np.sin(0.7)
+    turn = np.array([[c, -d, 0.0], [d, c, 0.0], [0.0, 0.0, 1.0]])
+    if not planar:
+        turn = Rotation.random(random_state=np.random.default_rng(4)).as_matrix()
+    body = rigid_body_mass(2.0, [0.01, 0.02, 0.0], np.diag([1e-3, 2e-3, 3e-3]))
+    s = FrameStructure(
+        base.nodes_m,
+        base.elements,
+        base.properties,
+        planar=planar,
+        clamped=(0,),
+        element_axes=turn @ base.element_axes,
+        springs=base.springs,
+        body_nodes=(1, 3),
+        body_masses=np.stack([body, 2.0 * body]),
+    )
+    K0, M0 = assemble(s)
+    Ks, Ms = assemble_series(s, np.repeat(np.asarray(s.element_axes)[None], 3, axis=0))
+    for A0, As in ((K0, Ks), (M0, Ms)):
+        assert np.allclose(As, A0.toarray()[None], rtol=0, atol=1e-13 * abs(A0).max())
+    # per-sample element matrices: sample k carries k + 1 times the stiffness
+    scale = np.arange(1.0, 4.0)[:, None, None, None]
+    per_sample = transform_series(s, scale * np.asarray(s.k_local)[None], Ks.shape[0] * [s.element_axes])
+    springs = Ks[0] - transform_series(s, s.k_local, [s.element_axes])[0]
+    assert np.allclose(per_sample, (Ks - springs) * scale[:, 0], rtol=0, atol=1e-13 * abs(K0).max())
+    # element loads: B^T sum_e T_e^T f_e equals the dof map applied to the full vector
+    rng = np.random.default_rng(5)
+    f = rng.normal(size=(2, s.n_elements, 2 * s.dpn))
+    full = np.zeros((2, s.dof_map.shape[0]))
+    for e, dofs in enumerate(s.element_dofs):
+        full[:, dofs] += np.einsum("ij,nj->ni", _block_diag(s, e), f[:, e])
+    F = element_loads_to_global(s, f)
+    assert np.allclose(F, full @ s.dof_map.toarray(), rtol=0, atol=1e-14 * np.abs(f).max())
+
+
+@pytest.mark.parametrize("planar", [True, False])
+@pytest.mark.parametrize(("n_samples", "n_elements"), [(1, 3), (40, 16)])
+def test_series_rotation_equals_the_einsum_form_in_either_contraction_order(planar, n_samples, n_elements):
+    """(R b) R^T or (R (x) R) vec(b), per run of shared frames: the bits of T^T k T by einsum."""
+    from flexpin.fem import transform_series
+    from flexpin.fem.assembly import _blocks_first
+
+    nodes = np.zeros((n_elements + 1, 3))
+    nodes[:, 0] = np.linspace(0.0, A_M, n_elements + 1) ** 1.5  # unequal lengths: distinct matrices
+    s = FrameStructure(nodes, chain(n_elements), square(), planar=planar, clamped=(0,))
+    rng = np.random.default_rng(7)
+    turns = Rotation.from_rotvec(rng.normal(size=(n_samples, 3)) * ([0, 0, 1] if planar else 1)).as_matrix()
+    axes = np.repeat(turns[:, None] @ np.asarray(s.element_axes)[None, :1], n_elements, axis=1)
+    axes[:, n_elements // 2 :] = turns[:, None] @ np.asarray(s.element_axes)[None, :1]  # two runs, equal
+    nb = 2 * s.dpn // 3
+    lb = np.asarray(s.k_local).reshape(n_elements, nb, 3, nb, 3)
+    r = np.array(axes)
+    if planar:
+        r[..., 2, :], r[..., :, 2], r[..., 2, 2] = 0.0, 0.0, 1.0
+    glob = np.einsum("neip,eapbq,nejq->neaibj", r, lb, r, optimize=True).reshape(
+        n_samples, n_elements, 2 * s.dpn, -1
+    )
+    free = np.flatnonzero(s.dof_map.toarray().any(axis=1))
+    expected = np.zeros((n_samples, s.dof_map.shape[0], s.dof_map.shape[0]))
+    for e, dofs in enumerate(s.element_dofs):
+        expected[:, dofs[:, None], dofs[None, :]] += glob[:, e]
+    expected = expected[:, free[:, None], free[None, :]]
+    assert np.array_equal(transform_series(s, s.k_local, axes), expected)
+    # both orders occur over the parameters (einsum's choice for these shapes)
+    assert _blocks_first(r.shape, lb.shape) == (planar or n_samples == 1)
+
+
+def _block_diag(s, e):
+    """T_e^T: the element's rotation on each 3-dof block (planar: the in-plane part and z)."""
+    r = np.asarray(s.element_axes[e])
+    if s.planar:
+        r = np.array([[r[0, 0], r[0, 1], 0.0], [r[1, 0], r[1, 1], 0.0], [0.0, 0.0, 1.0]])
+    return np.kron(np.eye(2 * s.dpn // 3), r)
+
+
 def test_series_assembly_equals_the_sparse_one_with_a_single_dof_support():
-    """A support inside an element's dofs breaks their run: that element is added by fancy indexing."""
-    from flexpin.fem.assembly import _element_scatter
+    """A support inside an element's dofs drops that dof's entries from the scatter plan."""
+    from flexpin.fem.assembly import _element_plan
 
     nodes = np.zeros((4, 3))
     nodes[:, 0] = np.linspace(0.0, A_M + B_M, 4)
     for supports in ((), ((2, 1),)):
         s = FrameStructure(nodes, chain(3), square(), planar=True, clamped=(0,), supports=supports)
-        runs = [isinstance(plan[1], slice) for plan in _element_scatter(s)]
-        assert all(runs) == (not supports)
+        plan = _element_plan(s.topology, 2, 0, (1, 1, 1))
+        # 3 elements x 36 entries, less the clamped node's (1 element, 27) and the support's (2 x 11)
+        assert len(plan.targets) == 3 * 36 - 27 - (22 if supports else 0)
+        assert plan.weights is None
         K0, M0 = assemble(s)
         Ks, Ms = assemble_series(s, np.asarray(s.element_axes)[None])
         assert np.allclose(Ks[0], K0.toarray(), rtol=0, atol=1e-12 * abs(K0).max())

@@ -2,8 +2,10 @@
 
 K = B^T (sum_e T_e^T k_e T_e + springs) B,  M = B^T (sum_e T_e^T m_e T_e + rigid bodies) B,
 F = B^T (sum_e T_e^T f_e + nodal loads). The element matrices k_e, m_e are constant in the element
-frame; over a motion only the rotations T_e(t) change, so the time-varying path transforms all samples
-and elements at once (einsum) and scatters with one precomputed sparse product (no loop over samples).
+frame; over a motion only the rotations T_e(t) change. The time-varying path rotates the 3x3 blocks of
+every element at every sample with vec(R b R^T) = (R (x) R) vec(b): one matrix product per run of
+elements that share their frame (a link), no loop over samples; it scatters onto the free dofs with a
+plan built once per topology (:mod:`flexpin.fem._scatter`).
 """
 
 from __future__ import annotations
@@ -15,8 +17,9 @@ import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
 from flexpin.errors import ModelError
+from flexpin.fem._scatter import ScatterPlan, matrix_plan, vector_plan
 from flexpin.fem.elements import geometric_stiffness_local
-from flexpin.fem.structure import FrameStructure
+from flexpin.fem.structure import FrameStructure, Topology
 
 __all__ = [
     "assemble",
@@ -75,37 +78,40 @@ def _einsum_path(spec: str, *shapes: tuple[int, ...]) -> list[str | tuple[int, .
 
 
 @lru_cache(maxsize=32)
-def _body_scatter(structure: FrameStructure) -> sp.csr_matrix:
-    """Sparse map from the flattened rigid-body blocks (about their nodes) to the flattened free M."""
-    B = structure.dof_map.tocsr()
-    dpn = structure.dpn
-    body_blocks = [B[node * dpn + np.arange(dpn)].toarray() for node in structure.body_nodes]
-    if not body_blocks:
-        return sp.csr_matrix((structure.n_free**2, 0))
-    return sp.hstack([sp.csr_matrix(np.kron(b, b).T) for b in body_blocks]).tocsr()
+def _body_plan(topology: Topology, body_nodes: tuple[int, ...]) -> ScatterPlan:
+    """Plan of the rigid-body blocks (nb, dpn, dpn), about their nodes, onto the flattened free M."""
+    dpn = topology.dpn
+    dofs = np.array([[node * dpn + k for k in range(dpn)] for node in body_nodes], dtype=np.int64)
+    sources = np.arange(len(body_nodes) * dpn * dpn).reshape(len(body_nodes), dpn, dpn)
+    return matrix_plan(topology.dof_map(), dofs.reshape(-1, dpn), sources)
 
 
-def _spring_matrix(structure: FrameStructure) -> sp.csr_matrix:
-    """Spring stiffness on the full dofs (constant)."""
-    dpn, n_nodes = structure.dpn, structure.n_nodes
-    n_full = structure.dof_map.shape[0]
+def _spring_stiffnesses(structure: FrameStructure) -> tuple[tuple[float, ...], ...]:
+    """Each spring's stiffness values [N m/rad], as a hashable key."""
+    return tuple(tuple(float(k) for k in s.stiffness_nm_rad) for s in structure.springs)
+
+
+def _spring_matrix(topology: Topology, stiffness: tuple[tuple[float, ...], ...]) -> sp.csr_matrix:
+    """Spring stiffness on the full dofs (constant), springs of ``topology`` with these stiffnesses."""
+    dpn, n_nodes = topology.dpn, topology.n_nodes
+    n_full = topology.dof_map().shape[0]
     rows, cols, vals = [], [], []
     phi = 0
-    for s in structure.springs:
-        if s.axis is not None and not structure.planar:
+    for (node_a, node_b, axis), k in zip(topology.springs, stiffness, strict=True):
+        if axis is not None and not topology.planar:
             d = n_nodes * dpn + phi
             phi += 1
             rows.append(d)
             cols.append(d)
-            vals.append(float(s.stiffness_nm_rad[0]))
+            vals.append(k[0])
             continue
-        if structure.planar:
-            kr = np.array([[float(s.stiffness_nm_rad[-1])]])  # about z (the last of 3, or the one)
+        if topology.planar:
+            kr = np.array([[k[-1]]])  # about z (the last of 3, or the one)
             rot = [2]
         else:
-            kr = np.diag(np.broadcast_to(s.stiffness_nm_rad, (3,)))
+            kr = np.diag(np.broadcast_to(k, (3,)))
             rot = [3, 4, 5]
-        dofs = [s.node_a * dpn + r for r in rot] + [s.node_b * dpn + r for r in rot]
+        dofs = [node_a * dpn + r for r in rot] + [node_b * dpn + r for r in rot]
         block = np.block([[kr, -kr], [-kr, kr]])
         for i, di in enumerate(dofs):
             for j, dj in enumerate(dofs):
@@ -113,6 +119,17 @@ def _spring_matrix(structure: FrameStructure) -> sp.csr_matrix:
                 cols.append(dj)
                 vals.append(block[i, j])
     return sp.csr_matrix((vals, (rows, cols)), shape=(n_full, n_full))
+
+
+@lru_cache(maxsize=32)
+def _spring_free(topology: Topology, stiffness: tuple[tuple[float, ...], ...]) -> Array:
+    """Spring stiffness on the free dofs, dense (nf, nf), read-only (cached per topology and values)."""
+    B = topology.dof_map()
+    full = _spring_matrix(topology, stiffness)
+    out = (B.T @ full @ B).tocsr()
+    dense = ((out + out.T) * 0.5).toarray()
+    dense.flags.writeable = False
+    return dense
 
 
 def _body_part(structure: FrameStructure, masses: Array) -> Array:
@@ -145,7 +162,8 @@ def assemble(structure: FrameStructure) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     axes = np.asarray(structure.element_axes)[None]
     k_g = _to_global(structure, np.asarray(structure.k_local), axes)[0]
     m_g = _to_global(structure, np.asarray(structure.m_local), axes)[0]
-    K_full = _scatter_full(structure, k_g, structure.element_dofs).tocsr() + _spring_matrix(structure)
+    springs = _spring_matrix(structure.topology, _spring_stiffnesses(structure))
+    K_full = _scatter_full(structure, k_g, structure.element_dofs).tocsr() + springs
     M_full = _scatter_full(structure, m_g, structure.element_dofs).tocsr()
     if structure.body_nodes:
         dpn = structure.dpn
@@ -181,6 +199,93 @@ def assemble_geometric(structure: FrameStructure, axial_force_n: ArrayLike) -> s
     return _reduce(structure, _scatter_full(structure, kg, structure.element_dofs).tocsr())
 
 
+def _frame_runs(axes: Array) -> list[tuple[int, int]]:
+    """Runs [e0, e1) of consecutive elements whose frames are equal at every sample (e.g. one link)."""
+    same = np.all(axes[:, 1:] == axes[:, :-1], axis=(0, 2, 3))
+    bounds = [0, *(np.flatnonzero(~same) + 1).tolist(), axes.shape[1]]
+    return list(zip(bounds[:-1], bounds[1:], strict=False))
+
+
+def _element_blocks(structure: FrameStructure, locals_: list[Array]) -> Array:
+    """The element matrices stacked (..., ne, n_mats, nb, 3, nb, 3).
+
+    Entry [e, m, a, p, b, q] is (p, q) of block (a, b) of matrix m of element e; ``...`` is (N,) when a
+    matrix varies per sample.
+    """
+    nb, ne = 2 * structure.dpn // 3, structure.n_elements
+    lead = max(m.shape[:-3] for m in locals_)
+    stack = np.stack([np.broadcast_to(m, (*lead, *m.shape[-3:])) for m in locals_], axis=-3)
+    return stack.reshape(*lead, ne, len(locals_), nb, 3, nb, 3)
+
+
+def _blocks_first(r_shape: tuple[int, ...], local_shape: tuple[int, ...]) -> bool:
+    """Whether einsum's optimizer would contract R with the blocks first (R b) R^T, not R (x) R first."""
+    per_sample = len(local_shape) == 6
+    spec = f"neip,{'neapbq' if per_sample else 'eapbq'},nejq->neaibj"
+    return tuple(_einsum_path(spec, r_shape, local_shape, r_shape)[1]) != (0, 2)
+
+
+def _rotated_blocks(
+    structure: FrameStructure, locals_: list[Array], axes: Array
+) -> tuple[Array, tuple[int, int, int]]:
+    """Blocks R b R^T of every element matrix at every sample, flattened (N, 9 * ne * n_mats * nb * nb).
+
+    R is the block rotation of the element at the sample. Entry (i, j) of block (a, b) of matrix m of
+    element e sits at ``i * s_i + j * s_j + c * s_c``, c = ((e n_mats + m) nb + a) nb + b the block's
+    column; returns the values and (s_i, s_j, s_c). Per run of elements that share their frame: either
+    (R b) R^T, two 3-term products, or (R (x) R) vec(b), one 9-term product, in the order einsum's
+    optimizer picks for ``neip,eapbq,nejq->neaibj`` (the same bits as that form).
+    """
+    blocks = _element_blocks(structure, locals_)
+    k = blocks.ndim - 6  # 1 when the matrices vary per sample
+    lead, ne, nb = blocks.shape[:k], structure.n_elements, 2 * structure.dpn // 3
+    cols = len(locals_) * nb * nb  # block columns per element
+    r = _rot_blocks(structure, axes)
+    n = max([len(axes), *lead])
+    if _blocks_first(r.shape, blocks.shape[: k + 1] + blocks.shape[k + 2 :]):
+        # [..., p, (e, m, a, b, q)]: first sum over p with R, then over q with R^T
+        rows = blocks.transpose(*range(k), k + 3, k, k + 1, k + 2, k + 4, k + 5).reshape(*lead, 3, -1)
+        out = np.empty((n, 3, ne * cols, 3))
+        for e0, e1 in _frame_runs(axes):
+            rg = r[:, e0]
+            part = rows[..., e0 * cols * 3 : e1 * cols * 3]
+            t1 = rg.reshape(-1, 3) @ part if part.ndim == 2 else rg @ part  # (R b)_iq
+            t1 = t1.reshape(n, 3 * (e1 - e0) * cols, 3)
+            out[:, :, e0 * cols : e1 * cols] = (t1 @ np.swapaxes(rg, 1, 2)).reshape(n, 3, -1, 3)
+        return out.reshape(n, -1), (3 * ne * cols, 1, 3)
+    # [..., (p, q), (e, m, a, b)]: one sum over (p, q) with (R (x) R)[(i, j), (p, q)] = r_ip r_jq
+    vec = blocks.transpose(*range(k), k + 3, k + 5, k, k + 1, k + 2, k + 4).reshape(*lead, 9, -1)
+    out = np.empty((n, 9, ne * cols))
+    for e0, e1 in _frame_runs(axes):
+        rr = r[:, e0, :, None, :, None] * r[:, e0, None, :, None, :]
+        part = vec[..., e0 * cols : e1 * cols]
+        if part.ndim == 2:  # constant matrices: one product over samples and 3x3 entries
+            out[:, :, e0 * cols : e1 * cols] = (rr.reshape(-1, 9) @ part).reshape(n, 9, -1)
+        else:
+            out[:, :, e0 * cols : e1 * cols] = rr.reshape(-1, 9, 9) @ part
+    return out.reshape(n, -1), (3 * ne * cols, ne * cols, 1)
+
+
+@lru_cache(maxsize=64)
+def _element_plan(topology: Topology, n_mats: int, which: int, strides: tuple[int, int, int]) -> ScatterPlan:
+    """Plan of element matrix ``which`` of ``n_mats`` (layout of :func:`_rotated_blocks`) onto free K."""
+    dofs = topology.element_dofs()
+    ne, ke = dofs.shape
+    nb = ke // 3
+    e, r, c = np.ix_(np.arange(ne), np.arange(ke), np.arange(ke))
+    column = ((e * n_mats + which) * nb + r // 3) * nb + c // 3
+    sources = (r % 3) * strides[0] + (c % 3) * strides[1] + column * strides[2]
+    return matrix_plan(topology.dof_map(), dofs, sources)
+
+
+def _series(structure: FrameStructure, locals_: list[Array], axes: Array) -> list[Array]:
+    """sum_e B_e^T T_e^T k_e T_e B_e at every sample for each element-matrix set in ``locals_``."""
+    glob, strides = _rotated_blocks(structure, locals_, axes)
+    nf, n = structure.n_free, len(glob)
+    plans = [_element_plan(structure.topology, len(locals_), m, strides) for m in range(len(locals_))]
+    return [plan.apply(glob).reshape(n, nf, nf) for plan in plans]
+
+
 def transform_series(structure: FrameStructure, local: ArrayLike, element_axes: ArrayLike) -> Array:
     """Rotate element matrices to the global frame at every sample and assemble on the free dofs.
 
@@ -198,65 +303,7 @@ def transform_series(structure: FrameStructure, local: ArrayLike, element_axes: 
     ne = structure.n_elements
     if mats.shape[-3:] != (ne, ke, ke) or mats.ndim not in (3, 4):
         raise ModelError(f"transform_series: local must be ({ne}, {ke}, {ke}) or (N, ...), got {mats.shape}")
-    glob = _to_global(structure, mats, axes)
-    B, rows = _free_map(structure)
-    if rows is not None:  # B selects dofs: add each element straight onto the free dofs
-        out = np.zeros((len(axes), structure.n_free, structure.n_free))
-        for e, local_rows, local_cols, free_rows, free_cols in _element_scatter(structure):
-            out[:, free_rows, free_cols] += glob[:, e][:, local_rows, local_cols]
-        return out
-    n_full = structure.dof_map.shape[0]
-    full = np.zeros((len(axes), n_full, n_full))
-    for e, dofs in enumerate(structure.element_dofs):  # a loop over elements, vectorised over samples
-        full[:, dofs[:, None], dofs[None, :]] += glob[:, e]
-    return B.T @ full @ B
-
-
-@lru_cache(maxsize=32)
-def _element_free_dofs(structure: FrameStructure) -> tuple[tuple[NDArray[np.int64], NDArray[np.int64]], ...]:
-    """Per element: positions of its free dofs in the element vector, and their free-dof indices."""
-    _, rows = _free_map(structure)
-    free_of = {int(r): k for k, r in enumerate(rows)}  # type: ignore[arg-type]
-    out = []
-    for dofs in structure.element_dofs:
-        pairs = [(i, free_of[int(d)]) for i, d in enumerate(dofs) if int(d) in free_of]
-        out.append(
-            (np.array([p[0] for p in pairs], dtype=np.int64), np.array([p[1] for p in pairs], dtype=np.int64))
-        )
-    return tuple(out)
-
-
-_Index = slice | NDArray[np.int64]
-
-
-def _block_index(idx: NDArray[np.int64]) -> tuple[_Index, _Index]:
-    """Row and column indices of the block idx x idx: slices when idx is a run (no copies), else arrays."""
-    if np.all(np.diff(idx) == 1):
-        run = slice(int(idx[0]), int(idx[-1]) + 1)
-        return run, run
-    return idx[:, None], idx[None, :]
-
-
-@lru_cache(maxsize=32)
-def _element_scatter(structure: FrameStructure) -> tuple[tuple[int, _Index, _Index, _Index, _Index], ...]:
-    """Per element with free dofs: (e, rows, cols in the element matrix, rows, cols in the free matrix)."""
-    return tuple(
-        (e, *_block_index(local_idx), *_block_index(free_idx))
-        for e, (local_idx, free_idx) in enumerate(_element_free_dofs(structure))
-        if len(free_idx)
-    )
-
-
-@lru_cache(maxsize=32)
-def _free_map(structure: FrameStructure) -> tuple[Array, NDArray[np.int64] | None]:
-    """Dense B (n_full, nf), and the full-dof index of each free dof when B merely selects dofs."""
-    B = structure.dof_map.toarray()
-    ones = np.count_nonzero(B, axis=0) == 1
-    rows = np.argmax(B != 0, axis=0)
-    selects = np.all(ones) and np.all(B[rows, np.arange(B.shape[1])] == 1.0)
-    if selects and len(set(rows)) == len(rows) and np.count_nonzero(B) == B.shape[1]:
-        return B, rows
-    return B, None
+    return _series(structure, [mats], axes)[0]
 
 
 def assemble_series(
@@ -275,10 +322,9 @@ def assemble_series(
     """
     axes = _check_axes(structure, element_axes)
     n_samples, nf = len(axes), structure.n_free
-    K = transform_series(structure, structure.k_local, axes)
-    M = transform_series(structure, structure.m_local, axes)
+    K, M = _series(structure, [np.asarray(structure.k_local), np.asarray(structure.m_local)], axes)
     if structure.springs:
-        K += _reduce(structure, _spring_matrix(structure)).toarray()[None]
+        K += _spring_free(structure.topology, _spring_stiffnesses(structure))[None]
     nb = len(structure.body_nodes)
     if nb:
         bodies = structure.body_masses if body_masses is None else body_masses
@@ -289,9 +335,8 @@ def assemble_series(
             raise ModelError(
                 f"assemble_series: body_masses must be ({n_samples}, {nb}, 6, 6), got {masses.shape}"
             )
-        g_body = _body_scatter(structure)
         flat = _body_part(structure, masses).reshape(n_samples, -1)
-        M += np.asarray(g_body @ flat.T).T.reshape(n_samples, nf, nf)
+        M += _body_plan(structure.topology, structure.body_nodes).apply(flat).reshape(n_samples, nf, nf)
     return K, M
 
 
@@ -320,13 +365,20 @@ def element_loads_to_global(
     r = _rot_blocks(structure, axes)
     fb = f.reshape(len(f), ne, ke // 3, 3)
     glob = np.einsum("neip,neap->neai", np.broadcast_to(r, (len(f), *r.shape[1:])), fb)
-    n_full = structure.dof_map.shape[0]
-    full = np.zeros((len(f), n_full))
-    flat = glob.reshape(len(f), ne, ke)
-    for e, dofs in enumerate(structure.element_dofs):
-        full[:, dofs] += flat[:, e]
-    B, rows = _free_map(structure)
-    return np.ascontiguousarray(full[:, rows]) if rows is not None else full @ B
+    return _element_vector_plan(structure.topology).apply(glob.reshape(len(f), ne * ke))
+
+
+@lru_cache(maxsize=32)
+def _element_vector_plan(topology: Topology) -> ScatterPlan:
+    """Plan of element vectors (ne, 2 dpn), flattened, onto the free dofs."""
+    dofs = topology.element_dofs()
+    return vector_plan(topology.dof_map(), dofs, np.arange(dofs.size).reshape(dofs.shape))
+
+
+@lru_cache(maxsize=32)
+def _node_map(topology: Topology) -> sp.csr_matrix:
+    """The rows of the dof map B of the nodes' dofs (n * dpn, nf), CSR (not to be modified)."""
+    return topology.dof_map()[: topology.n_nodes * topology.dpn].tocsr()
 
 
 def nodal_loads(structure: FrameStructure, f_nodal: ArrayLike) -> Array:
@@ -345,7 +397,7 @@ def nodal_loads(structure: FrameStructure, f_nodal: ArrayLike) -> Array:
         f = f[None]
     if f.ndim != 3 or f.shape[1:] != (n, dpn):
         raise ModelError(f"nodal loads must be (N, {n}, {dpn}), got {np.shape(f_nodal)}")
-    B = structure.dof_map[: n * dpn]
+    B = _node_map(structure.topology)
     return np.asarray(B.T @ f.reshape(len(f), -1).T).T
 
 
@@ -364,6 +416,6 @@ def expand(structure: FrameStructure, u_free: ArrayLike) -> Array:
     if u.shape[-1:] != (nf,) or u.ndim not in (1, 2):
         raise ModelError(f"free-dof vector must be (N, {nf}) or ({nf},), got {u.shape}")
     n, dpn = structure.n_nodes, structure.dpn
-    full = np.asarray(structure.dof_map[: n * dpn] @ np.atleast_2d(u).T).T
+    full = np.asarray(_node_map(structure.topology) @ np.atleast_2d(u).T).T
     out = full.reshape(-1, n, dpn)
     return out[0] if u.ndim == 1 else out

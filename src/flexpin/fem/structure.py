@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
@@ -18,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 from flexpin.errors import ModelError
 from flexpin.fem.elements import BeamProperties, dofs_per_node, mass_local, stiffness_local
 
-__all__ = ["RotationalSpring", "FrameStructure", "default_axes", "rigid_body_mass"]
+__all__ = ["RotationalSpring", "FrameStructure", "Topology", "default_axes", "rigid_body_mass"]
 
 Array = NDArray[np.float64]
 _NAMES = {3: ("ux", "uy", "rz"), 6: ("ux", "uy", "uz", "rx", "ry", "rz")}
@@ -116,6 +117,40 @@ def _readonly(a: ArrayLike, dtype: type = float) -> NDArray:
 
 
 _Spring = tuple[int, int, tuple[float, ...] | None]  # node_a, node_b, axis of a one-axis joint
+
+
+class Topology(NamedTuple):
+    """What the dof map and the assembly's index arrays depend on: a hashable key for their caches.
+
+    Attributes:
+        n_nodes: Number of nodes.
+        planar: 3 dofs per node, else 6.
+        elements: (node_i, node_j) of each element.
+        clamped: Clamped nodes.
+        supports: Extra fixed (node, dof index) pairs.
+        springs: (node_a, node_b, axis or ``None``) of each spring (stiffness values excluded).
+    """
+
+    n_nodes: int
+    planar: bool
+    elements: tuple[tuple[int, int], ...]
+    clamped: tuple[int, ...]
+    supports: tuple[tuple[int, int], ...]
+    springs: tuple[_Spring, ...]
+
+    @property
+    def dpn(self) -> int:
+        """Dofs per node."""
+        return dofs_per_node(self.planar)
+
+    def dof_map(self) -> sp.csr_matrix:
+        """The dof map B (n_full, nf) of this topology (cached; not to be modified)."""
+        return _dof_map(self.n_nodes, self.dpn, self.planar, self.clamped, self.supports, self.springs)[0]
+
+    def element_dofs(self) -> NDArray[np.int64]:
+        """(ne, 2 dpn) full-dof indices of each element's dofs."""
+        elems = np.array(self.elements, dtype=np.int64).reshape(-1, 2)
+        return (elems[:, :, None] * self.dpn + np.arange(self.dpn)).reshape(len(elems), 2 * self.dpn)
 
 
 @lru_cache(maxsize=32)
@@ -252,6 +287,7 @@ class FrameStructure:
     element_dofs: NDArray[np.int64] = field(init=False, repr=False)
     dof_map: sp.csr_matrix = field(init=False, repr=False)
     dof_names: tuple[str, ...] = field(init=False, repr=False)
+    topology: Topology = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         put = object.__setattr__
@@ -296,9 +332,13 @@ class FrameStructure:
         put(self, "m_local", _readonly(np.array([m for _, m in km])))
         node_dofs = elems[:, :, None] * dpn + np.arange(dpn)
         put(self, "element_dofs", _readonly(node_dofs.reshape(len(elems), 2 * dpn), np.int64))
-        dof_map, names = self._build_map(len(nodes), dpn)
+        topology = self._topology(elems)
+        dof_map, names = _dof_map(
+            topology.n_nodes, dpn, topology.planar, topology.clamped, topology.supports, topology.springs
+        )
         put(self, "dof_map", dof_map)
         put(self, "dof_names", names)
+        put(self, "topology", topology)
 
     # -- sizes ------------------------------------------------------------------------------------
     @property
@@ -329,13 +369,19 @@ class FrameStructure:
         )
 
     # -- dof map ------------------------------------------------------------------------------------
-    def _build_map(self, n: int, dpn: int) -> tuple[sp.csr_matrix, tuple[str, ...]]:
+    def _topology(self, elems: NDArray[np.int64]) -> Topology:
         springs = tuple(
             (s.node_a, s.node_b, None if s.axis is None else tuple(float(x) for x in s.axis))
             for s in self.springs
         )
-        supports = tuple((int(node), int(dof)) for node, dof in self.supports)
-        return _dof_map(n, dpn, bool(self.planar), self.clamped, supports, springs)
+        return Topology(
+            n_nodes=len(self.nodes_m),
+            planar=bool(self.planar),
+            elements=tuple((int(i), int(j)) for i, j in elems.tolist()),
+            clamped=self.clamped,
+            supports=tuple((int(node), int(dof)) for node, dof in self.supports),
+            springs=springs,
+        )
 
     def one_axis_springs(self) -> list[RotationalSpring]:
         """The spatial one-axis joints, in the order of their ``phi`` dofs."""
