@@ -145,6 +145,29 @@ def _plane_basis(normal: FloatArray) -> FloatArray:
     return np.vstack([x, cross(z, x), z])
 
 
+def _to_frame(frame: FloatArray, P: FloatArray, v: FloatArray) -> FloatArray:
+    """Components in element frames, frame^T P v, of world vectors v (N, n, 3); frame (N, 3, 3)."""
+    return v @ (P.T @ frame)
+
+
+def _element_frame(P: FloatArray, axes_w: FloatArray, planar: bool) -> tuple[FloatArray, bool]:
+    """A link's element frames (N, 3, 3) in FE coordinates, columns x, y, z, and the planar y-z swap.
+
+    Planar: x is the beam axis in the plane, z the plane normal, y = z x x; the section's y and z swap
+    when its beam y axis is nearer the plane normal than its z axis (in-plane bending about FE z).
+    """
+    if not planar:
+        return P @ axes_w, False
+    ex = axes_w[:, :, 0] @ P.T
+    frame = np.zeros((len(ex), 3, 3))
+    frame[:, :, 0] = ex
+    frame[:, 0, 1], frame[:, 1, 1] = -ex[:, 1], ex[:, 0]  # z x x with z = (0, 0, 1)
+    frame[:, 2, 2] = 1.0
+    normal_w = P[2]
+    swap = abs(axes_w[0, :, 1] @ normal_w) > abs(axes_w[0, :, 2] @ normal_w)
+    return frame, bool(swap)
+
+
 def beam_properties(beam, planar_swap: bool = False) -> fem.BeamProperties:
     """FE properties of a link's beam; ``planar_swap`` exchanges y and z (in-plane bending about y)."""
     s, mat = beam.section, beam.material
@@ -302,9 +325,9 @@ def build_structure(
     positions: list[FloatArray] = []  # (N, 3) world, one per node
     elements: list[tuple[int, int]] = []
     props: list[fem.BeamProperties] = []
-    axes_series: list[FloatArray] = []  # (N, 3, 3) FE coordinates, one per element
-    omega_series: list[FloatArray] = []  # (N, 3) FE coordinates, one per element
-    loads: list[FloatArray] = []  # (N, 2 dpn), one per element
+    axes_series: list[FloatArray] = []  # (N, n_el, 3, 3) FE coordinates, one per link
+    omega_series: list[FloatArray] = []  # (N, n_el, 3) FE coordinates, one per link
+    loads: list[FloatArray] = []  # (N, n_el, 2 dpn), one per link
     springs: list[fem.RotationalSpring] = []
     meshes: list[LinkMesh] = []
     cuts: list[tuple[int, int]] = []
@@ -360,16 +383,7 @@ def build_structure(
         nodes = [root] + list(range(len(positions), len(positions) + n_el))
         positions.extend(pos[:, k] for k in range(1, n_el + 1))
 
-        # element frames in FE coordinates (planar: x in the plane, z the plane normal)
-        ex = np.einsum("ij,nj->ni", P, axes_w[:, :, 0])
-        if planar:
-            ez = np.broadcast_to(np.array([0.0, 0.0, 1.0]), ex.shape)
-            frame = np.stack([ex, cross(ez, ex), ez], axis=2)
-            normal_w = P[2]
-            swap = abs(axes_w[0, :, 1] @ normal_w) > abs(axes_w[0, :, 2] @ normal_w)
-        else:
-            frame = np.einsum("ij,njk->nik", P, axes_w)
-            swap = False
+        frame, swap = _element_frame(P, axes_w, planar)
         prop = beam_properties(beam, planar_swap=swap)
 
         # d'Alembert distributed load q(s) = mu (g - a(s)) at the nodes, element frame components
@@ -379,7 +393,7 @@ def build_structure(
             rigid.acceleration_origin_world[:, i], rigid.omega_world[:, i], rigid.alpha_world[:, i], r
         )
         q_world = mu * (g_world[None, None, :] - acc)
-        q_local = np.einsum("nji,jk,nsk->nsi", frame, P, q_world)  # frame^T P q
+        q_local = _to_frame(frame, P, q_world)
         nq = 2 if planar else 3
         Bq, Bm = _unit_load_maps(beam.length_m / n_el, planar)
         f_el = np.einsum(
@@ -393,14 +407,13 @@ def build_structure(
             m_world = -it * (
                 np.einsum("ni,ni->n", al, e)[:, None] * e + np.einsum("ni,ni->n", w, e)[:, None] * cross(w, e)
             )
-            m_local = np.einsum("nji,jk,nk->ni", frame, P, m_world)
+            m_local = _to_frame(frame, P, m_world[:, None])[:, 0]
             f_el = f_el + (Bm @ np.concatenate([m_local, m_local], axis=1).T).T[:, None, :]
-        for k in range(n_el):
-            elements.append((nodes[k], nodes[k + 1]))
-            props.append(prop)
-            axes_series.append(frame)
-            omega_series.append(rigid.omega_world[:, i] @ P.T)
-            loads.append(f_el[:, k])
+        elements.extend(zip(nodes[:-1], nodes[1:], strict=True))
+        props.extend([prop] * n_el)
+        axes_series.append(np.broadcast_to(frame[:, None], (N, n_el, 3, 3)))
+        omega_series.append(np.broadcast_to((rigid.omega_world[:, i] @ P.T)[:, None], (N, n_el, 3)))
+        loads.append(f_el)
         first_el = len(elements) - n_el
         cuts.append((i, first_el))
         meshes.append(
@@ -454,11 +467,11 @@ def build_structure(
         raise RobotError(f"joint stiffness given for {sorted(stiff)}, which join no two flexible links")
 
     node_world = np.stack(positions, axis=1)  # (N, nn, 3)
-    node_fe = np.einsum("ij,nkj->nki", P, node_world - origin)
+    node_fe = (node_world - origin) @ P.T
     if planar:
         node_fe[..., 2] = 0.0
-    element_axes = np.stack(axes_series, axis=1)
-    element_loads = np.stack(loads, axis=1)
+    element_axes = np.concatenate(axes_series, axis=1)
+    element_loads = np.concatenate(loads, axis=1)
     Pb = np.zeros((6, 6))
     Pb[:3, :3], Pb[3:, 3:] = P, P
     bodies = np.stack([Pb @ m @ Pb.T for m in body_series], axis=1) if body_series else np.zeros((N, 0, 6, 6))
@@ -498,7 +511,7 @@ def build_structure(
         world_to_fe=P,
         node_positions_m=node_world,
         element_axes=element_axes,
-        element_omega=np.stack(omega_series, axis=1),
+        element_omega=np.concatenate(omega_series, axis=1),
         element_loads=element_loads,
         nodal_loads=nodal,
         body_masses=bodies,

@@ -364,7 +364,7 @@ def element_loads_to_global(
         raise ModelError(f"element_axes has {len(axes)} samples, loads have {len(f)}")
     r = _rot_blocks(structure, axes)
     fb = f.reshape(len(f), ne, ke // 3, 3)
-    glob = np.einsum("neip,neap->neai", np.broadcast_to(r, (len(f), *r.shape[1:])), fb)
+    glob = fb @ np.swapaxes(r, -1, -2)  # [n, e, a, i] = sum_p r_ip f_ap
     return _element_vector_plan(structure.topology).apply(glob.reshape(len(f), ne * ke))
 
 
