@@ -36,6 +36,7 @@ from flexpin.rigidfield import (
     shift_inertia,
     spatial_inertia,
 )
+from flexpin.sections import Material, Section
 
 __all__ = ["LinkMesh", "ArmStructure", "build_structure", "beam_properties"]
 
@@ -135,14 +136,18 @@ class ArmStructure:
         )
 
 
-def _plane_basis(normal: FloatArray) -> FloatArray:
-    """Rows: FE x, y, z in world axes, with FE z = the plane normal and FE x near world x."""
+@lru_cache(maxsize=16)
+def _plane_basis(normal_xyz: tuple[float, ...]) -> FloatArray:
+    """Rows: FE x, y, z in world axes, with FE z = the plane normal and FE x near world x (read-only)."""
+    normal = np.array(normal_xyz)
     z = normal / np.linalg.norm(normal)
     x = np.array([1.0, 0.0, 0.0]) - z[0] * z
     if np.linalg.norm(x) < 1e-6:
         x = np.array([0.0, 1.0, 0.0]) - z[1] * z
     x /= np.linalg.norm(x)
-    return np.vstack([x, cross(z, x), z])
+    basis = np.vstack([x, cross(z, x), z])
+    basis.flags.writeable = False
+    return basis
 
 
 def _to_frame(frame: FloatArray, P: FloatArray, v: FloatArray) -> FloatArray:
@@ -170,7 +175,14 @@ def _element_frame(P: FloatArray, axes_w: FloatArray, planar: bool) -> tuple[Flo
 
 def beam_properties(beam, planar_swap: bool = False) -> fem.BeamProperties:
     """FE properties of a link's beam; ``planar_swap`` exchanges y and z (in-plane bending about y)."""
-    s, mat = beam.section, beam.material
+    return _beam_properties(beam.section, beam.material, float(beam.mass_per_length_kg_m), bool(planar_swap))
+
+
+@lru_cache(maxsize=64)
+def _beam_properties(
+    s: Section, mat: Material, mass_per_length_kg_m: float, planar_swap: bool
+) -> fem.BeamProperties:
+    """:func:`beam_properties` of a section, material and mass per length (cached: built per build)."""
     iy, iz, cy, cz, ky, kz = (
         s.iy_m4,
         s.iz_m4,
@@ -194,7 +206,7 @@ def beam_properties(beam, planar_swap: bool = False) -> fem.BeamProperties:
         extreme_y_m=cy,
         extreme_z_m=cz,
         torsion_radius_m=s.torsion_radius_m,
-        mass_per_length_kg_m=beam.mass_per_length_kg_m,
+        mass_per_length_kg_m=mass_per_length_kg_m,
     )
 
 
@@ -312,7 +324,7 @@ def build_structure(
         raise RobotError("no flexible link: name at least one in links.flexible")
     planar = arm.plane_normal is not None and not spatial
     g_world = np.asarray(arm.gravity_m_s2, dtype=float)
-    P = _plane_basis(np.asarray(arm.plane_normal, dtype=float)) if planar else np.eye(3)
+    P = _plane_basis(tuple(float(c) for c in arm.plane_normal)) if planar else np.eye(3)
     if planar and abs(P[2] @ g_world) > 1e-9 * max(1.0, float(np.linalg.norm(g_world))):
         raise RobotError(
             "gravity has a component normal to the planar arm's plane: that load needs the spatial "
@@ -396,9 +408,7 @@ def build_structure(
         q_local = _to_frame(frame, P, q_world)
         nq = 2 if planar else 3
         Bq, Bm = _unit_load_maps(beam.length_m / n_el, planar)
-        f_el = np.einsum(
-            "ij,nsj->nsi", Bq, np.concatenate([q_local[:, :-1, :nq], q_local[:, 1:, :nq]], axis=2)
-        )
+        f_el = np.concatenate([q_local[:, :-1, :nq], q_local[:, 1:, :nq]], axis=2) @ Bq.T
         if not planar:
             # torsional inertia mu/A (Iy+Iz) per length: moment -(I_t alpha + omega x I_t omega)
             it = prop.polar_inertia_per_length_kg_m

@@ -34,39 +34,51 @@ class ScatterPlan:
         targets: (n_c,) target index of each contribution.
         sources: (n_c,) source index of each contribution.
         weights: (n_c,) dof-map weight, or ``None`` where every weight is 1.
+        distinct: The distinct targets, ascending.
+        slot: (n_c,) position of each contribution's target in ``distinct``.
     """
 
     size: int
     targets: IntArray
     sources: IntArray
     weights: Array | None
+    distinct: IntArray
+    slot: IntArray
     _stacked: dict[tuple[int, ...], tuple[IntArray, IntArray, Array | None]] = field(
         default_factory=dict, repr=False
     )
 
-    def _indices(self, shape: tuple[int, ...]) -> tuple[IntArray, IntArray, Array | None]:
-        """The contributions of values (n, n_values) in the flattened arrays (kept for a few shapes)."""
-        if shape not in self._stacked:
+    def _indices(self, shape: tuple[int, ...], compact: bool) -> tuple[IntArray, IntArray, Array | None]:
+        """Targets, sources and weights of values (n, n_values), flattened (kept for a few shapes)."""
+        key = (*shape, compact)
+        if key not in self._stacked:
             if len(self._stacked) >= 8:
                 self._stacked.clear()
             rows = np.arange(shape[0])[:, None]
+            targets = rows * len(self.distinct) + self.slot if compact else rows * self.size + self.targets
             w = None if self.weights is None else np.tile(self.weights, shape[0])
-            self._stacked[shape] = (
-                (rows * self.size + self.targets).ravel(),
-                (rows * shape[1] + self.sources).ravel(),
-                w,
-            )
-        return self._stacked[shape]
+            self._stacked[key] = (targets.ravel(), (rows * shape[1] + self.sources).ravel(), w)
+        return self._stacked[key]
 
-    def apply(self, values: Array) -> Array:
-        """Sum the blocks ``values`` (N, n_values) onto the free dofs: (N, size), one bincount."""
-        n = len(values)
-        targets, sources, weights = self._indices(values.shape)
+    def _sums(self, values: Array, compact: bool) -> Array:
+        targets, sources, weights = self._indices(values.shape, compact)
         part = values.reshape(-1)[sources]
         if weights is not None:
             part *= weights
-        total = np.bincount(targets, weights=part, minlength=n * self.size)  # float64 with weights
-        return cast(Array, total).reshape(n, self.size)
+        width = len(self.distinct) if compact else self.size
+        total = np.bincount(targets, weights=part, minlength=len(values) * width)  # float64 with weights
+        return cast(Array, total).reshape(len(values), width)
+
+    def apply(self, values: Array) -> Array:
+        """Sum the blocks ``values`` (N, n_values) onto the free dofs: (N, size), one bincount."""
+        return self._sums(values, compact=False)
+
+    def add_to(self, out: Array, values: Array) -> None:
+        """Add the blocks ``values`` (N, n_values) onto ``out`` (N, size) in place.
+
+        Only the distinct targets are touched (for a few blocks on a large matrix).
+        """
+        out[:, self.distinct] += self._sums(values, compact=True)
 
 
 def _row_entries(B: sp.csr_matrix, dofs: IntArray) -> tuple[IntArray, IntArray, Array]:
@@ -116,4 +128,7 @@ def vector_plan(B: sp.csr_matrix, dofs: IntArray, sources: IntArray) -> ScatterP
 def _plan(size: int, targets: IntArray, sources: IntArray, weights: Array) -> ScatterPlan:
     for a in (targets, sources, weights):
         a.flags.writeable = False
-    return ScatterPlan(size, targets, sources, None if np.all(weights == 1.0) else weights)
+    distinct, slot = np.unique(targets, return_inverse=True)
+    return ScatterPlan(
+        size, targets, sources, None if np.all(weights == 1.0) else weights, distinct, slot.ravel()
+    )

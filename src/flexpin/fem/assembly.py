@@ -336,7 +336,7 @@ def assemble_series(
                 f"assemble_series: body_masses must be ({n_samples}, {nb}, 6, 6), got {masses.shape}"
             )
         flat = _body_part(structure, masses).reshape(n_samples, -1)
-        M += _body_plan(structure.topology, structure.body_nodes).apply(flat).reshape(n_samples, nf, nf)
+        _body_plan(structure.topology, structure.body_nodes).add_to(M.reshape(n_samples, nf * nf), flat)
     return K, M
 
 
@@ -376,6 +376,13 @@ def _element_vector_plan(topology: Topology) -> ScatterPlan:
 
 
 @lru_cache(maxsize=32)
+def _node_vector_plan(topology: Topology) -> ScatterPlan:
+    """Plan of nodal vectors (n, dpn), flattened, onto the free dofs."""
+    dofs = np.arange(topology.n_nodes * topology.dpn).reshape(topology.n_nodes, topology.dpn)
+    return vector_plan(topology.dof_map(), dofs, dofs)
+
+
+@lru_cache(maxsize=32)
 def _node_map(topology: Topology) -> sp.csr_matrix:
     """The rows of the dof map B of the nodes' dofs (n * dpn, nf), CSR (not to be modified)."""
     return topology.dof_map()[: topology.n_nodes * topology.dpn].tocsr()
@@ -397,8 +404,7 @@ def nodal_loads(structure: FrameStructure, f_nodal: ArrayLike) -> Array:
         f = f[None]
     if f.ndim != 3 or f.shape[1:] != (n, dpn):
         raise ModelError(f"nodal loads must be (N, {n}, {dpn}), got {np.shape(f_nodal)}")
-    B = _node_map(structure.topology)
-    return np.asarray(B.T @ f.reshape(len(f), -1).T).T
+    return _node_vector_plan(structure.topology).apply(f.reshape(len(f), n * dpn))
 
 
 def expand(structure: FrameStructure, u_free: ArrayLike) -> Array:
