@@ -56,14 +56,15 @@ def end_forces(
     flat = nodal.reshape(n_samples, -1)[:, structure.element_dofs]  # (N, ne, 2 dpn)
     r = np.broadcast_to(_rot_blocks(structure, axes), (n_samples, ne, 3, 3))
     blocks = flat.reshape(n_samples, ne, 2 * dpn // 3, 3)
-    local = np.einsum("neip,neai->neap", r, blocks).reshape(n_samples, ne, 2 * dpn)
-    forces = np.einsum("eij,nej->nei", np.asarray(structure.k_local), local)
+    local = (blocks @ r).reshape(n_samples, ne, 2 * dpn)  # [n, e, a, p] = sum_i u_ai r_ip
+    k_t = np.swapaxes(np.asarray(structure.k_local), 1, 2)
+    forces = np.swapaxes(np.swapaxes(local, 0, 1) @ k_t, 0, 1)  # k_e u_e: one product per element
     if f_local is not None:
         f = np.asarray(f_local, dtype=float)
         if f.shape[-2:] != (ne, 2 * dpn) or f.ndim not in (2, 3) or (f.ndim == 3 and len(f) != n_samples):
             raise ModelError(f"end_forces: f_local must be ({n_samples}, {ne}, {2 * dpn}), got {f.shape}")
         forces = forces - f
-    out = forces.reshape(n_samples, ne, 2, dpn)
+    out = np.ascontiguousarray(forces).reshape(n_samples, ne, 2, dpn)
     return out[0] if single else out
 
 

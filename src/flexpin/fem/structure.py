@@ -377,7 +377,7 @@ class FrameStructure:
         return Topology(
             n_nodes=len(self.nodes_m),
             planar=bool(self.planar),
-            elements=tuple((int(i), int(j)) for i, j in elems.tolist()),
+            elements=tuple(map(tuple, elems.tolist())),  # Python ints
             clamped=self.clamped,
             supports=tuple((int(node), int(dof)) for node, dof in self.supports),
             springs=springs,
