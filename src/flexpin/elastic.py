@@ -165,14 +165,25 @@ def link_frequency_hz(structure: ArmStructure, link: int) -> float:
     mesh = structure.links[link]
     frame = structure.frame
     dpn = frame.dpn
-    size = (len(mesh.elements) + 1) * dpn
-    K, M = np.zeros((size, size)), np.zeros((size, size))
-    for k, e in enumerate(mesh.elements):
-        block = slice(k * dpn, (k + 2) * dpn)
-        K[block, block] += frame.k_local[e]
-        M[block, block] += frame.m_local[e]
-    freqs, _ = fem.modes(K[dpn:, dpn:], M[dpn:, dpn:], 1)
-    return float(freqs[0])
+    k_el = np.asarray([frame.k_local[e] for e in mesh.elements])
+    m_el = np.asarray([frame.m_local[e] for e in mesh.elements])
+    key = (dpn, k_el.tobytes(), m_el.tobytes())  # the link's element matrices decide it
+    hz = _LINK_HZ.get(key)
+    if hz is None:
+        size = (len(mesh.elements) + 1) * dpn
+        K, M = np.zeros((size, size)), np.zeros((size, size))
+        for k in range(len(mesh.elements)):
+            block = slice(k * dpn, (k + 2) * dpn)
+            K[block, block] += k_el[k]
+            M[block, block] += m_el[k]
+        hz = float(fem.modes(K[dpn:, dpn:], M[dpn:, dpn:], 1)[0][0])
+        if len(_LINK_HZ) >= 64:
+            _LINK_HZ.pop(next(iter(_LINK_HZ)))
+        _LINK_HZ[key] = hz
+    return hz
+
+
+_LINK_HZ: dict[tuple[int, bytes, bytes], float] = {}  # per process, oldest dropped first
 
 
 def resonance_warnings(structure: ArmStructure, period_s: float, arm_frequencies_hz: FloatArray) -> list[str]:

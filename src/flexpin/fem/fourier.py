@@ -68,7 +68,9 @@ def spectral_tail(samples: Array, top: float = 3 / 8) -> float:
         spectra) of the relative error of :func:`resample` of these samples.
     """
     n = samples.shape[0]
-    c = np.abs(np.fft.rfft(np.reshape(samples, (n, -1)), axis=0))
+    flat = np.reshape(samples, (n, -1))
+    used = flat[:, np.any(flat != 0.0, axis=0)]  # components zero throughout add nothing (sparse K, M)
+    c = np.abs(np.fft.rfft(used, axis=0))
     peak = float(c.max()) if c.size else 0.0
     if peak == 0.0:
         return 0.0
