@@ -370,7 +370,9 @@ def elastic_response(
         u_static = u[::check_every]
     elif method in ("periodic", "transient"):
         K, M, F = structure.K, structure.M, structure.F
-        basis = fem.ritz_basis(K, M, F) if reduced else None
+        u_qs = fem.quasistatic_series(K, F).u  # for the Ritz basis and the equilibrium check
+        u_static = u_qs[::check_every]
+        basis = fem.ritz_basis(K, M, F, static_u=u_qs) if reduced else None
         G = corotational_damping(structure, beta)
         if basis is not None:  # G first, while the stack it was just written to is in the cache
             (G,) = fem.project(basis, G)

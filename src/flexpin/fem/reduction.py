@@ -45,6 +45,7 @@ def ritz_basis(
     configurations: int = 4,
     static_samples: int = 16,
     rtol: float = 1e-10,
+    static_u: Array | None = None,
 ) -> Array:
     """An M-orthonormal Ritz basis for the stacks K, M (N, nf, nf) and loads F (N, nf).
 
@@ -56,6 +57,8 @@ def ritz_basis(
         configurations: Equally spaced samples whose modes enter.
         static_samples: Equally spaced samples whose quasi-static solutions enter.
         rtol: Relative singular-value cut-off of the static vectors and of the final basis.
+        static_u: The quasi-static solutions K u = f at every sample (N, nf) when already solved
+            (e.g. for the equilibrium check); solved at the static samples otherwise.
 
     Returns:
         (nf, r) basis with Phi^T mean(M) Phi = 1.
@@ -64,7 +67,12 @@ def ritz_basis(
     if K.shape != (n, nf, nf) or M.shape != (n, nf, nf):
         raise ModelError(f"ritz_basis: K and M must be ({n}, {nf}, {nf}), got {K.shape}, {M.shape}")
     take = np.unique(np.linspace(0, n - 1, min(static_samples, n)).astype(int))
-    static = np.linalg.solve(K[take], F[take][..., None])[..., 0].T  # (nf, s)
+    if static_u is None:
+        static = np.linalg.solve(K[take], F[take][..., None])[..., 0].T  # (nf, s)
+    elif np.shape(static_u) != (n, nf):
+        raise ModelError(f"ritz_basis: static_u must be ({n}, {nf}), got {np.shape(static_u)}")
+    else:
+        static = np.asarray(static_u)[take].T
     cols = []
     if np.any(static):
         U, s, _ = np.linalg.svd(static, full_matrices=False)
