@@ -12,7 +12,7 @@ the orbit a long damped :func:`transient_series` settles on (see docs/theory.md)
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, cast
+from typing import cast
 
 import numpy as np
 import scipy.linalg as sla
@@ -215,23 +215,30 @@ def quasistatic_series(
             raise ModelError(f"quasistatic_series: K is {K.shape}, loads are {f.shape}")
         return SeriesResult(np.arange(len(f), dtype=float), static(K, f.T, dof_names).T)
     Ks = _stack(K, len(f), f.shape[1], "quasistatic_series: K")
-    L: Any = None
-    try:
-        L = np.linalg.cholesky(Ks)
-        pivots = np.diagonal(L, axis1=1, axis2=2) ** 2
-        diag = np.abs(np.diagonal(Ks, axis1=1, axis2=2)).max(axis=1)
-        bad = np.flatnonzero(pivots.min(axis=1) <= 1e-11 * diag)
-    except np.linalg.LinAlgError:  # not positive definite (e.g. compressive geometric stiffness)
-        bad = np.array([0])
-    if bad.size:
+    u = _cholesky_solves(Ks, f)
+    if u is None:  # a (near-)singular or indefinite K: name a mechanism, else solve the indefinite K
         for k in range(len(Ks)):
             check_regular(Ks[k], dof_names, where=f"quasistatic_series (sample {k})")
-    if L is None:
         u = np.linalg.solve(np.broadcast_to(Ks, (len(f), *Ks.shape[1:])), f[..., None])[..., 0]
-    else:  # the factors that checked K solve it too (LAPACK potrs per sample, no second factorisation)
-        L = np.broadcast_to(L, (len(f), *L.shape[1:]))
-        u = np.array([lapack.dpotrs(L[k], f[k], lower=1)[0] for k in range(len(f))]).reshape(f.shape)
     return SeriesResult(np.arange(len(f), dtype=float), u)
+
+
+def _cholesky_solves(Ks: Array, f: Array) -> Array | None:
+    """u_k = K_k^-1 f_k by LAPACK posv (factor and solve in one call; one call for a single K).
+
+    ``None`` when a K is not positive definite or a pivot is below 1e-11 of its largest diagonal.
+    """
+    single = len(Ks) == 1
+    u = np.empty_like(f)
+    for k in range(1 if single else len(f)):
+        c, x, info = lapack.dposv(Ks[k], f.T if single else f[k], lower=1)
+        if info != 0 or np.diagonal(c).min() ** 2 <= 1e-11 * np.abs(np.diagonal(Ks[k])).max():
+            return None
+        if single:
+            u[:] = x.T
+        else:
+            u[k] = x
+    return u
 
 
 def transient_series(
