@@ -63,21 +63,33 @@ class JointMotion:
         return f"JointMotion(samples={n}, nq={nq}, max_iterations={it})"
 
 
+def _cross(a: Any, b: Any) -> NDArray[np.float64]:
+    """``a x b`` of two 3-vectors (the formula of ``np.cross``, without its overhead on tiny arrays)."""
+    (a0, a1, a2), (b0, b1, b2) = a, b
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def _rows(arm: ArmModel) -> NDArray[np.float64]:
     """Rows that select the constrained position components (2 in-plane rows for a planar arm)."""
     if arm.plane_normal is None:
         return np.eye(3)
-    n = np.asarray(arm.plane_normal)
-    e1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    n = np.asarray(arm.plane_normal, dtype=float).tolist()
+    e1 = _cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
     e1 /= np.linalg.norm(e1)
-    return np.vstack([e1, np.cross(n, e1)])
+    return np.array([e1, _cross(n, e1.tolist())])
 
 
-def reach(arm: ArmModel, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], float, float]:
-    """Base point, outer reach and (planar) inner reach [m] of the chain from joint 1 to the end frame."""
+def reach(
+    arm: ArmModel, q: NDArray[np.float64], data: Any = None
+) -> tuple[NDArray[np.float64], float, float]:
+    """Base point, outer reach and (planar) inner reach [m] of the chain from joint 1 to the end frame.
+
+    ``data``: Pinocchio data of the arm to use (left at ``q``); ``None`` = a fresh one.
+    """
     import pinocchio as pin
 
-    model, data = arm.model, arm.model.createData()
+    model = arm.model
+    data = model.createData() if data is None else data
     pin.framesForwardKinematics(model, data, q)
     pts = [data.oMi[j].translation for j in range(1, model.njoints)] + [
         data.oMf[arm.end_frame_id].translation
@@ -95,10 +107,12 @@ def reach(arm: ArmModel, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], f
 def _task_rows(arm: ArmModel, fixed: bool) -> NDArray[np.float64]:
     """Row selection ``S`` (m, 6) of the 6D world-aligned task error ``[position; rotation]``."""
     P = _rows(arm)
-    if not fixed:
-        return np.hstack([P, np.zeros((P.shape[0], 3))])
     ang = np.eye(3) if arm.plane_normal is None else np.asarray(arm.plane_normal)[None, :]
-    return np.block([[P, np.zeros((P.shape[0], 3))], [np.zeros((ang.shape[0], 3)), ang]])
+    S = np.zeros((len(P) + (len(ang) if fixed else 0), 6))
+    S[: len(P), :3] = P
+    if fixed:
+        S[len(P) :, 3:] = ang
+    return S
 
 
 def posture_rows(J_task: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -170,42 +184,93 @@ class _Task:
     end0: NDArray[np.float64]  # end frame position at q0 [m]
 
 
-class _Evaluator:
-    """Task error and Newton matrix at one configuration (Pinocchio kinematics, small numpy algebra)."""
+class _Kinematics:
+    """The end frame's Jacobian and placement (Pinocchio) and the augmented Newton rows built from them.
 
-    def __init__(self, arm: ArmModel, task: _Task) -> None:
-        self.model, self.data, self.fid = arm.model, arm.model.createData(), arm.end_frame_id
-        self.task = task
-        self.Sp, self.Sr = task.S[:, :3], task.S[:, 3:]
+    The augmented rows at ``q`` are ``M = [A | r]`` (nv, nv + 1) with ``A = [S J_t; Z]`` and
+    ``r = [S e; Z (q0 - q)]``, ``e = [x - p; log3(R_des R^T)]``, ``J_t = [J_lin; Jlog3 J_ang]`` (position
+    only: ``R_des`` is ``None`` and the rotation rows drop out). ``M^T M`` holds ``A^T A``, ``A^T r`` and
+    ``|r|^2``, all that a damped Newton step needs (:func:`_damped_step`).
+    """
 
-    def __call__(
-        self, q: NDArray[np.float64], x: NDArray[np.float64]
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """``S e`` (m,), the Newton rows ``S J_t`` (m, nv) and the frame Jacobian J (6, nv) at ``q``.
-
-        ``e = [x - p; log3(R_des R^T)]``, ``J_t = [J_lin; Jlog3 J_ang]`` (position only: ``R_des`` is
-        ``None`` and the rotation rows drop out).
-        """
+    def __init__(self, arm: ArmModel, task: _Task, data: Any) -> None:
         import pinocchio as pin
+        from scipy.linalg.lapack import dgesv
 
-        pin.framesForwardKinematics(self.model, self.data, q)
-        J = pin.computeFrameJacobian(self.model, self.data, q, self.fid, pin.LOCAL_WORLD_ALIGNED)
-        oMf = self.data.oMf[self.fid]
-        e = self.Sp @ (x - oMf.translation)
-        Jt = self.Sp @ J[:3]
-        R_des = self.task.R_task
-        if R_des is not None:
-            R_err = R_des @ oMf.rotation.T
-            e = e + self.Sr @ pin.log3(R_err)
-            Jt = Jt + self.Sr @ (pin.Jlog3(R_err) @ J[3:])
-        return e, Jt, J
+        self.model, self.data, self.fid, self.task = arm.model, data, arm.end_frame_id, task
+        self.frame = data.oMf[self.fid]  # a live view: computeFrameJacobian updates this placement
+        self.frame_jacobian, self.world_aligned = pin.computeFrameJacobian, pin.LOCAL_WORLD_ALIGNED
+        self.log3, self.jlog3 = pin.log3, pin.Jlog3
+        self.m, self.nv = task.S.shape[0], arm.model.nv
+        # the error rows S acts on: position only (m, 3), or position and rotation (m, 6)
+        self.rows = task.S if task.R_task is not None else task.S[:, :3]
+        self.B = np.zeros((self.rows.shape[1], self.nv + 1))  # [J_t | e] of one sample
+        self.M = np.zeros((self.nv, self.nv + 1))  # M of one sample; its Z block is set once
+        self.M[self.m :, : self.nv] = task.Z
+        self.diagonal = slice(0, self.nv * (self.nv + 2), self.nv + 2)  # of A^T A in the flat M^T M
+        self.dgesv = dgesv
+
+    def jacobian(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The end frame's Jacobian (6, nv) at ``q`` (``LOCAL_WORLD_ALIGNED``); updates its placement."""
+        J: NDArray[np.float64] = self.frame_jacobian(self.model, self.data, q, self.fid, self.world_aligned)
+        return J
+
+    def rows_at(self, q: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``M`` (nv, nv + 1) at ``q`` towards the path point ``x`` [m] (scratch: the next call reuses it)."""
+        J, B, M, nv, task = self.jacobian(q), self.B, self.M, self.nv, self.task
+        B[:3, :nv] = J[:3]
+        np.subtract(x, self.frame.translation, out=B[:3, nv])
+        if task.R_task is not None:
+            R_err = task.R_task @ self.frame.rotation.T
+            B[3:, :nv] = self.jlog3(R_err) @ J[3:]
+            B[3:, nv] = self.log3(R_err)
+        np.matmul(self.rows, B, out=M[: self.m])
+        if self.m < nv:
+            np.matmul(task.Z, task.q0 - q, out=M[self.m :, nv])
+        return M
+
+    def step_at(self, q: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The damped least-squares step ``(A^T A + |r|^2 I)^-1 A^T r`` [rad] at ``q`` towards ``x`` [m]."""
+        M, nv = self.rows_at(q, x), self.nv
+        G = M.T @ M
+        G.flat[self.diagonal] += G[nv, nv]  # + |r|^2 on the diagonal of A^T A
+        dq: NDArray[np.float64] = self.dgesv(G[:nv, :nv], G[:nv, nv])[2]
+        return dq
+
+    def stacked_rows(
+        self, Q: NDArray[np.float64], X: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``M`` (n, nv, nv + 1) and the frame Jacobians (n, 6, nv) at ``Q`` (n, nq) towards ``X`` (n, 3)."""
+        n, nv, m, task = len(Q), self.nv, self.m, self.task
+        Js, H = np.empty((n, 6, nv)), np.empty((n, 4, 4))
+        for i, q in enumerate(Q):  # Pinocchio only; the algebra is stacked below
+            Js[i] = self.jacobian(q)
+            H[i] = self.frame.homogeneous
+        B = np.empty((n, self.rows.shape[1], nv + 1))
+        B[:, :3, :nv] = Js[:, :3]
+        B[:, :3, nv] = X - H[:, :3, 3]
+        if task.R_task is not None:
+            R_err = task.R_task @ np.swapaxes(H[:, :3, :3], 1, 2)
+            Jlog = np.empty((n, 3, 3))
+            for i in range(n):
+                B[i, 3:, nv] = self.log3(R_err[i])
+                Jlog[i] = self.jlog3(R_err[i])
+            B[:, 3:, :nv] = Jlog @ Js[:, 3:]
+        M = np.empty((n, nv, nv + 1))
+        M[:, :m] = self.rows @ B
+        M[:, m:, :nv] = task.Z
+        M[:, m:, nv] = (task.q0 - Q) @ task.Z.T
+        return M, Js
 
 
-def _task(arm: ArmModel, path: TaskPath, q0: NDArray[np.float64]) -> _Task:
-    """Rows, posture and held orientation of the task at ``q0`` (raises when the task is too big)."""
+def _task(arm: ArmModel, path: TaskPath, q0: NDArray[np.float64], data: Any) -> _Task:
+    """Rows, posture and held orientation of the task at ``q0`` (raises when the task is too big).
+
+    ``data`` (the arm's Pinocchio data) is left at ``q0``.
+    """
     import pinocchio as pin
 
-    model, data = arm.model, arm.model.createData()
+    model = arm.model
     fixed = path.orientation == "fixed"
     S = _task_rows(arm, fixed)
     if S.shape[0] > model.nv:
@@ -214,12 +279,11 @@ def _task(arm: ArmModel, path: TaskPath, q0: NDArray[np.float64]) -> _Task:
             f"has only {model.nv} joints; use trajectory.orientation = 'free'",
             0,
         )
-    pin.framesForwardKinematics(model, data, q0)
+    reaches = reach(arm, q0, data)
     J0 = pin.computeFrameJacobian(model, data, q0, arm.end_frame_id, pin.LOCAL_WORLD_ALIGNED)
     R0 = np.array(data.oMf[arm.end_frame_id].rotation)
     end0 = np.array(data.oMf[arm.end_frame_id].translation)
     R_des = np.asarray(path.rotation_world) if path.rotation_world is not None else R0
-    reaches = reach(arm, q0)
     Z = posture_rows(S @ J0)
     return _Task(S, Z, q0, R_des if fixed else None, max(1.0, reaches[1]), reaches, end0)
 
@@ -270,112 +334,101 @@ def _integrate(model: Any, Q: NDArray[np.float64], dQ: NDArray[np.float64]) -> N
     return np.array([pin.integrate(model, q, dq) for q, dq in zip(Q, dQ, strict=True)])
 
 
-def _newton_step(
-    A: NDArray[np.float64], r: NDArray[np.float64], res: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """Damped least-squares steps ``(A^T A + |r|^2 I)^-1 A^T r`` for stacks A (n, nv, nv), r (n, nv)."""
-    At = np.swapaxes(A, 1, 2)
-    N = At @ A + (res**2)[:, None, None] * np.eye(A.shape[2])
-    return np.asarray(np.linalg.solve(N, (At @ r[..., None]))[..., 0], dtype=np.float64)
+def _damped_steps(G: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Damped least-squares steps (n, nv) [rad] from the stacked ``G = M^T M`` (n, nv + 1, nv + 1)."""
+    nv = G.shape[1] - 1
+    N = G[:, :nv, :nv] + G[:, nv, nv, None, None] * np.eye(nv)
+    return np.asarray(np.linalg.solve(N, G[:, :nv, nv:])[..., 0], dtype=np.float64)
 
 
 def _newton_sequential(
-    evaluate: _Evaluator, path: TaskPath, options: IKOptions
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64], int]:
-    """Newton to convergence at every sample, warm-started from the previous one.
+    kin: _Kinematics, path: TaskPath, options: IKOptions
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64], int]:
+    """Newton at every sample in path order until its step is below the tolerance, warm-started.
 
-    Returns q (n, nq), the frame Jacobians (n, 6, nv) and task residuals (n,) at the solutions, the
-    iteration counts and how many samples were solved (fewer when Newton failed at the last of them).
-    The minimum iteration count is left to :func:`_newton_batched`, which continues every sample at
-    once (a converged Newton step moves q by round-off only, so the warm starts are the same).
+    The start is the previous sample's solution.
+
+    Returns q (n, nq), the iteration counts, the last steps [rad] (n,) and how many samples were reached
+    (fewer when Newton failed at the last of them: no step below the tolerance within ``max_iterations``,
+    and a task residual above 1e-9 m (times the scale) or a non-finite step). The residual polish and the
+    minimum iteration count are left to :func:`_newton_batched`, which continues every sample at once.
     """
     import pinocchio as pin
-    from scipy.linalg.lapack import dgesv
 
-    task, model = evaluate.task, evaluate.model
+    task, model, X = kin.task, kin.model, path.position_m
     n = path.time_s.size
-    Q, Js = np.zeros((n, model.nq)), np.zeros((n, 6, model.nv))
-    res_task, iters = np.zeros(n), np.zeros(n, int)
-    q, Z, q0 = task.q0.copy(), task.Z, task.q0
-    eye = np.eye(model.nv)
-    tol_res, tol = RESIDUAL_M * task.scale, options.tolerance_rad
+    Q, iters, steps = np.zeros((n, model.nq)), np.zeros(n, int), np.full(n, np.inf)
+    q, tol = task.q0.copy(), options.tolerance_rad
     for k in range(n):
-        x = path.position_m[k]
-        step, it, finite = math.inf, 0, True
-        while True:
-            e, Jt, J = evaluate(q, x)
-            r = np.concatenate([e, Z @ (q0 - q)])
-            res = math.sqrt(r @ r)
-            if step < tol and res < tol_res:
-                break
-            limit = options.max_iterations + (POLISH_STEPS if step < tol else 0)
-            if it >= limit or not finite:
-                break
-            A = np.concatenate([Jt, Z])
-            dq = dgesv(A.T @ A + res**2 * eye, A.T @ r)[2]
+        x, step, it = X[k], math.inf, 0
+        while it < options.max_iterations and not step < tol:
+            dq = kin.step_at(q, x)
             q = pin.integrate(model, q, dq)
-            step = float(np.abs(dq).max())
-            finite = math.isfinite(step)
-            it += 1
-        Q[k], Js[k], res_task[k], iters[k] = q, J, math.sqrt(e @ e), it
-        if not (res_task[k] <= 1e-9 * task.scale and finite):
-            return Q, Js, res_task, iters, k + 1
-    return Q, Js, res_task, iters, n
+            step, it = float(np.abs(dq).max()), it + 1
+            if not math.isfinite(step):
+                break
+        Q[k], iters[k], steps[k] = q, it, step
+        if not step < tol:  # not converging: go on only if the residual is as small as accepted
+            e = kin.rows_at(q, x)[: kin.m, -1]
+            if not (math.isfinite(step) and math.sqrt(e @ e) <= 1e-9 * task.scale):
+                return Q, iters, steps, k + 1
+    return Q, iters, steps, n
 
 
 def _newton_batched(
-    evaluate: _Evaluator,
-    path: TaskPath,
+    kin: _Kinematics,
+    X: NDArray[np.float64],
     options: IKOptions,
     start: NDArray[np.float64],
     min_iterations: int = 0,
     done_iterations: NDArray[np.int64] | None = None,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64], int]:
-    """Newton from ``start`` (n, nq) at every sample, all samples stepped together.
+    done_steps: NDArray[np.float64] | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+    """Newton from ``start`` (n, nq) towards the points ``X`` (n, 3) [m], all samples stepped together.
 
-    Stops a sample when it has had ``min_iterations`` steps (counting ``done_iterations`` made
-    before), its last step is below the tolerance and its residual below ``RESIDUAL_M``; returns the
-    fields of :func:`_newton_sequential`.
+    Stops a sample when it has had ``min_iterations`` steps (counting ``done_iterations`` made before,
+    whose last steps were ``done_steps`` [rad]), its last step is below the tolerance and its residual
+    below ``RESIDUAL_M``; or, failing, at ``max_iterations`` (plus ``POLISH_STEPS`` once its step is below
+    the tolerance). Returns q (n, nq), the frame Jacobians (n, 6, nv) and task residuals [m] (n,) at the
+    solutions and the iteration counts.
     """
-    task, model = evaluate.task, evaluate.model
-    n, nv, m = path.time_s.size, model.nv, task.S.shape[0]
+    n, nv, m = len(X), kin.nv, kin.m
     Q = np.array(start, dtype=float)
-    Js, E, Jt = np.zeros((n, 6, nv)), np.zeros((n, m)), np.zeros((n, m, nv))
+    Js, E = np.zeros((n, 6, nv)), np.zeros((n, m))
     iters = np.zeros(n, int) if done_iterations is None else np.array(done_iterations)
-    # a continued sample has converged (its steps are below the tolerance); a fresh one has no step yet
-    step = np.full(n, np.inf if done_iterations is None else 0.0)
+    step = np.full(n, np.inf) if done_steps is None else np.array(done_steps)  # a fresh start has no step
     active = np.arange(n)
-    tol_res = RESIDUAL_M * task.scale
+    tol_res = RESIDUAL_M * kin.task.scale
     while active.size:
-        for k in active:
-            E[k], Jt[k], Js[k] = evaluate(Q[k], path.position_m[k])
         Qa = Q[active]
-        r = np.concatenate([E[active], (task.q0 - Qa) @ task.Z.T], axis=1)
-        res = np.sqrt(np.einsum("ni,ni->n", r, r))
+        M, Js[active] = kin.stacked_rows(Qa, X[active])
+        E[active] = M[:, :m, nv]
+        G = np.swapaxes(M, 1, 2) @ M
+        res = np.sqrt(G[:, nv, nv])
         small = step[active] < options.tolerance_rad
         done = (iters[active] >= min_iterations) & small & (res < tol_res)
         limit = options.max_iterations + np.where(small, POLISH_STEPS, 0)
-        stop = done | (iters[active] >= limit) | ~np.all(np.isfinite(Qa), axis=1)
-        go = ~stop
-        active, r, res = active[go], r[go], res[go]
-        if not active.size:
-            break
-        A = np.concatenate([Jt[active], np.broadcast_to(task.Z, (active.size, *task.Z.shape))], axis=1)
-        dq = _newton_step(A, r, res)
-        Q[active] = _integrate(model, Q[active], dq)
-        step[active] = np.abs(dq).max(axis=1)
-        iters[active] += 1
-    return Q, Js, np.sqrt(np.einsum("ni,ni->n", E, E)), iters, n
+        go = ~(done | (iters[active] >= limit) | ~np.all(np.isfinite(Qa), axis=1))
+        active = active[go]
+        if active.size:
+            dq = _damped_steps(G[go])
+            Q[active] = _integrate(kin.model, Qa[go], dq)
+            step[active] = np.abs(dq).max(axis=1)
+            iters[active] += 1
+    return Q, Js, np.sqrt(np.einsum("ni,ni->n", E, E)), iters
 
 
 def _check_solutions(
     arm: ArmModel, path: TaskPath, task: _Task, Q, Js, res_task, iters
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Raise at the first singular, unconverged or out-of-limit sample; else the SVD of ``[S J; Z]``."""
+) -> NDArray[np.float64]:
+    """Raise at the first singular, unconverged or out-of-limit sample; else the matrices ``A = [S J; Z]``."""
     n = len(Q)
-    A = np.concatenate([task.S @ Js, np.broadcast_to(task.Z, (n, *task.Z.shape))], axis=1)
+    A = np.empty((n, arm.model.nv, arm.model.nv))
+    m = task.S.shape[0]
+    A[:, :m] = task.S @ Js
+    A[:, m:] = task.Z
     finite = np.all(np.isfinite(Q), axis=1) & np.all(np.isfinite(A), axis=(1, 2))
-    U, sv, Vt = np.linalg.svd(np.where(finite[:, None, None], A, 0.0))
+    sv = np.linalg.svd(np.where(finite[:, None, None], A, 0.0), compute_uv=False)
     ratio = np.divide(sv[:, -1], sv[:, 0], out=np.zeros(n), where=sv[:, 0] > 0)
     singular = ~finite | (ratio < SINGULAR_RATIO)
     unconverged = ~(res_task <= 1e-9 * task.scale)
@@ -398,30 +451,30 @@ def _check_solutions(
                 k,
             )
         check_limits(arm, Q[k], k, x)
-    return U, sv, Vt
+    return A
 
 
 def _rates(
-    arm: ArmModel, path: TaskPath, task: _Task, Q, U, sv, Vt
+    arm: ArmModel, path: TaskPath, task: _Task, Q, A, data: Any
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Joint rates and accelerations: ``A v = [S [xdot; 0]; 0]``, ``A a = [S ([xddot; 0] - Jdot v); 0]``."""
     import pinocchio as pin
 
-    model, data = arm.model, arm.model.createData()
-    n, nz = len(Q), task.Z.shape[0]
-    inv = np.swapaxes(Vt, 1, 2) / sv[:, None, :] @ np.swapaxes(U, 1, 2)  # A^-1 from the checking SVD
-    zero = np.zeros((n, nz))
-    V = (inv @ np.concatenate([path.velocity_m_s @ task.S[:, :3].T, zero], axis=1)[..., None])[..., 0]
-    drift = np.zeros((n, 6))
+    model, fid, frame = arm.model, arm.end_frame_id, pin.LOCAL_WORLD_ALIGNED
+    n, m = len(Q), task.S.shape[0]
+    inv = np.linalg.inv(A)
+    rhs = np.zeros((n, model.nv, 1))
+    rhs[:, :m, 0] = path.velocity_m_s @ task.S[:, :3].T
+    V = (inv @ rhs)[..., 0]
+    drift = np.empty((n, 6))
     a0 = np.zeros(model.nv)
+    kinematics, acceleration = pin.forwardKinematics, pin.getFrameClassicalAcceleration
     for k in range(n):
-        pin.forwardKinematics(model, data, Q[k], V[k], a0)
-        drift[k] = pin.getFrameClassicalAcceleration(
-            model, data, arm.end_frame_id, pin.LOCAL_WORLD_ALIGNED
-        ).vector
-    acc6 = np.concatenate([path.acceleration_m_s2, np.zeros((n, 3))], axis=1) - drift
-    A = (inv @ np.concatenate([acc6 @ task.S.T, zero], axis=1)[..., None])[..., 0]
-    return V, A
+        kinematics(model, data, Q[k], V[k], a0)
+        drift[k] = acceleration(model, data, fid, frame).vector
+    drift[:, :3] -= path.acceleration_m_s2
+    rhs[:, :m, 0] = -drift @ task.S.T
+    return V, (inv @ rhs)[..., 0]
 
 
 def solve_ik(
@@ -455,26 +508,26 @@ def solve_ik(
     import pinocchio as pin
 
     model = arm.model
+    data = model.createData()
     q0 = pin.neutral(model) if initial_q is None else np.asarray(initial_q, dtype=float).copy()
-    task = _task(arm, path, q0)
+    task = _task(arm, path, q0, data)
     unreachable = _unreachable(arm, path, task)
     if unreachable is not None:  # the samples before it are solved and checked first
         if unreachable.sample == 0:
             raise unreachable
         path = path.take(slice(0, unreachable.sample))
         guesses = None if guesses is None else guesses[: unreachable.sample]
-    evaluate = _Evaluator(arm, task)
-    if guesses is None:
-        Q, Js, res, iters, solved = _newton_sequential(evaluate, path, options)
-        if solved == len(Q) and iters.min() < options.min_iterations:
-            Q, Js, res, iters, solved = _newton_batched(
-                evaluate, path, options, Q, options.min_iterations, iters
-            )
+    kin = _Kinematics(arm, task, data)
+    if guesses is None:  # in path order to the step tolerance, then polished all at once
+        Q, iters, steps, solved = _newton_sequential(kin, path, options)
+        part = slice(0, solved)
+        Q, Js, res, iters = _newton_batched(
+            kin, path.position_m[part], options, Q[part], options.min_iterations, iters[part], steps[part]
+        )
     else:
-        Q, Js, res, iters, solved = _newton_batched(evaluate, path, options, guesses)
-    part = slice(0, solved)
-    U, sv, Vt = _check_solutions(arm, path, task, Q[part], Js[part], res[part], iters[part])
+        Q, Js, res, iters = _newton_batched(kin, path.position_m, options, guesses)
+    A = _check_solutions(arm, path, task, Q, Js, res, iters)
     if unreachable is not None:
         raise unreachable
-    V, A = _rates(arm, path, task, Q, U, sv, Vt)
-    return JointMotion(path.time_s, Q, V, A, iters)
+    V, Acc = _rates(arm, path, task, Q, A, data)
+    return JointMotion(path.time_s, Q, V, Acc, iters)
