@@ -189,8 +189,9 @@ class _Kinematics:
 
     The augmented rows at ``q`` are ``M = [A | r]`` (nv, nv + 1) with ``A = [S J_t; Z]`` and
     ``r = [S e; Z (q0 - q)]``, ``e = [x - p; log3(R_des R^T)]``, ``J_t = [J_lin; Jlog3 J_ang]`` (position
-    only: ``R_des`` is ``None`` and the rotation rows drop out). ``M^T M`` holds ``A^T A``, ``A^T r`` and
-    ``|r|^2``, all that a damped Newton step needs (:func:`_damped_step`).
+    only: ``R_des`` is ``None`` and the rotation rows drop out). ``G = M^T M`` holds ``A^T A``, ``A^T r``
+    and ``|r|^2``: all that a damped Newton step needs. One sample works in preallocated arrays through
+    fixed views of them (numpy's per-call overhead dominates on arrays this small).
     """
 
     def __init__(self, arm: ArmModel, task: _Task, data: Any) -> None:
@@ -200,15 +201,17 @@ class _Kinematics:
         self.model, self.data, self.fid, self.task = arm.model, data, arm.end_frame_id, task
         self.frame = data.oMf[self.fid]  # a live view: computeFrameJacobian updates this placement
         self.frame_jacobian, self.world_aligned = pin.computeFrameJacobian, pin.LOCAL_WORLD_ALIGNED
-        self.log3, self.jlog3 = pin.log3, pin.Jlog3
-        self.m, self.nv = task.S.shape[0], arm.model.nv
+        self.log3, self.jlog3, self.dgesv = pin.log3, pin.Jlog3, dgesv
+        m, nv = self.m, self.nv = task.S.shape[0], arm.model.nv
         # the error rows S acts on: position only (m, 3), or position and rotation (m, 6)
         self.rows = task.S if task.R_task is not None else task.S[:, :3]
-        self.B = np.zeros((self.rows.shape[1], self.nv + 1))  # [J_t | e] of one sample
-        self.M = np.zeros((self.nv, self.nv + 1))  # M of one sample; its Z block is set once
-        self.M[self.m :, : self.nv] = task.Z
-        self.diagonal = slice(0, self.nv * (self.nv + 2), self.nv + 2)  # of A^T A in the flat M^T M
-        self.dgesv = dgesv
+        self.B = np.zeros((self.rows.shape[1], nv + 1))  # [J_t | e] of one sample
+        self.M = np.zeros((nv, nv + 1))  # M of one sample; its Z block is set once
+        self.M[m:, :nv] = task.Z
+        self.G = np.zeros((nv + 1, nv + 1))  # M^T M of one sample
+        self.B_lin, self.B_pos, self.MT, self.M_task = self.B[:3, :nv], self.B[:3, nv], self.M.T, self.M[:m]
+        self.N, self.ATr = self.G[:nv, :nv], self.G[:nv, nv]
+        self.N_diagonal = self.G.reshape(-1)[: nv * (nv + 2) : nv + 2]
 
     def jacobian(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """The end frame's Jacobian (6, nv) at ``q`` (``LOCAL_WORLD_ALIGNED``); updates its placement."""
@@ -217,24 +220,24 @@ class _Kinematics:
 
     def rows_at(self, q: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
         """``M`` (nv, nv + 1) at ``q`` towards the path point ``x`` [m] (scratch: the next call reuses it)."""
-        J, B, M, nv, task = self.jacobian(q), self.B, self.M, self.nv, self.task
-        B[:3, :nv] = J[:3]
-        np.subtract(x, self.frame.translation, out=B[:3, nv])
+        J, B, task = self.jacobian(q), self.B, self.task
+        self.B_lin[:] = J[:3]
+        np.subtract(x, self.frame.translation, out=self.B_pos)
         if task.R_task is not None:
             R_err = task.R_task @ self.frame.rotation.T
-            B[3:, :nv] = self.jlog3(R_err) @ J[3:]
-            B[3:, nv] = self.log3(R_err)
-        np.matmul(self.rows, B, out=M[: self.m])
-        if self.m < nv:
-            np.matmul(task.Z, task.q0 - q, out=M[self.m :, nv])
-        return M
+            B[3:, :-1] = self.jlog3(R_err) @ J[3:]
+            B[3:, -1] = self.log3(R_err)
+        np.dot(self.rows, B, out=self.M_task)  # np.dot: less overhead than @ on tiny arrays
+        if self.m < self.nv:
+            self.M[self.m :, -1] = np.dot(task.Z, task.q0 - q)
+        return self.M
 
     def step_at(self, q: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
         """The damped least-squares step ``(A^T A + |r|^2 I)^-1 A^T r`` [rad] at ``q`` towards ``x`` [m]."""
-        M, nv = self.rows_at(q, x), self.nv
-        G = M.T @ M
-        G.flat[self.diagonal] += G[nv, nv]  # + |r|^2 on the diagonal of A^T A
-        dq: NDArray[np.float64] = self.dgesv(G[:nv, :nv], G[:nv, nv])[2]
+        self.rows_at(q, x)
+        G = np.dot(self.MT, self.M, out=self.G)
+        self.N_diagonal += G[-1, -1]  # + |r|^2 on the diagonal of A^T A
+        dq: NDArray[np.float64] = self.dgesv(self.N, self.ATr)[2]
         return dq
 
     def stacked_rows(
@@ -359,13 +362,16 @@ def _newton_sequential(
     n = path.time_s.size
     Q, iters, steps = np.zeros((n, model.nq)), np.zeros(n, int), np.full(n, np.inf)
     q, tol = task.q0.copy(), options.tolerance_rad
+    integrate, step_at, max_iterations = pin.integrate, kin.step_at, options.max_iterations
     for k in range(n):
         x, step, it = X[k], math.inf, 0
-        while it < options.max_iterations and not step < tol:
-            dq = kin.step_at(q, x)
-            q = pin.integrate(model, q, dq)
-            step, it = float(np.abs(dq).max()), it + 1
-            if not math.isfinite(step):
+        while it < max_iterations and not step < tol:
+            dq = step_at(q, x)
+            q = integrate(model, q, dq)
+            components = dq.tolist()  # plain floats: max and sum cost less than numpy's on nv values
+            step, it = max(map(abs, components)), it + 1
+            if not math.isfinite(sum(components)):  # NaN or inf anywhere (max may skip a NaN)
+                step = math.nan
                 break
         Q[k], iters[k], steps[k] = q, it, step
         if not step < tol:  # not converging: go on only if the residual is as small as accepted
