@@ -17,6 +17,7 @@ frame's classical acceleration at ``a = 0`` (``LOCAL_WORLD_ALIGNED``). Joint lim
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -118,6 +119,8 @@ def _task_rows(arm: ArmModel, fixed: bool) -> NDArray[np.float64]:
 def posture_rows(J_task: NDArray[np.float64]) -> NDArray[np.float64]:
     """Rows ``Z`` (nv - m, nv): an orthonormal basis of the null space of ``J_task`` (m, nv) (SVD)."""
     m, nv = J_task.shape
+    if m >= nv:  # a square (or taller) task leaves no null space
+        return np.zeros((0, nv))
     return np.linalg.svd(J_task)[2][m:]
 
 
@@ -205,11 +208,12 @@ class _Kinematics:
         m, nv = self.m, self.nv = task.S.shape[0], arm.model.nv
         # the error rows S acts on: position only (m, 3), or position and rotation (m, 6)
         self.rows = task.S if task.R_task is not None else task.S[:, :3]
-        self.B = np.zeros((self.rows.shape[1], nv + 1))  # [J_t | e] of one sample
+        self.B = np.zeros((6, nv + 1))  # [J_t | e] of one sample (the rotation rows only if held)
         self.M = np.zeros((nv, nv + 1))  # M of one sample; its Z block is set once
         self.M[m:, :nv] = task.Z
         self.G = np.zeros((nv + 1, nv + 1))  # M^T M of one sample
-        self.B_lin, self.B_pos, self.MT, self.M_task = self.B[:3, :nv], self.B[:3, nv], self.M.T, self.M[:m]
+        self.B_J, self.B_pos, self.B_rows = self.B[:, :nv], self.B[:3, nv], self.B[: self.rows.shape[1]]
+        self.MT, self.M_task = self.M.T, self.M[:m]
         self.N, self.ATr = self.G[:nv, :nv], self.G[:nv, nv]
         self.N_diagonal = self.G.reshape(-1)[: nv * (nv + 2) : nv + 2]
 
@@ -221,13 +225,13 @@ class _Kinematics:
     def rows_at(self, q: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
         """``M`` (nv, nv + 1) at ``q`` towards the path point ``x`` [m] (scratch: the next call reuses it)."""
         J, B, task = self.jacobian(q), self.B, self.task
-        self.B_lin[:] = J[:3]
+        self.B_J[:] = J
         np.subtract(x, self.frame.translation, out=self.B_pos)
         if task.R_task is not None:
             R_err = task.R_task @ self.frame.rotation.T
             B[3:, :-1] = self.jlog3(R_err) @ J[3:]
             B[3:, -1] = self.log3(R_err)
-        np.dot(self.rows, B, out=self.M_task)  # np.dot: less overhead than @ on tiny arrays
+        np.dot(self.rows, self.B_rows, out=self.M_task)  # np.dot: less overhead than @ on tiny arrays
         if self.m < self.nv:
             self.M[self.m :, -1] = np.dot(task.Z, task.q0 - q)
         return self.M
@@ -246,9 +250,10 @@ class _Kinematics:
         """``M`` (n, nv, nv + 1) and the frame Jacobians (n, 6, nv) at ``Q`` (n, nq) towards ``X`` (n, 3)."""
         n, nv, m, task = len(Q), self.nv, self.m, self.task
         Js, H = np.empty((n, 6, nv)), np.empty((n, 4, 4))
+        jacobian, model, data, fid, frame = self.frame_jacobian, self.model, self.data, self.fid, self.frame
         for i, q in enumerate(Q):  # Pinocchio only; the algebra is stacked below
-            Js[i] = self.jacobian(q)
-            H[i] = self.frame.homogeneous
+            Js[i] = jacobian(model, data, q, fid, self.world_aligned)
+            H[i] = frame.homogeneous  # a copy: the translation and rotation views change with the next q
         B = np.empty((n, self.rows.shape[1], nv + 1))
         B[:, :3, :nv] = Js[:, :3]
         B[:, :3, nv] = X - H[:, :3, 3]
@@ -338,10 +343,20 @@ def _integrate(model: Any, Q: NDArray[np.float64], dQ: NDArray[np.float64]) -> N
 
 
 def _damped_steps(G: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Damped least-squares steps (n, nv) [rad] from the stacked ``G = M^T M`` (n, nv + 1, nv + 1)."""
+    """Damped least-squares steps (n, nv) [rad] from the stacked ``G = M^T M`` (n, nv + 1, nv + 1).
+
+    A sample whose ``A^T A + |r|^2 I`` is exactly singular gets a NaN step (it then stops, non-finite).
+    """
     nv = G.shape[1] - 1
-    N = G[:, :nv, :nv] + G[:, nv, nv, None, None] * np.eye(nv)
-    return np.asarray(np.linalg.solve(N, G[:, :nv, nv:])[..., 0], dtype=np.float64)
+    N, b = G[:, :nv, :nv] + G[:, nv, nv, None, None] * np.eye(nv), G[:, :nv, nv:]
+    try:
+        return np.asarray(np.linalg.solve(N, b)[..., 0], dtype=np.float64)
+    except np.linalg.LinAlgError:
+        dq = np.full((len(G), nv), np.nan)
+        for i in range(len(G)):
+            with contextlib.suppress(np.linalg.LinAlgError):
+                dq[i] = np.linalg.solve(N[i], b[i])[:, 0]
+        return dq
 
 
 def _newton_sequential(
@@ -404,17 +419,16 @@ def _newton_batched(
     iters = np.zeros(n, int) if done_iterations is None else np.array(done_iterations)
     step = np.full(n, np.inf) if done_steps is None else np.array(done_steps)  # a fresh start has no step
     active = np.arange(n)
-    tol_res = RESIDUAL_M * kin.task.scale
+    tol, tol_res = options.tolerance_rad, RESIDUAL_M * kin.task.scale
     while active.size:
-        Qa = Q[active]
+        Qa, done_a = Q[active], iters[active]
         M, Js[active] = kin.stacked_rows(Qa, X[active])
         E[active] = M[:, :m, nv]
         G = np.swapaxes(M, 1, 2) @ M
-        res = np.sqrt(G[:, nv, nv])
-        small = step[active] < options.tolerance_rad
-        done = (iters[active] >= min_iterations) & small & (res < tol_res)
-        limit = options.max_iterations + np.where(small, POLISH_STEPS, 0)
-        go = ~(done | (iters[active] >= limit) | ~np.all(np.isfinite(Qa), axis=1))
+        small = step[active] < tol
+        done = (done_a >= min_iterations) & small & (np.sqrt(G[:, nv, nv]) < tol_res)
+        limit = np.where(small, options.max_iterations + POLISH_STEPS, options.max_iterations)
+        go = ~done & (done_a < limit) & np.isfinite(Qa).all(axis=1)
         active = active[go]
         if active.size:
             dq = _damped_steps(G[go])
@@ -422,6 +436,24 @@ def _newton_batched(
             step[active] = np.abs(dq).max(axis=1)
             iters[active] += 1
     return Q, Js, np.sqrt(np.einsum("ni,ni->n", E, E)), iters
+
+
+def _singular_value_ratios(A: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``sigma_min / sigma_max`` of each matrix of the stack A (n, nv, nv); 0 for a zero matrix.
+
+    Screened with the eigenvalues of ``A^T A`` (cheaper than an SVD; accurate to ~1e-8 in the ratio),
+    and taken from the SVD for the matrices the screen puts below ``2 SINGULAR_RATIO``, so the ratios
+    that decide (and are reported) are the SVD's.
+    """
+    lam = np.linalg.eigvalsh(np.swapaxes(A, 1, 2) @ A)  # ascending
+    ratio = np.sqrt(
+        np.divide(np.maximum(lam[:, 0], 0.0), lam[:, -1], out=np.zeros(len(A)), where=lam[:, -1] > 0)
+    )
+    near = np.flatnonzero(ratio < 2 * SINGULAR_RATIO)
+    if near.size:
+        sv = np.linalg.svd(A[near], compute_uv=False)
+        ratio[near] = np.divide(sv[:, -1], sv[:, 0], out=np.zeros(near.size), where=sv[:, 0] > 0)
+    return ratio
 
 
 def _check_solutions(
@@ -433,9 +465,8 @@ def _check_solutions(
     m = task.S.shape[0]
     A[:, :m] = task.S @ Js
     A[:, m:] = task.Z
-    finite = np.all(np.isfinite(Q), axis=1) & np.all(np.isfinite(A), axis=(1, 2))
-    sv = np.linalg.svd(np.where(finite[:, None, None], A, 0.0), compute_uv=False)
-    ratio = np.divide(sv[:, -1], sv[:, 0], out=np.zeros(n), where=sv[:, 0] > 0)
+    finite = np.isfinite(Q).all(axis=1) & np.isfinite(A).all(axis=(1, 2))
+    ratio = _singular_value_ratios(np.where(finite[:, None, None], A, 0.0))
     singular = ~finite | (ratio < SINGULAR_RATIO)
     unconverged = ~(res_task <= 1e-9 * task.scale)
     beyond = _limit_violations(arm, np.where(finite[:, None], Q, 0.0))
