@@ -80,6 +80,11 @@ def _rows(arm: ArmModel) -> NDArray[np.float64]:
     return np.array([e1, _cross(n, e1.tolist())])
 
 
+def _row_norms(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``np.linalg.norm(x, axis=1)`` (the same sums), without its overhead on small arrays."""
+    return np.sqrt((x * x).sum(axis=1))
+
+
 def reach(
     arm: ArmModel, q: NDArray[np.float64], data: Any = None
 ) -> tuple[NDArray[np.float64], float, float]:
@@ -95,10 +100,12 @@ def reach(
     pts = [data.oMi[j].translation for j in range(1, model.njoints)] + [
         data.oMf[arm.end_frame_id].translation
     ]
-    seg = np.diff(np.array(pts), axis=0)
+    pts_m = np.array(pts)
+    seg = pts_m[1:] - pts_m[:-1]
     if arm.plane_normal is not None:
-        seg = seg - np.outer(seg @ arm.plane_normal, arm.plane_normal)
-    lengths = np.linalg.norm(seg, axis=1)
+        normal = np.asarray(arm.plane_normal)
+        seg = seg - (seg @ normal)[:, None] * normal
+    lengths = _row_norms(seg)
     inner = (
         max(0.0, 2 * lengths.max() - lengths.sum()) if arm.plane_normal is not None and lengths.size else 0.0
     )
@@ -305,8 +312,8 @@ def _unreachable(arm: ArmModel, path: TaskPath, task: _Task) -> Unreachable | No
     if arm.plane_normal is not None:
         normal = np.asarray(arm.plane_normal)
         off = X @ normal - float(normal @ task.end0)
-        rel = rel - np.outer(rel @ normal, normal)
-    dist = np.linalg.norm(rel, axis=1)
+        rel = rel - (rel @ normal)[:, None] * normal
+    dist = _row_norms(rel)
     off_plane = np.abs(off) > 1e-9 * task.scale
     bad = np.flatnonzero(off_plane | (dist > outer * (1 + 1e-9)) | (dist < inner * (1 - 1e-9)))
     if not bad.size:
