@@ -5,7 +5,7 @@ import pytest
 
 from conftest import EXAMPLES, three_link_study
 from flexpin.analysis import analyze_rigid as analyze
-from flexpin.kinematics import solve_ik
+from flexpin.kinematics import SINGULAR_RATIO, _damped_steps, _singular_value_ratios, solve_ik
 from flexpin.robot import build_arm
 from flexpin.study import load_study
 from flexpin.trajectory import sample_path
@@ -77,3 +77,38 @@ def test_polishing_from_guesses_matches_the_sequential_solution():
     assert np.abs(pol.q - seq.q).max() < 1e-10  # both meet the 1e-12 m residual
     assert np.abs(pol.v - seq.v).max() < 1e-10 * np.abs(seq.v).max()
     assert pol.iterations.max() < seq.iterations.max() + 5
+
+
+def test_a_step_tolerance_never_met_still_accepts_converged_samples():
+    """Steps stay above 1e-30 rad (bar an exact 0): samples run to max_iterations, accepted by residual."""
+    study = load_study(EXAMPLES / "seed_circle.toml")
+    arm = build_arm(study)
+    path = sample_path(study.trajectory, study.payload, 16)
+    plain = solve_ik(arm, path, study.ik, study.initial_q_rad)
+    strict = load_study(EXAMPLES / "seed_circle.toml", {"ik.tolerance_rad": 1e-30}).ik
+    j = solve_ik(arm, path, strict, study.initial_q_rad)
+    assert (j.iterations == strict.max_iterations).sum() > len(j.iterations) // 2
+    assert np.abs(j.q - plain.q).max() < 1e-13
+
+
+def test_singular_value_ratios_are_the_svd_ones_near_the_limit():
+    rng = np.random.default_rng(5)
+    U, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    V, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    ratios = [1.0, 0.3, 1e-3, 3e-6, 1.5e-6, 1e-6, 5e-7, 1e-9, 0.0]
+    A = np.array([U @ np.diag([2.0, 1.0, 2.0 * r]) @ V.T for r in ratios] + [np.zeros((3, 3))])
+    sv = np.linalg.svd(A, compute_uv=False)
+    exact = np.divide(sv[:, -1], sv[:, 0], out=np.zeros(len(A)), where=sv[:, 0] > 0)
+    got = _singular_value_ratios(A)
+    near = exact < 2 * SINGULAR_RATIO
+    assert np.array_equal(got[near], exact[near])  # the SVD's own values decide and are reported
+    assert np.allclose(got[~near], exact[~near], rtol=1e-8)
+
+
+def test_damped_steps_give_nan_for_an_exactly_singular_system():
+    M = np.array([[[1.0, 1.0, 0.0], [1.0, 1.0, 0.0]], [[2.0, 0.0, 1.0], [0.0, 1.0, 1.0]]])
+    G = np.swapaxes(M, 1, 2) @ M  # first: A singular and r = 0; second: regular
+    dq = _damped_steps(G)
+    assert np.isnan(dq[0]).all()
+    A, r = M[1, :, :2], M[1, :, 2]
+    assert np.allclose(dq[1], np.linalg.solve(A.T @ A + (r @ r) * np.eye(2), A.T @ r), rtol=1e-14)

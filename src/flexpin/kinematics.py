@@ -9,7 +9,9 @@ configuration ``q0`` (``robot.initial_q_rad``), so the null-space coordinates of
 initial values and ``q(x)`` is a function of the task point (periodic paths give periodic joints).
 The augmented system ``A = [S J_t; Z]`` is square; each Newton step is damped least squares,
 ``dq = (A^T A + lambda^2 I)^-1 A^T r``, ``lambda^2 = |r|^2`` (vanishing at convergence, so Newton's rate),
-warm-started from the previous sample. Rates and accelerations are the exact time derivatives of that
+warm-started from the previous sample: Newton runs in path order until its step is below the tolerance,
+then every sample at once (stacked algebra, Pinocchio per sample) for the residual polish and the minimum
+iteration count. Rates and accelerations are the exact time derivatives of that
 ``q(t)``: ``A v = [S [xdot; 0]; 0]``, ``A a = [S ([xddot; 0] - Jdot v); 0]``, with ``Jdot v`` the end
 frame's classical acceleration at ``a = 0`` (``LOCAL_WORLD_ALIGNED``). Joint limits of the model
 (URDF ``<limit>``) are checked at every sample.
@@ -271,6 +273,8 @@ class _Kinematics:
                 B[i, 3:, nv] = self.log3(R_err[i])
                 Jlog[i] = self.jlog3(R_err[i])
             B[:, 3:, :nv] = Jlog @ Js[:, 3:]
+        if m == nv:  # no posture rows
+            return self.rows @ B, Js
         M = np.empty((n, nv, nv + 1))
         M[:, :m] = self.rows @ B
         M[:, m:, :nv] = task.Z
