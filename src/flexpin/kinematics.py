@@ -237,8 +237,8 @@ class _Kinematics:
         self.B_J[:] = J
         np.subtract(x, self.frame.translation, out=self.B_pos)
         if task.R_task is not None:
-            R_err = task.R_task @ self.frame.rotation.T
-            B[3:, :-1] = self.jlog3(R_err) @ J[3:]
+            R_err = np.dot(task.R_task, self.frame.rotation.T)
+            B[3:, :-1] = np.dot(self.jlog3(R_err), J[3:])
             B[3:, -1] = self.log3(R_err)
         np.dot(self.rows, self.B_rows, out=self.M_task)  # np.dot: less overhead than @ on tiny arrays
         if self.m < self.nv:
