@@ -468,9 +468,12 @@ def _singular_value_ratios(A: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def _check_solutions(
-    arm: ArmModel, path: TaskPath, task: _Task, Q, Js, res_task, iters
+    arm: ArmModel, path: TaskPath, task: _Task, Q, Js, res_task, iters, gave_up: int | None = None
 ) -> NDArray[np.float64]:
-    """Raise at the first singular, unconverged or out-of-limit sample; else the matrices ``A = [S J; Z]``."""
+    """Raise at the first singular, unconverged or out-of-limit sample; else the matrices ``A = [S J; Z]``.
+
+    ``gave_up``: the sample at which Newton in path order gave up (unconverged, whatever its residual).
+    """
     n = len(Q)
     A = np.empty((n, arm.model.nv, arm.model.nv))
     m = task.S.shape[0]
@@ -480,6 +483,8 @@ def _check_solutions(
     ratio = _singular_value_ratios(np.where(finite[:, None, None], A, 0.0))
     singular = ~finite | (ratio < SINGULAR_RATIO)
     unconverged = ~(res_task <= 1e-9 * task.scale)
+    if gave_up is not None:
+        unconverged[gave_up] = True
     beyond = _limit_violations(arm, np.where(finite[:, None], Q, 0.0))
     bad = np.flatnonzero(singular | unconverged | beyond)
     if bad.size:
@@ -566,15 +571,17 @@ def solve_ik(
         path = path.take(slice(0, unreachable.sample))
         guesses = None if guesses is None else guesses[: unreachable.sample]
     kin = _Kinematics(arm, task, data)
+    gave_up = None
     if guesses is None:  # in path order to the step tolerance, then polished all at once
         Q, iters, steps, solved = _newton_sequential(kin, path, options)
+        gave_up = solved - 1 if solved < len(Q) else None
         part = slice(0, solved)
         Q, Js, res, iters = _newton_batched(
             kin, path.position_m[part], options, Q[part], options.min_iterations, iters[part], steps[part]
         )
     else:
         Q, Js, res, iters = _newton_batched(kin, path.position_m, options, guesses)
-    A = _check_solutions(arm, path, task, Q, Js, res, iters)
+    A = _check_solutions(arm, path, task, Q, Js, res, iters, gave_up)
     if unreachable is not None:
         raise unreachable
     V, Acc = _rates(arm, path, task, Q, A, data)
