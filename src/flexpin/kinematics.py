@@ -154,12 +154,13 @@ def _limited_joints(model: Any) -> list[tuple[int, int, float, float]]:
     whole turn.
     """
     out = []
-    for j in range(1, model.njoints):
-        if model.joints[j].nq != 1:
+    lower, upper = model.lowerPositionLimit, model.upperPositionLimit
+    for j, joint in enumerate(model.joints):
+        if j == 0 or joint.nq != 1:  # the universe, or a joint without one angle or length
             continue
-        i = model.joints[j].idx_q
-        lo, hi = float(model.lowerPositionLimit[i]), float(model.upperPositionLimit[i])
-        if model.joints[j].shortname().startswith("JointModelR") and hi - lo >= 2 * np.pi - 1e-3:
+        i = joint.idx_q
+        lo, hi = float(lower[i]), float(upper[i])
+        if joint.shortname().startswith("JointModelR") and hi - lo >= 2 * np.pi - 1e-3:
             continue
         out.append((j, i, lo, hi))
     return out
