@@ -374,9 +374,7 @@ def _damped_steps(G: NDArray[np.float64]) -> NDArray[np.float64]:
 def _newton_sequential(
     kin: _Kinematics, path: TaskPath, options: IKOptions
 ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64], int]:
-    """Newton at every sample in path order until its step is below the tolerance, warm-started.
-
-    The start is the previous sample's solution.
+    """Newton at every sample in path order, from the previous sample's solution, to the step tolerance.
 
     Returns q (n, nq), the iteration counts, the last steps [rad] (n,) and how many samples were reached
     (fewer when Newton failed at the last of them: no step below the tolerance within ``max_iterations``,
@@ -433,14 +431,14 @@ def _newton_batched(
     active = np.arange(n)
     tol, tol_res = options.tolerance_rad, RESIDUAL_M * kin.task.scale
     while active.size:
-        Qa, done_a = Q[active], iters[active]
+        Qa, iters_a = Q[active], iters[active]
         M, Js[active] = kin.stacked_rows(Qa, X[active])
         E[active] = M[:, :m, nv]
         G = np.swapaxes(M, 1, 2) @ M
         small = step[active] < tol
-        done = (done_a >= min_iterations) & small & (np.sqrt(G[:, nv, nv]) < tol_res)
+        done = (iters_a >= min_iterations) & small & (np.sqrt(G[:, nv, nv]) < tol_res)
         limit = np.where(small, options.max_iterations + POLISH_STEPS, options.max_iterations)
-        go = ~done & (done_a < limit) & np.isfinite(Qa).all(axis=1)
+        go = ~done & (iters_a < limit) & np.isfinite(Qa).all(axis=1)
         active = active[go]
         if active.size:
             dq = _damped_steps(G[go])
