@@ -14,6 +14,7 @@ environment variable ``FLEXPIN_MEMORY_LIMIT_BYTES`` when given.
 from __future__ import annotations
 
 import os
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -38,8 +39,12 @@ LIMIT_FRACTION = 0.75
 ENV_LIMIT = "FLEXPIN_MEMORY_LIMIT_BYTES"
 
 
+@lru_cache(maxsize=1)
 def physical_memory_bytes() -> int | None:
-    """Physical memory [bytes]: ``os.sysconf``, else ``/proc/meminfo``, capped by a cgroup v2 limit."""
+    """Physical memory [bytes]: ``os.sysconf``, else ``/proc/meminfo``, capped by a cgroup v2 limit.
+
+    Read once per process (every analysis plans against it).
+    """
     total: int | None = None
     try:
         total = int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))

@@ -212,13 +212,15 @@ def _arm(study: Study) -> ArmModel:
     return arm
 
 
-def _stage_key(study: Study, arm: ArmModel, n: int, inertial: bool) -> str:
-    """What the rigid stage depends on: the kinematics (and, for RNEA, the inertias), path, payload, n.
+def _stage_keys(study: Study, arm: ArmModel, n: int) -> tuple[str, str]:
+    """What the rigid stage depends on: the kinematics (IK), and with the inertias too (RNEA).
 
-    Sweep points that change neither (a stiffness-only change in mass mode "urdf", or, for the IK, any
-    change of section or material) reuse the stage's result. RNEA sees the Pinocchio inertias only; how
-    a link's inertia splits into beam and remainder (which the section sets in mode "urdf") enters just
-    the free-body check, which holds to round-off for any split.
+    Both cover the kinematic model, path, IK options, initial q, end frame, limits and n; the RNEA key
+    adds the inertias, gravity, beams and payload. Sweep points that change neither (a stiffness-only
+    change in mass mode "urdf", or, for the IK, any change of section or material) reuse the stage's
+    result. RNEA sees the Pinocchio inertias only; how a link's inertia splits into beam and remainder
+    (which the section sets in mode "urdf") enters just the free-body check, which holds to round-off
+    for any split.
     """
     import hashlib
     import json
@@ -239,14 +241,14 @@ def _stage_key(study: Study, arm: ArmModel, n: int, inertial: bool) -> str:
         "lower": np.asarray(model.lowerPositionLimit).tolist(),
         "upper": np.asarray(model.upperPositionLimit).tolist(),
     }
-    if inertial:
-        for Y in model.inertias:
-            h.update(np.asarray(Y.matrix()).tobytes())
-        h.update(np.asarray(model.gravity.vector).tobytes())
-        h.update(repr([(b.name, b.joint_id, b.length_m) for b in arm.beams]).encode())
-        parts["payload"] = raw["payload"]
     h.update(json.dumps(parts, sort_keys=True, default=str).encode())
-    return h.hexdigest()
+    kinematic = h.hexdigest()
+    for Y in model.inertias:
+        h.update(np.asarray(Y.matrix()).tobytes())
+    h.update(np.asarray(model.gravity.vector).tobytes())
+    h.update(repr([(b.name, b.joint_id, b.length_m) for b in arm.beams]).encode())
+    h.update(json.dumps(raw["payload"], sort_keys=True, default=str).encode())
+    return kinematic, h.hexdigest()
 
 
 def _joint_motion(study: Study, arm: ArmModel, path: TaskPath, n: int) -> JointMotion:
@@ -262,7 +264,7 @@ def _joint_motion(study: Study, arm: ArmModel, path: TaskPath, n: int) -> JointM
     from flexpin.seed_inp import resample
 
     coarse_path = sample_path(study.trajectory, study.payload, n_out)
-    key = _stage_key(study, arm, n_out, inertial=False)
+    key = _stage_keys(study, arm, n_out)[0]
     coarse = _IK_CACHE.get(key) or _IK_CACHE.put(
         key, solve_ik(arm, coarse_path, study.ik, study.initial_q_rad)
     )
@@ -283,15 +285,14 @@ def _rigid_stage(
     t0 = time.perf_counter()
     path = sample_path(study.trajectory, study.payload, n)
     t1 = time.perf_counter()
-    key = _stage_key(study, arm, n, inertial=False)
-    joints = _IK_CACHE.get(key)
+    kinematic, inertial = _stage_keys(study, arm, n)
+    joints = _IK_CACHE.get(kinematic)
     if joints is None:
-        joints = _IK_CACHE.put(key, _joint_motion(study, arm, path, n))
+        joints = _IK_CACHE.put(kinematic, _joint_motion(study, arm, path, n))
     t2 = time.perf_counter()
-    key = _stage_key(study, arm, n, inertial=True)
-    rigid = _RIGID_CACHE.get(key)
+    rigid = _RIGID_CACHE.get(inertial)
     if rigid is None:
-        rigid = _RIGID_CACHE.put(key, rigid_motion(arm, path, joints))
+        rigid = _RIGID_CACHE.put(inertial, rigid_motion(arm, path, joints))
     t3 = time.perf_counter()
     for key, dt in (("trajectory", t1 - t0), ("kinematics", t2 - t1), ("dynamics", t3 - t2)):
         timing[key] = timing.get(key, 0.0) + dt

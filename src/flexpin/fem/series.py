@@ -230,14 +230,16 @@ def _cholesky_solves(Ks: Array, f: Array) -> Array | None:
     """
     single = len(Ks) == 1
     u = np.empty_like(f)
-    for k in range(1 if single else len(f)):
+    factor_diagonal = np.empty((len(Ks), f.shape[1]))
+    for k in range(len(Ks)):
         c, x, info = lapack.dposv(Ks[k], f.T if single else f[k], lower=1)
-        if info != 0 or np.diagonal(c).min() ** 2 <= 1e-11 * np.abs(np.diagonal(Ks[k])).max():
+        if info != 0:
             return None
-        if single:
-            u[:] = x.T
-        else:
-            u[k] = x
+        factor_diagonal[k] = np.diagonal(c)
+        u[slice(None) if single else k] = x.T
+    pivots = (factor_diagonal**2).min(axis=1)
+    if np.any(pivots <= 1e-11 * np.abs(np.diagonal(Ks, axis1=1, axis2=2)).max(axis=1)):
+        return None
     return u
 
 
