@@ -46,3 +46,19 @@ def test_section_mode_rebuilds_inertia():
         np.testing.assert_allclose(inertia.lever, [beam.length_m / 2, 0, 0], atol=1e-15)
         assert inertia.inertia[2, 2] == pytest.approx(mu * beam.length_m**3 / 12, rel=1e-12)
         assert np.abs(beam.remainder_inertia_in_joint).max() == 0.0
+
+
+def test_structure_check_from_recovered_end_forces_equals_the_solved_one():
+    """The quasi-static check may reuse the response's end forces: the same residual as solving again."""
+    import flexpin
+    from flexpin import fem
+    from flexpin.elastic import equilibrium_residual
+
+    res = flexpin.analyze(load_study(EXAMPLES / "seed_circle.toml", {"analysis.method": "quasistatic"}))
+    s = res.structure
+    u = fem.quasistatic_series(s.K, s.F).u
+    ends = fem.end_forces(s.frame, s.frame_dofs(u), s.element_axes, s.element_loads)
+    solved = equilibrium_residual(s, res.rigid)
+    reused = equilibrium_residual(s, res.rigid, u_static=u, end_forces=ends)
+    assert solved < 1e-9 and reused == pytest.approx(solved, rel=1e-6, abs=1e-15)
+    assert equilibrium_residual(s, res.rigid, end_forces=0.9 * ends) > 1e-2  # the forces are used

@@ -106,20 +106,27 @@ def _cut_wrenches_world(structure: ArmStructure, end_forces: FloatArray, k: slic
 
 
 def cut_wrenches(
-    structure: ArmStructure, rigid: Any, every: int = 1, u_static: FloatArray | None = None
+    structure: ArmStructure,
+    rigid: Any,
+    every: int = 1,
+    u_static: FloatArray | None = None,
+    end_forces: FloatArray | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Quasi-static internal wrench at the cut past each flexible link's root joint, and RNEA's.
 
     Both (N / every, n_links, 6), world axes, (force, moment about the link's root node); the first is
     the force the upstream structure exerts on the link's subtree under K u = f, the second Pinocchio's
     ``data.f`` of the link's joint transported to the same point. ``every``: use every n-th sample;
-    ``u_static``: the solution of K u = f at those samples (N / every, nf) when already solved.
+    ``u_static``: the solution of K u = f at those samples (N / every, nf) when already solved;
+    ``end_forces``: its element end forces (:func:`flexpin.fem.end_forces`) when already recovered.
     """
     k = slice(None, None, every)
-    if u_static is None:
-        u_static = fem.quasistatic_series(structure.K[k], structure.F[k]).u
-    u = structure.frame_dofs(u_static, k)
-    ends = fem.end_forces(structure.frame, u, structure.element_axes[k], structure.element_loads[k])
+    ends = end_forces
+    if ends is None:
+        if u_static is None:
+            u_static = fem.quasistatic_series(structure.K[k], structure.F[k]).u
+        u = structure.frame_dofs(u_static, k)
+        ends = fem.end_forces(structure.frame, u, structure.element_axes[k], structure.element_loads[k])
     cut = _cut_wrenches_world(structure, ends, k)
     ref = []
     for b, (j, _) in enumerate(structure.cuts):
@@ -132,15 +139,19 @@ def cut_wrenches(
 
 
 def equilibrium_residual(
-    structure: ArmStructure, rigid: Any, every: int = 1, u_static: FloatArray | None = None
+    structure: ArmStructure,
+    rigid: Any,
+    every: int = 1,
+    u_static: FloatArray | None = None,
+    end_forces: FloatArray | None = None,
 ) -> float:
     """Max relative difference between the quasi-static cut wrenches and RNEA's joint wrenches.
 
     Forces and moments are scaled separately by their largest magnitude over samples and joints; a
     planar structure is compared on what it carries (in-plane force, moment about the normal).
-    ``every``, ``u_static``: as for :func:`cut_wrenches`.
+    ``every``, ``u_static``, ``end_forces``: as for :func:`cut_wrenches`.
     """
-    cut, ref = cut_wrenches(structure, rigid, every, u_static)
+    cut, ref = cut_wrenches(structure, rigid, every, u_static, end_forces)
     if structure.planar:
         P = structure.world_to_fe
         ref = np.concatenate([ref[..., :3] @ P.T, ref[..., 3:] @ P.T], axis=-1)[..., [0, 1, 5]]
@@ -393,6 +404,7 @@ def elastic_response(
     ends = fem.end_forces(
         structure.frame, structure.frame_dofs(u), structure.element_axes, structure.element_loads
     )
+    static_ends = ends if method == "quasistatic" and check_every == 1 else None  # for the check
     stress = fem.stresses(structure.frame, ends)
     trans, rot = world_fields(structure, u)
     end = end_deflection(trans[:, structure.end_node], rot[:, structure.end_node], structure.end_offset_m)
@@ -410,5 +422,5 @@ def elastic_response(
         peak_translation_m=peak_trans,
         arm_frequencies_hz=np.asarray(freqs, dtype=float),
         damping_beta_s=float(beta),
-        equilibrium_residual=equilibrium_residual(structure, rigid, check_every, u_static),
+        equilibrium_residual=equilibrium_residual(structure, rigid, check_every, u_static, static_ends),
     )
