@@ -239,3 +239,26 @@ def test_series_assembly_equals_the_sparse_one_with_a_single_dof_support():
         Ks, Ms = assemble_series(s, np.asarray(s.element_axes)[None])
         assert np.allclose(Ks[0], K0.toarray(), rtol=0, atol=1e-12 * abs(K0).max())
         assert np.allclose(Ms[0], M0.toarray(), rtol=0, atol=1e-12 * abs(M0).max())
+
+
+def test_scatter_plans_keep_index_arrays_of_short_stacks_only(monkeypatch):
+    """A long stack is scattered with index arrays made for the call: the same sums, nothing kept."""
+    import scipy.sparse as sp
+
+    from flexpin.fem import _scatter
+
+    B = sp.csr_matrix(np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.0, 0.5]]))  # clamped, tied rows
+    dofs = np.array([[0, 1], [1, 2], [2, 3]])
+    plan = _scatter.matrix_plan(B, dofs, np.arange(12).reshape(3, 2, 2))
+    values = np.random.default_rng(3).normal(size=(5, 12))
+    expected = np.zeros((5, 2, 2))
+    for k, d in enumerate(dofs):
+        Bd = B.toarray()[d]
+        expected += np.einsum("ai,nab,bj->nij", Bd, values[:, 4 * k : 4 * k + 4].reshape(5, 2, 2), Bd)
+    kept = plan.apply(values)
+    assert len(plan._stacked) == 1
+    np.testing.assert_allclose(kept.reshape(5, 2, 2), expected, rtol=1e-14, atol=1e-14)
+    monkeypatch.setattr(_scatter, "KEEP_ENTRIES", 0)
+    plan._stacked.clear()
+    np.testing.assert_array_equal(plan.apply(values), kept)
+    assert not plan._stacked

@@ -21,6 +21,9 @@ __all__ = ["ScatterPlan", "matrix_plan", "vector_plan"]
 Array = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
+#: Contributions (samples times plan entries) up to which a plan keeps its stacked index arrays.
+KEEP_ENTRIES = 1 << 20
+
 
 @dataclass(frozen=True, eq=False)
 class ScatterPlan:
@@ -49,16 +52,24 @@ class ScatterPlan:
     )
 
     def _indices(self, shape: tuple[int, ...], compact: bool) -> tuple[IntArray, IntArray, Array | None]:
-        """Targets, sources and weights of values (n, n_values), flattened (kept for a few shapes)."""
+        """Targets, sources and weights of values (n, n_values), flattened.
+
+        Kept for a few shapes while they are small (at most ``KEEP_ENTRIES`` contributions); for long
+        stacks they are made per call, so a large analysis leaves no index arrays of its size behind.
+        """
         key = (*shape, compact)
-        if key not in self._stacked:
+        found = self._stacked.get(key)
+        if found is not None:
+            return found
+        rows = np.arange(shape[0])[:, None]
+        targets = rows * len(self.distinct) + self.slot if compact else rows * self.size + self.targets
+        w = None if self.weights is None else np.tile(self.weights, shape[0])
+        found = (targets.ravel(), (rows * shape[1] + self.sources).ravel(), w)
+        if shape[0] * len(self.targets) <= KEEP_ENTRIES:
             if len(self._stacked) >= 8:
                 self._stacked.clear()
-            rows = np.arange(shape[0])[:, None]
-            targets = rows * len(self.distinct) + self.slot if compact else rows * self.size + self.targets
-            w = None if self.weights is None else np.tile(self.weights, shape[0])
-            self._stacked[key] = (targets.ravel(), (rows * shape[1] + self.sources).ravel(), w)
-        return self._stacked[key]
+            self._stacked[key] = found
+        return found
 
     def _sums(self, values: Array, compact: bool) -> Array:
         targets, sources, weights = self._indices(values.shape, compact)
