@@ -125,6 +125,12 @@ CASES: dict[str, tuple[str, list[str], str]] = {
         [*RUN, "--set", "trajectory.center_m=[0.35, 0.0, 0.0]", "--set", "trajectory.radius_m=0.35"],
         r"sample \d+: .*singular configuration",
     ),
+    "buckled links": (
+        "path",
+        [*RUN, "--set", "analysis.geometric_stiffness=true", "--set", "section.area_m2=1e-6"],
+        r"sample 0: with analysis.geometric_stiffness the stiffness is not positive definite: .*buckling "
+        r"load of the arm \(link2 carries [\d.]+ N of compression\)",
+    ),
     "inverted range": ("sweep", [*SWEEP, "--vary", "section.area_m2=2e-4:1e-4:3"], r"inverted range"),
     "empty range": ("sweep", [*SWEEP, "--vary", "section.area_m2=1e-4:1e-4:3"], r"empty range"),
     "--vary without =": ("sweep", [*SWEEP, "--vary", "section.area_m2"], r"expected KEY=START:STOP:COUNT"),

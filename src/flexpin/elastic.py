@@ -15,10 +15,12 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg import lapack
 
 from flexpin import fem
 from flexpin._arrays import cross
 from flexpin.deflection import end_deflection
+from flexpin.errors import SingularStiffness
 from flexpin.fem.reduction import excited_modes
 from flexpin.structure import ArmStructure
 
@@ -304,7 +306,29 @@ def with_geometric_stiffness(structure: ArmStructure) -> ArmStructure:
     K_G = structure.frame_matrices(
         fem.transform_series(frame, axial[:, :, None, None] * unit[None], structure.element_axes)
     )
-    return replace(structure, K=structure.K + K_G)
+    K = structure.K + K_G
+    _check_buckling(structure, K, axial)
+    return replace(structure, K=K)
+
+
+def _check_buckling(structure: ArmStructure, K: FloatArray, axial_n: FloatArray) -> None:
+    """Raise :class:`SingularStiffness` at the first sample where K + K_G is not positive definite.
+
+    The message names the link with the largest compression there (``axial_n`` (N, ne) [N], tension
+    positive): its axial force exceeds a buckling load of the arm.
+    """
+    for k in range(len(K)):  # LAPACK potrf per sample: a factor, or the first failing pivot
+        c, info = lapack.dpotrf(K[k], lower=1)
+        if info == 0 and np.diagonal(c).min() ** 2 > 1e-11 * np.abs(np.diagonal(K[k])).max():
+            continue
+        e = int(np.argmin(axial_n[k]))
+        link = next((m.name for m in structure.links if e in m.elements), f"element {e}")
+        raise SingularStiffness(
+            f"sample {k}: with analysis.geometric_stiffness the stiffness is not positive definite: the "
+            f"compressive axial forces exceed a buckling load of the arm ({link} carries "
+            f"{-axial_n[k, e]:.3g} N of compression); slow the motion, stiffen the links or set "
+            "analysis.geometric_stiffness = false"
+        )
 
 
 #: The spectral tail (:func:`flexpin.fem.spectral_tail`) below which samples resolve a structure in time.

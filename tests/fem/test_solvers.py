@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flexpin.errors import ModelError
+from flexpin.errors import ModelError, SingularStiffness
 from flexpin.fem import (
     FrameStructure,
     assemble,
@@ -236,3 +236,10 @@ def test_quasistatic_series_solves_with_the_checking_factors():
     )
     one = quasistatic_series(K[0], F).u  # one matrix for every sample
     np.testing.assert_allclose(one, np.linalg.solve(K[0], F.T).T, rtol=1e-12)
+    stacked_one = quasistatic_series(K[:1], F).u  # a (1, nf, nf) stack: one LAPACK call for all samples
+    np.testing.assert_allclose(stacked_one, one, rtol=1e-12)
+    # indefinite (compressive geometric stiffness past a buckling load): named as such, not a mechanism
+    indefinite = K.copy()
+    indefinite[2] -= 1.5 * np.linalg.eigvalsh(K[2])[0] * np.eye(6)
+    with pytest.raises(SingularStiffness, match=r"sample 2\): .*not positive definite.*buckling"):
+        quasistatic_series(indefinite, F)

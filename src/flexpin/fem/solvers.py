@@ -88,23 +88,35 @@ def _dense(A: ArrayLike | sp.spmatrix) -> Array:
     return cast(sp.spmatrix, A).toarray() if sp.issparse(A) else np.asarray(A, dtype=float)
 
 
-def _mechanism_dofs(K: Array, names: Sequence[str] | None, count: int = 12) -> list[str]:
+def _mechanism_dofs(K: Array, names: Sequence[str] | None, count: int = 12) -> tuple[list[str], bool]:
+    """The dofs of K's lowest (near-null or negative) directions, and whether K has a negative one."""
     d = np.sqrt(np.maximum(np.abs(np.diag(K)), 1e-300))
     w, v = np.linalg.eigh(K / d[:, None] / d[None, :])
+    negative = bool(len(w)) and w.min() < -1e-9 * abs(w).max()
     null = v[:, w < max(1e-9 * abs(w).max(), w.min() * 1.0001 + 1e-300)] if len(w) else v
+    if negative:
+        null = v[:, w < 0.0]
     if null.shape[1] == 0:
         null = v[:, :1]
     weight = np.abs(null).max(axis=1)
     picked = np.flatnonzero(weight > 0.3 * weight.max())[:count]
-    return [names[i] if names is not None else f"dof {i}" for i in picked]
+    return [names[i] if names is not None else f"dof {i}" for i in picked], negative
 
 
 def _singular(K: Array, names: Sequence[str] | None, where: str) -> SingularStiffness:
-    dofs = _mechanism_dofs(K, names) if K.shape[0] <= _DENSE_LIMIT else []
-    err = SingularStiffness(
-        f"{where}: the stiffness matrix is singular (the structure is a mechanism); free motion in "
-        f"{', '.join(dofs) or 'unknown dofs'}; clamp a node, add supports or stiffen the joints"
-    )
+    dofs, negative = _mechanism_dofs(K, names) if K.shape[0] <= _DENSE_LIMIT else ([], False)
+    listed = ", ".join(dofs) or "unknown dofs"
+    if negative:
+        err = SingularStiffness(
+            f"{where}: the stiffness matrix is not positive definite (negative stiffness in {listed}): "
+            "compressive axial forces beyond a buckling load (analysis.geometric_stiffness: slow the "
+            "motion or stiffen the links) or a negative spring stiffness"
+        )
+    else:
+        err = SingularStiffness(
+            f"{where}: the stiffness matrix is singular (the structure is a mechanism); free motion in "
+            f"{listed}; clamp a node, add supports or stiffen the joints"
+        )
     err.dofs = tuple(dofs)  # type: ignore[attr-defined]
     return err
 
