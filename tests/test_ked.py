@@ -254,3 +254,21 @@ def test_resonance_warning_names_the_harmonic_and_the_mode():
     assert any("harmonic 5" in w and "arm mode 1" in w for w in near.warnings)
     far = _run("circle", trajectory__speed_cpm=120.0)
     assert far.warnings == ()
+
+
+def test_large_deflection_is_flagged_and_a_stiff_arm_is_not():
+    """A 10 mm^2 section bends the links by more than their length: the linear analysis is flagged."""
+    soft = _run("circle", section__area_m2=1e-5, analysis__method="quasistatic")
+    flagged = [w for w in soft.warnings if w.startswith("large deflection")]
+    assert {w.split()[5] for w in flagged} == {"link2", "link3"}
+    assert soft.links["link3"]["max_tip_deflection_m"] > 0.4  # more than its length
+    assert not any(w.startswith("large deflection") for w in _run("circle").warnings)
+
+
+def test_strong_corotational_damping_is_no_mechanism():
+    """zeta = 0.5 makes K + G's symmetric part indefinite (G scales with the axial stiffness); the
+    periodic solve accepts it, and it is the orbit the damped transient settles on."""
+    periodic = _run("circle", analysis__damping_ratio=0.5)
+    transient = _run("circle", analysis__damping_ratio=0.5, analysis__method="transient", analysis__cycles=30)
+    scale = np.abs(periodic.deviation_m).max()
+    assert np.abs(transient.deviation_m - periodic.deviation_m).max() < 1e-6 * scale

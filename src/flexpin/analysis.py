@@ -396,6 +396,29 @@ def _link_table(structure: ArmStructure, response: ElasticResponse) -> dict[str,
     return out
 
 
+#: Elastic tip translation, as a share of the link's length, beyond which the linear (small-deflection)
+#: analysis is flagged.
+LARGE_DEFLECTION_SHARE = 0.1
+
+
+def large_deflection_warnings(links: dict[str, dict[str, float]]) -> list[str]:
+    """A warning per link whose tip moves elastically more than ``LARGE_DEFLECTION_SHARE`` of its length.
+
+    The analysis is linear (small deflections and rotations about the rigid motion); beyond a tenth of
+    a link's length its numbers are not to be trusted, however smooth they look.
+    """
+    out = []
+    for name, row in links.items():
+        tip, length = row["max_tip_deflection_m"], row["length_m"]
+        if tip > LARGE_DEFLECTION_SHARE * length:
+            out.append(
+                f"large deflection: the tip of {name} moves {tip * 1e3:.4g} mm elastically, "
+                f"{100 * tip / length:.0f} % of its {length:.4g} m length; the linear (small-deflection) "
+                "analysis does not hold there: stiffen the links or slow the motion"
+            )
+    return out
+
+
 def analyze(study: Study, arm: ArmModel | None = None) -> Result:
     """Run a study: rigid motion, the whole arm's elastic response, the deviation of the path.
 
@@ -459,6 +482,7 @@ def analyze(study: Study, arm: ArmModel | None = None) -> Result:
     dev = deviation(rigid.end_position_m[out], response.end_deflection_m[out], path.deviation_direction[out])
     links = _link_table(structure, response)
     warnings = resonance_warnings(structure, path.period_s, response.arm_frequencies_hz)
+    warnings += large_deflection_warnings(links)
     timing["recovery"] = time.perf_counter() - t0
     names = arm.joint_names
     return Result(

@@ -80,3 +80,19 @@ def test_wrong_load_shapes():
         periodic_series(M.toarray(), None, np.zeros((3, 9, 9)), np.zeros((8, 9)), 1.0)
     with pytest.raises(ModelError, match="period_s"):
         periodic(K, M, None, np.zeros((8, 9)), 0.0)
+
+
+def test_periodic_series_names_a_mechanism_also_with_a_non_symmetric_stiffness():
+    """K + G (co-rotational damping) is not symmetric: singular still names the free dofs; merely
+    indefinite symmetric part is no mechanism (tests/test_ked.py solves such a case)."""
+    s = cantilever(0.5, 3, True)
+    free = FrameStructure(s.nodes_m, s.elements, square(), planar=True)
+    K, M = (A.toarray() for A in assemble(free))
+    skew = np.triu(np.ones_like(K), 1) * 1e-3 * np.abs(K).max()
+    G = skew - skew.T  # a non-symmetric part that leaves K's null space: still a mechanism
+    null = np.linalg.eigh(K)[1][:, :3]
+    G = G - G @ null @ null.T
+    F = np.zeros((4, free.n_free))
+    for stiffness in (K, K + G):
+        with pytest.raises(SingularStiffness, match="periodic_series"):
+            periodic_series(M, 1e-3 * K, stiffness, F, 1.0)

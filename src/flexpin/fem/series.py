@@ -223,6 +223,23 @@ def quasistatic_series(
     return SeriesResult(np.arange(len(f), dtype=float), u)
 
 
+def _check_restrained(K0: Array) -> None:
+    """Raise :class:`SingularStiffness` when the stiffness at t_0 leaves a mechanism.
+
+    A symmetric K must be positive definite. A non-symmetric one (K + G with a co-rotational damping
+    term G) need not be: G's symmetric part scales with the axial stiffness and may exceed the
+    bending stiffness without any instability, so only singularity (an LU pivot below 1e-11 of the
+    largest diagonal) counts there.
+    """
+    scale = float(np.abs(K0).max(initial=0.0))
+    if float(np.abs(K0 - K0.T).max(initial=0.0)) <= 1e-12 * scale:
+        check_regular(0.5 * (K0 + K0.T), where="periodic_series")
+        return
+    lu, _ = sla.lu_factor(K0, check_finite=True)
+    if np.abs(np.diagonal(lu)).min() <= 1e-11 * np.abs(np.diagonal(K0)).max():
+        check_regular(0.5 * (K0 + K0.T), where="periodic_series")  # names the free dofs
+
+
 def _cholesky_solves(Ks: Array, f: Array) -> Array | None:
     """u_k = K_k^-1 f_k by LAPACK posv (factor and solve in one call; one call for a single K).
 
@@ -323,7 +340,7 @@ def periodic_series(
         ModelError: the monodromy has an eigenvalue 1 (an undamped resonance): no unique orbit.
     """
     f, Ks, Ms, Cs, n, nf = _inputs(M, C, K, F, period_s, substeps)
-    check_regular(0.5 * (Ks[0] + Ks[0].T), where="periodic_series")  # K may carry a non-symmetric part
+    _check_restrained(Ks[0])
     s = int(substeps)
     h = period_s / (n * s)
     H, shift = _step_operators(Ms, Cs, Ks, f, h, n, s, interpolation)
