@@ -319,7 +319,7 @@ def _check_buckling(structure: ArmStructure, K: FloatArray, axial_n: FloatArray)
     """
     for k in range(len(K)):  # LAPACK potrf per sample: a factor, or the first failing pivot
         c, info = lapack.dpotrf(K[k], lower=1)
-        if info == 0 and np.diagonal(c).min() ** 2 > 1e-11 * np.abs(np.diagonal(K[k])).max():
+        if info == 0 and fem.cholesky_pivots_ok(np.diagonal(c), K[k]):
             continue
         e = int(np.argmin(axial_n[k]))
         link = next((m.name for m in structure.links if e in m.elements), f"element {e}")

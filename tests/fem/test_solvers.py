@@ -243,3 +243,13 @@ def test_quasistatic_series_solves_with_the_checking_factors():
     indefinite[2] -= 1.5 * np.linalg.eigvalsh(K[2])[0] * np.eye(6)
     with pytest.raises(SingularStiffness, match=r"sample 2\): .*not positive definite.*buckling"):
         quasistatic_series(indefinite, F)
+
+
+def test_cholesky_pivot_bound_per_matrix_of_a_stack():
+    from flexpin.fem import cholesky_pivots_ok
+
+    K = np.array([np.diag([4.0, 1.0]), np.diag([4.0, 1e-12])])  # regular; near-singular
+    L = np.linalg.cholesky(K)
+    ok = cholesky_pivots_ok(np.diagonal(L, axis1=1, axis2=2), K)
+    assert ok.tolist() == [True, False]
+    assert cholesky_pivots_ok(np.diag(L[0]), K[0]) is True

@@ -38,6 +38,7 @@ from flexpin.fem.reduction import project, ritz_basis
 from flexpin.fem.series import SeriesResult, periodic_series, quasistatic_series, transient_series
 from flexpin.fem.solvers import (
     buckling,
+    cholesky_pivots_ok,
     modes,
     newmark,
     periodic,
@@ -62,6 +63,7 @@ __all__ = [
     "assemble_geometric",
     "assemble_series",
     "buckling",
+    "cholesky_pivots_ok",
     "default_axes",
     "distributed_load_local",
     "dofs_per_node",

@@ -22,7 +22,7 @@ from scipy.linalg import lapack
 
 from flexpin.errors import ModelError
 from flexpin.fem.fourier import resample
-from flexpin.fem.solvers import SeriesResult, check_regular, static
+from flexpin.fem.solvers import _PIVOT_TOL, SeriesResult, _singular, check_regular, cholesky_pivots_ok, static
 
 __all__ = ["SeriesResult", "quasistatic_series", "transient_series", "periodic_series"]
 
@@ -236,8 +236,8 @@ def _check_restrained(K0: Array) -> None:
         check_regular(0.5 * (K0 + K0.T), where="periodic_series")
         return
     lu, _ = sla.lu_factor(K0, check_finite=True)
-    if np.abs(np.diagonal(lu)).min() <= 1e-11 * np.abs(np.diagonal(K0)).max():
-        check_regular(0.5 * (K0 + K0.T), where="periodic_series")  # names the free dofs
+    if np.abs(np.diagonal(lu)).min() <= _PIVOT_TOL * np.abs(np.diagonal(K0)).max():
+        raise _singular(0.5 * (K0 + K0.T), None, "periodic_series")  # names the dofs it moves
 
 
 def _cholesky_solves(Ks: Array, f: Array) -> Array | None:
@@ -256,10 +256,7 @@ def _cholesky_solves(Ks: Array, f: Array) -> Array | None:
             return None
         factor_diagonal[k] = np.diagonal(c)
         u[slice(None) if single else k] = x.T
-    pivots = (factor_diagonal**2).min(axis=1)
-    if np.any(pivots <= 1e-11 * np.abs(np.diagonal(Ks, axis1=1, axis2=2)).max(axis=1)):
-        return None
-    return u
+    return u if np.all(cholesky_pivots_ok(factor_diagonal, Ks)) else None
 
 
 def transient_series(

@@ -29,6 +29,7 @@ __all__ = [
     "periodic",
     "newmark",
     "check_regular",
+    "cholesky_pivots_ok",
 ]
 
 Array = NDArray[np.float64]
@@ -93,9 +94,12 @@ def _mechanism_dofs(K: Array, names: Sequence[str] | None, count: int = 12) -> t
     d = np.sqrt(np.maximum(np.abs(np.diag(K)), 1e-300))
     w, v = np.linalg.eigh(K / d[:, None] / d[None, :])
     negative = bool(len(w)) and w.min() < -1e-9 * abs(w).max()
-    null = v[:, w < max(1e-9 * abs(w).max(), w.min() * 1.0001 + 1e-300)] if len(w) else v
-    if negative:
+    if not len(w):
+        null = v
+    elif negative:
         null = v[:, w < 0.0]
+    else:
+        null = v[:, w < max(1e-9 * abs(w).max(), w.min() * 1.0001 + 1e-300)]
     if null.shape[1] == 0:
         null = v[:, :1]
     weight = np.abs(null).max(axis=1)
@@ -121,17 +125,27 @@ def _singular(K: Array, names: Sequence[str] | None, where: str) -> SingularStif
     return err
 
 
+def cholesky_pivots_ok(factor_diagonal: ArrayLike, K: ArrayLike) -> NDArray[np.bool_] | bool:
+    """Whether the Cholesky factor's diagonal (..., nf) shows K (..., nf, nf) regular.
+
+    The bound every regularity check here uses: min_i L_ii^2 > 1e-11 max_i |K_ii| (per matrix of a stack).
+    """
+    d, k = np.asarray(factor_diagonal), np.asarray(K)
+    ok = (d**2).min(axis=-1) > _PIVOT_TOL * np.abs(np.diagonal(k, axis1=-2, axis2=-1)).max(axis=-1)
+    return bool(ok) if ok.ndim == 0 else ok
+
+
 def check_regular(K: ArrayLike, names: Sequence[str] | None = None, where: str = "static") -> None:
     """Raise :class:`SingularStiffness` unless the dense symmetric K is positive definite.
 
-    The test is Cholesky with a pivot bound: min_i L_ii^2 > 1e-11 max_i K_ii.
+    The test is Cholesky with a pivot bound (:func:`cholesky_pivots_ok`).
     """
     Kd = _dense(K)
     try:
         L = np.linalg.cholesky(Kd)
     except np.linalg.LinAlgError:
         raise _singular(Kd, names, where) from None
-    if np.min(np.diag(L)) ** 2 <= _PIVOT_TOL * np.max(np.abs(np.diag(Kd))):
+    if not cholesky_pivots_ok(np.diag(L), Kd):
         raise _singular(Kd, names, where)
 
 
