@@ -11,6 +11,7 @@ must equal the wrench RNEA says the joint transmits (Pinocchio ``data.f``), what
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -177,26 +178,25 @@ def link_frequency_hz(structure: ArmStructure, link: int) -> float:
     """
     mesh = structure.links[link]
     frame = structure.frame
-    dpn = frame.dpn
     k_el = np.asarray([frame.k_local[e] for e in mesh.elements])
     m_el = np.asarray([frame.m_local[e] for e in mesh.elements])
-    key = (dpn, k_el.tobytes(), m_el.tobytes())  # the link's element matrices decide it
-    hz = _LINK_HZ.get(key)
-    if hz is None:
-        size = (len(mesh.elements) + 1) * dpn
-        K, M = np.zeros((size, size)), np.zeros((size, size))
-        for k in range(len(mesh.elements)):
-            block = slice(k * dpn, (k + 2) * dpn)
-            K[block, block] += k_el[k]
-            M[block, block] += m_el[k]
-        hz = float(fem.modes(K[dpn:, dpn:], M[dpn:, dpn:], 1)[0][0])
-        if len(_LINK_HZ) >= 64:
-            _LINK_HZ.pop(next(iter(_LINK_HZ)))
-        _LINK_HZ[key] = hz
-    return hz
+    return _clamped_chain_hz(frame.dpn, k_el.shape, k_el.tobytes(), m_el.tobytes())
 
 
-_LINK_HZ: dict[tuple[int, bytes, bytes], float] = {}  # per process, oldest dropped first
+@lru_cache(maxsize=64)
+def _clamped_chain_hz(dpn: int, shape: tuple[int, ...], k_bytes: bytes, m_bytes: bytes) -> float:
+    """First frequency [Hz] of a chain of element matrices (ne, ke, ke) clamped at its first node.
+
+    Cached per the matrices: a sweep over speeds or paths asks for the same link again.
+    """
+    k_el, m_el = (np.frombuffer(b).reshape(shape) for b in (k_bytes, m_bytes))
+    size = (shape[0] + 1) * dpn
+    K, M = np.zeros((size, size)), np.zeros((size, size))
+    for k in range(shape[0]):
+        block = slice(k * dpn, (k + 2) * dpn)
+        K[block, block] += k_el[k]
+        M[block, block] += m_el[k]
+    return float(fem.modes(K[dpn:, dpn:], M[dpn:, dpn:], 1)[0][0])
 
 
 def resonance_warnings(structure: ArmStructure, period_s: float, arm_frequencies_hz: FloatArray) -> list[str]:

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from flexpin._arrays import cross
 from flexpin.errors import IKNotConverged, Singular, Unreachable
 from flexpin.robot import ArmModel
 from flexpin.study import IKOptions
@@ -66,25 +67,14 @@ class JointMotion:
         return f"JointMotion(samples={n}, nq={nq}, max_iterations={it})"
 
 
-def _cross(a: Any, b: Any) -> NDArray[np.float64]:
-    """``a x b`` of two 3-vectors (the formula of ``np.cross``, without its overhead on tiny arrays)."""
-    (a0, a1, a2), (b0, b1, b2) = a, b
-    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
-
-
 def _rows(arm: ArmModel) -> NDArray[np.float64]:
     """Rows that select the constrained position components (2 in-plane rows for a planar arm)."""
     if arm.plane_normal is None:
         return np.eye(3)
-    n = np.asarray(arm.plane_normal, dtype=float).tolist()
-    e1 = _cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    n = np.asarray(arm.plane_normal, dtype=float)
+    e1 = cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
     e1 /= np.linalg.norm(e1)
-    return np.array([e1, _cross(n, e1.tolist())])
-
-
-def _row_norms(x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``np.linalg.norm(x, axis=1)`` (the same sums), without its overhead on small arrays."""
-    return np.sqrt((x * x).sum(axis=1))
+    return np.array([e1, cross(n, e1)])
 
 
 def reach(
@@ -107,7 +97,7 @@ def reach(
     if arm.plane_normal is not None:
         normal = np.asarray(arm.plane_normal)
         seg = seg - (seg @ normal)[:, None] * normal
-    lengths = _row_norms(seg)
+    lengths = np.linalg.norm(seg, axis=1)
     inner = (
         max(0.0, 2 * lengths.max() - lengths.sum()) if arm.plane_normal is not None and lengths.size else 0.0
     )
@@ -318,7 +308,7 @@ def _unreachable(arm: ArmModel, path: TaskPath, task: _Task) -> Unreachable | No
         normal = np.asarray(arm.plane_normal)
         off = X @ normal - float(normal @ task.end0)
         rel = rel - (rel @ normal)[:, None] * normal
-    dist = _row_norms(rel)
+    dist = np.linalg.norm(rel, axis=1)
     off_plane = np.abs(off) > 1e-9 * task.scale
     bad = np.flatnonzero(off_plane | (dist > outer * (1 + 1e-9)) | (dist < inner * (1 - 1e-9)))
     if not bad.size:

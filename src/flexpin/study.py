@@ -114,7 +114,7 @@ class Study:
 
     def resolved(self) -> dict[str, Any]:
         """Return a deep copy of the resolved study tables."""
-        return _plain_copy(self.raw)
+        return copy.deepcopy(self.raw)
 
     def __repr__(self) -> str:
         return (
@@ -159,17 +159,6 @@ def apply_override(tables: dict[str, Any], key: str, value: Any) -> None:
 
 def _default_path() -> Path:
     return Path(str(resources.files("flexpin") / "data" / "seed_circle.toml"))
-
-
-def _plain_copy(x: Any) -> Any:
-    """Deep copy of TOML-like data (dicts, lists, scalars); other objects are copied by ``deepcopy``."""
-    if isinstance(x, dict):
-        return {k: _plain_copy(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [_plain_copy(v) for v in x]
-    if x is None or isinstance(x, (str, int, float, bool)):
-        return x
-    return copy.deepcopy(x)
 
 
 def load_study(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> Study:

@@ -330,9 +330,8 @@ class FrameStructure:
         km = [_element_matrices(p, float(L), *options) for p, L in zip(props, lengths, strict=True)]
         put(self, "k_local", _readonly(np.array([k for k, _ in km])))
         put(self, "m_local", _readonly(np.array([m for _, m in km])))
-        node_dofs = elems[:, :, None] * dpn + np.arange(dpn)
-        put(self, "element_dofs", _readonly(node_dofs.reshape(len(elems), 2 * dpn), np.int64))
         topology = self._topology(elems)
+        put(self, "element_dofs", _readonly(topology.element_dofs(), np.int64))
         dof_map, names = _dof_map(
             topology.n_nodes, dpn, topology.planar, topology.clamped, topology.supports, topology.springs
         )
