@@ -261,7 +261,8 @@ def test_large_deflection_is_flagged_and_a_stiff_arm_is_not():
     soft = _run("circle", section__area_m2=1e-5, analysis__method="quasistatic")
     flagged = [w for w in soft.warnings if w.startswith("large deflection")]
     assert {w.split()[5] for w in flagged} == {"link2", "link3"}
-    assert soft.links["link3"]["max_tip_deflection_m"] > 0.4  # more than its length
+    link3 = soft.links["link3"]
+    assert link3["max_tip_deflection_m"] > link3["length_m"]  # more than its length
     assert not any(w.startswith("large deflection") for w in _run("circle").warnings)
 
 
