@@ -3,10 +3,12 @@
 M(t) u'' + C(t) u' + K(t) u = f(t), with (N, nf, nf) stacks at t_k = k T / N. Between samples (with
 ``substeps`` Newmark steps per interval) the matrices and loads are interpolated linearly in time, or
 the step maps trigonometrically (smooth motions resolved by the samples).
-The periodic steady state is the fixed point of the one-period Newmark map (shooting): with
-z = (u_0, v_0) and a_0 from equilibrium, x_N = Phi z + p (Phi the monodromy matrix, propagated as a
-block of 2 nf columns through the N steps), and z solves (P Phi - I) z = -P p. It is therefore exactly
-the orbit a long damped :func:`transient_series` settles on (see docs/theory.md).
+The periodic steady state is the fixed point of the one-period Newmark map (shooting): the march
+carries the Newmark predictors y = (p, q) = (c0 u + c1 v + a, c2 u + v), which hold the whole state;
+y_N = Phi y_0 + b (Phi the monodromy matrix, propagated as a block of 2 nf unit columns through the N
+steps, b as one more column), y_0 solves (Phi - I) y_0 = -b, and the orbit at the samples is the
+superposition of the kept columns. It is therefore exactly the orbit a long damped
+:func:`transient_series` settles on (see docs/theory.md).
 """
 
 from __future__ import annotations
@@ -160,24 +162,24 @@ def _march(
 
 
 def _march_pq(
-    H: Array, shift: int, h: float, steps: int, u: Array, p: Array, q: Array, w: Array
+    H: Array, shift: int, h: float, steps: int, every: int, p: Array, q: Array, w: Array
 ) -> tuple[Array, Array, Array]:
     """March ``steps`` Newmark steps of the maps H on the predictors (p, q) of m columns (nf, m).
 
     With p = c0 u + c1 v + a and q = c2 u + v, Newmark's step u' = H_j [p; q; w],
     v' = c2 (u' - u) - v, a' = c0 (u' - u) - c1 v - a becomes p' = 4 c0 u' - p - c1 q, q' = 2 c2 u' - q
     (c1 c2 = 2 c0): two matrix products a step, the second on the blocks [p; q; W; u'] of a work
-    array (W: the row w, padded to nf rows with zeros). Cheaper than :func:`_march`, but v = q - c2 u
-    carries the round-off of c2 u (used for the monodromy, whose fixed point the orbit march refines).
+    array (W: the row w, padded to nf rows with zeros). (p, q) carry the whole state: u' follows
+    from them, and v = q - c2 u, a = p - c0 u - c1 v.
 
     Returns:
-        u, p, q (nf, m) after the last step (u given for ``steps = 0``).
+        u, p, q (k, nf, m) after every ``every``-th step (k = steps // every).
     """
     c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
     nf, m = p.shape
     update = np.array([[-1.0, -c1, 0.0, 4.0 * c0], [0.0, -1.0, 0.0, 2.0 * c2]])  # [p'; q'] from [p; q; W; u']
     work = np.zeros((2, 4, nf, m))  # the current step and the next, alternately: p, q, W, u'
-    work[0, 0], work[0, 1], work[1, 3] = p, q, u
+    work[0, 0], work[0, 1] = p, q
     work[:, 2, 0] = w
     pqw = [X.reshape(4 * nf, m)[: 2 * nf + 1] for X in work]
     blocks = [X.reshape(4, nf * m) for X in work]
@@ -185,13 +187,16 @@ def _march_pq(
     u_next = [X[3] for X in work]
     maps = [H[(j + shift) % len(H)] for j in range(min(steps, len(H)))]
     count = len(maps)
+    kept = np.empty((steps // every, 3, nf, m))
     dot = np.dot  # (np.dot: less call overhead than np.matmul on these small products)
     for j in range(steps):
         b = j & 1
         dot(maps[j % count], pqw[b], out=u_next[b])
         dot(update, blocks[b], out=pq[1 - b])
-    last = work[steps % 2]
-    return work[(steps - 1) % 2, 3].copy(), last[0].copy(), last[1].copy()
+        if (j + 1) % every == 0:
+            k = kept[(j + 1) // every - 1]
+            k[0], k[1], k[2] = u_next[b], work[1 - b, 0], work[1 - b, 1]
+    return kept[:, 0], kept[:, 1], kept[:, 2]
 
 
 def quasistatic_series(
@@ -304,12 +309,6 @@ def transient_series(
     return SeriesResult(np.arange(total) * period_s / n, U, V, Acc)
 
 
-def _converged(r: Array, z: Array, nf: int, rtol: float = 1e-12) -> bool:
-    """Whether the fixed-point residual r of z = (u0, v0) is below ``rtol`` of z, in u and in v."""
-    scale_u, scale_v = (max(float(np.abs(x).max()), 1e-300) for x in (z[:nf], z[nf:]))
-    return bool(np.abs(r[:nf]).max() <= rtol * scale_u and np.abs(r[nf:]).max() <= rtol * scale_v)
-
-
 def periodic_series(
     M: ArrayLike,
     C: ArrayLike | None,
@@ -317,7 +316,6 @@ def periodic_series(
     F: ArrayLike,
     period_s: float,
     substeps: int = 1,
-    refine: int = 2,
     interpolation: str = "linear",
 ) -> SeriesResult:
     """Steady periodic response of the sampled time-periodic system by shooting on the Newmark map.
@@ -329,7 +327,6 @@ def periodic_series(
         F: (N, nf) loads at the samples.
         period_s: T [s].
         substeps: Newmark steps per sample interval.
-        refine: At most this many iterative-refinement sweeps of the fixed point (one period each).
         interpolation: Between samples, as for :func:`transient_series`.
 
     Returns:
@@ -343,34 +340,25 @@ def periodic_series(
     s = int(substeps)
     h = period_s / (n * s)
     H, shift = _step_operators(Ms, Cs, Ks, f, h, n, s, interpolation)
-    m0_inv = np.linalg.inv(Ms[0])
-    # one march of 2 nf + 1 columns: the unit states z = (u0, v0) with a0 = -M0^-1 (K0 u0 + C0 v0),
-    # and last the load part from rest
-    eye, zero, none = np.eye(nf), np.zeros((nf, nf)), np.zeros((nf, 1))
-    Ub = np.concatenate([eye, zero, none], axis=1)
-    Vb = np.concatenate([zero, eye, none], axis=1)
-    Ab = np.concatenate([-m0_inv @ np.concatenate([Ks[0], Cs[0]], axis=1), (m0_inv @ f[0])[:, None]], axis=1)
+    # one march of 2 nf + 1 columns: the unit predictor states y = (p, q) and last the loads from y = 0,
+    # kept at the samples
+    columns = np.eye(2 * nf, 2 * nf + 1)
     load = np.zeros(2 * nf + 1)
     load[-1] = 1.0
-    c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
-    Ul, _, Ql = _march_pq(H, shift, h, n * s, Ub, c0 * Ub + c1 * Vb + Ab, c2 * Ub + Vb, load)
-    end = np.concatenate([Ul, Ql - c2 * Ul], axis=0)  # (u, v) at T of every column
-    Phi, p = end[:, :-1], end[:, -1]
+    U, P, Q = _march_pq(H, shift, h, n * s, s, columns[:nf], columns[nf:], load)
+    end = np.concatenate([P[-1], Q[-1]], axis=0)  # y_N = Phi y_0 + b
+    Phi, b = end[:, :-1], end[:, -1]
     try:
-        lu = sla.lu_factor(Phi - np.eye(2 * nf), check_finite=True)
-        z = sla.lu_solve(lu, -p)
+        y = sla.lu_solve(sla.lu_factor(Phi - np.eye(2 * nf), check_finite=True), -b)
     except (np.linalg.LinAlgError, ValueError):
-        z = np.full(2 * nf, np.nan)
-    if not np.all(np.isfinite(z)):
+        y = np.full(2 * nf, np.nan)
+    if not np.all(np.isfinite(y)):
         raise ModelError("periodic_series: the one-period map has an eigenvalue 1 (undamped resonance)")
-    # march the orbit from the fixed point (superposing the propagated columns would lose digits to
-    # the large accelerations of stiff modes); its end state checks the fixed point, refined if need be
-    for sweep in range(refine + 1):
-        u0, v0 = z[:nf], z[nf:]
-        u, v, a = _march(H, shift, h, n * s, s, u0, v0, _initial_acc(Ms, Cs, Ks, f[0], u0, v0))
-        r = np.concatenate([u[-1], v[-1]]) - z
-        if sweep == refine or _converged(r, z, nf):
-            break
-        z = z - sla.lu_solve(lu, r)
-    u, v, a = u[:-1], v[:-1], a[:-1]
-    return SeriesResult(np.arange(n) * period_s / n, u, v, a)
+    # the orbit at the samples by superposition (sample 0 is sample N); (p, q) columns keep every
+    # state of the size of the orbit's (unit (u, v) columns would start with the stiff directions'
+    # accelerations K/M and lose their digits in the sum)
+    y1 = np.append(y, 1.0)
+    u, p, q = (np.roll(X @ y1, 1, axis=0) for X in (U, P, Q))
+    c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
+    v = q - c2 * u
+    return SeriesResult(np.arange(n) * period_s / n, u, v, p - c0 * u - c1 * v)
