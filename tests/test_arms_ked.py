@@ -121,6 +121,22 @@ def test_panda_rigid_links_are_rigid_bodies_between_the_beams(converged):
 
 
 @pytest.mark.parametrize("case", ["ur5_line", "panda_circle"])
+def test_real_arms_reduced_model_is_within_a_ten_thousandth_of_the_full_one(converged, case):
+    """The Ritz reduction with mode-acceleration recovery on the spatial arms with rigid links and
+    gravity (measured at the examples' own resolution: deviation 6e-9 / 2e-9, stresses 4e-8 / 5e-8)."""
+    r = converged[case, 8]
+    a = r.study["analysis"]
+    full = elastic_response(
+        r.structure, r.rigid, r.path.period_s, a["method"], a["damping_ratio"], reduced=False, steps=r.steps
+    )
+    assert (
+        np.abs(r.elastic.end_deflection_m - full.end_deflection_m).max()
+        < 1e-4 * np.abs(full.end_deflection_m).max()
+    )
+    assert np.abs(r.elastic.stress_pa - full.stress_pa).max() < 1e-4 * full.stress_pa.max()
+
+
+@pytest.mark.parametrize("case", ["ur5_line", "panda_circle"])
 def test_deviation_is_invariant_under_a_moved_base(case):
     """Robot, path, orientation, gravity and payload rotated and shifted alike: the same deviation."""
     from arms_helpers import BASE, moved_model, moved_study

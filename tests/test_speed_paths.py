@@ -14,8 +14,13 @@ from flexpin.sweep import Vary, make_executor, run_sweep
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
-@pytest.mark.parametrize("case", ["seed_circle", "seed_line"])
-def test_ritz_reduction_is_within_a_thousandth_of_the_full_model(case):
+@pytest.mark.parametrize(("case", "bound"), [("seed_circle", 1e-5), ("seed_line", 1e-3)])
+def test_ritz_reduction_is_within_the_bound_of_the_full_model(case, bound):
+    """Load-dependent Ritz vectors with mode-acceleration recovery against the full model.
+
+    Measured: circle deviation 1.3e-9 and stresses 3.1e-7 of their largest values; line (abrupt
+    payload) 1.1e-6 and 2.0e-4; the transient (last period of 20 from rest) 1.3e-7 and 1.0e-4.
+    """
     study = flexpin.load_study(EXAMPLES / f"{case}.toml")
     r = flexpin.analyze(study)
     a = study.analysis
@@ -24,14 +29,15 @@ def test_ritz_reduction_is_within_a_thousandth_of_the_full_model(case):
     reduced = elastic_response(*args, reduced=True, steps=r.steps)
     dev_full = np.einsum("ij,ij->i", full.end_deflection_m, r.path.deviation_direction)
     dev_red = np.einsum("ij,ij->i", reduced.end_deflection_m, r.path.deviation_direction)
-    assert np.abs(dev_red - dev_full).max() < 1e-3 * np.abs(dev_full).max()
-    assert np.abs(reduced.stress_pa - full.stress_pa).max() < 1e-3 * full.stress_pa.max()
+    assert np.abs(dev_red - dev_full).max() < bound * np.abs(dev_full).max()
+    assert np.abs(reduced.stress_pa - full.stress_pa).max() < bound * full.stress_pa.max()
     transient = elastic_response(*args[:3], "transient", *args[4:], reduced=True, steps=r.steps)
     transient_full = elastic_response(*args[:3], "transient", *args[4:], reduced=False, steps=r.steps)
     assert (
         np.abs(transient.end_deflection_m - transient_full.end_deflection_m).max()
         < 1e-3 * np.abs(full.end_deflection_m).max()
     )
+    assert np.abs(transient.stress_pa - transient_full.stress_pa).max() < 1e-3 * full.stress_pa.max()
 
 
 def test_rigid_stage_is_reused_when_only_the_stiffness_changes():

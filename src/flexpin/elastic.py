@@ -348,6 +348,40 @@ def resolves_in_time(structure: ArmStructure, tail: float = TIME_RESOLUTION_TAIL
     return all(fem.spectral_tail(A) <= tail for A in stacks)
 
 
+def _dynamic_u(
+    structure: ArmStructure,
+    u_qs: FloatArray,
+    beta: float,
+    period_s: float,
+    method: str,
+    cycles: int,
+    steps: int,
+    reduced: bool,
+) -> FloatArray:
+    """The displacements at the samples: the periodic orbit, or the transient's last period from rest.
+
+    Reduced: solved on the Ritz basis, u recovered by the mode-acceleration method.
+    """
+    K, M, F = structure.K, structure.M, structure.F
+    basis = fem.ritz_basis(K, M, F, static_u=u_qs) if reduced else None
+    if basis is not None and basis.shape[1] == 0:  # no load acts: nothing moves
+        return np.zeros_like(F)
+    G = corotational_damping(structure, beta)
+    Kd, Md, Cd, Fd = K + G, M, beta * K, F  # what the solver marches: full, or projected
+    if basis is not None:  # G first, while the stack it was just written to is in the cache
+        (Gr,) = fem.project(basis, G)
+        Kr, Md, Fd = fem.project(basis, K, M, F)
+        Kd, Cd = Kr + Gr, beta * Kr
+    n = F.shape[0]
+    sub, between = steps // n, "trigonometric"
+    if method == "periodic":
+        orbit = fem.periodic_series(Md, Cd, Kd, Fd, period_s, sub, interpolation=between)
+    else:
+        orbit = fem.transient_series(Md, Cd, Kd, Fd, period_s, cycles, substeps=sub, interpolation=between)
+        orbit = orbit.last(n)
+    return orbit.u if basis is None else fem.mode_acceleration(K, M, beta * K, F, basis, orbit, G)
+
+
 def elastic_response(
     structure: ArmStructure,
     rigid: Any,
@@ -374,8 +408,9 @@ def elastic_response(
         cycles: Periods of the transient from rest (the last is kept).
         geometric_stiffness: Add the geometric stiffness of the quasi-static axial forces
             (centrifugal stiffening of fast-spinning links).
-        reduced: Solve the dynamic methods on a Ritz basis (quasi-static deflections plus the low modes
-            of the configurations passed, :func:`flexpin.fem.ritz_basis`) instead of the full model.
+        reduced: Solve the dynamic methods on a basis of load-dependent Ritz vectors
+            (:func:`flexpin.fem.ritz_basis`) and recover u by the mode-acceleration method
+            (:func:`flexpin.fem.mode_acceleration`) instead of solving the full model.
         check_every: Check the equilibrium at every n-th sample (the output samples suffice).
         steps: Time steps per period of the dynamic methods, a multiple of the structure's N samples
             (default N): the Newmark step maps of the (reduced) system are interpolated
@@ -404,25 +439,9 @@ def elastic_response(
         u = fem.quasistatic_series(structure.K, structure.F).u
         u_static = u[::check_every]
     elif method in ("periodic", "transient"):
-        K, M, F = structure.K, structure.M, structure.F
-        u_qs = fem.quasistatic_series(K, F).u  # for the Ritz basis and the equilibrium check
+        u_qs = fem.quasistatic_series(structure.K, structure.F).u  # the Ritz basis, the check
         u_static = u_qs[::check_every]
-        basis = fem.ritz_basis(K, M, F, static_u=u_qs) if reduced else None
-        G = corotational_damping(structure, beta)
-        if basis is not None:  # G first, while the stack it was just written to is in the cache
-            (G,) = fem.project(basis, G)
-            K, M, F = fem.project(basis, K, M, F)
-        n = F.shape[0]
-        sub = fine // n
-        between = "trigonometric"
-        if method == "periodic":
-            q = fem.periodic_series(M, beta * K, K + G, F, period_s, sub, interpolation=between).u
-        else:
-            march = fem.transient_series(
-                M, beta * K, K + G, F, period_s, cycles, substeps=sub, interpolation=between
-            )
-            q = march.u[-n:]
-        u = q if basis is None else q @ basis.T
+        u = _dynamic_u(structure, u_qs, beta, period_s, method, cycles, fine, reduced)
     else:  # validated by the study; kept as a guard for library callers
         raise ValueError(f"unknown analysis method {method!r}")
     ends = fem.end_forces(

@@ -34,7 +34,7 @@ from flexpin.fem.elements import (
 )
 from flexpin.fem.fourier import resample, spectral_tail
 from flexpin.fem.recovery import end_forces, nodal_displacements, section_forces, stresses
-from flexpin.fem.reduction import project, ritz_basis
+from flexpin.fem.reduction import mode_acceleration, project, ritz_basis
 from flexpin.fem.series import SeriesResult, periodic_series, quasistatic_series, transient_series
 from flexpin.fem.solvers import (
     buckling,
@@ -59,6 +59,7 @@ __all__ = [
     "project",
     "resample",
     "ritz_basis",
+    "mode_acceleration",
     "spectral_tail",
     "assemble_geometric",
     "assemble_series",

@@ -1,15 +1,21 @@
 """Ritz reduction of a time-varying structure sampled over a period.
 
-The response of the arm lives in a small subspace: the quasi-static deflections under its loads plus
-the low modes of the configurations it passes through. The Ritz basis Phi (nf, r) spans
+The response of the arm lives in a small subspace: the quasi-static deflections under its loads and
+the first inertia corrections to them. The Ritz basis Phi (nf, r) is a block of load-dependent Ritz
+vectors (Wilson, Yuan & Dickens 1982) at a subset of samples k:
 
-- the quasi-static solutions K(t_k)^-1 f(t_k) at a subset of samples (their leading singular vectors),
-  so the reduced model reproduces the quasi-static response exactly;
-- the first modes of (K(t_k), M(t_k)) at a few configurations over the period that the loads excite
-  (a mode orthogonal to every load sample, e.g. out of the plane of a planar arm, is skipped),
+- x_1 = K_k^-1 f_k, the quasi-static solutions, so the reduced model reproduces the quasi-static
+  response exactly;
+- x_{j+1} = K_k^-1 M_k x_j, the static deflection under the inertia of the previous block (a Krylov
+  sequence of K^-1 M: it converges to the low modes that the loads excite, and never holds a mode the
+  loads leave at rest, e.g. out of the plane of a planar arm),
 
-M-orthonormalised with the mean mass matrix. The reduced system is Phi^T M Phi q'' + Phi^T C Phi q' +
-Phi^T K Phi q = Phi^T f, u = Phi q.
+their leading singular vectors, M-orthonormalised with the mean mass matrix. The reduced system is
+Phi^T M Phi q'' + Phi^T C Phi q' + Phi^T K Phi q = Phi^T f. The displacements are recovered by the
+mode-acceleration method (:func:`mode_acceleration`): u = K^-1 (f - M Phi q'' - d) at each sample with
+the damping force d of the reduced solution, the full model's own equilibrium with the reduced inertia
+and damping forces. Those forces come from the low modes the basis resolves well, so u is far closer to
+the full model than Phi q, above all the stresses (docs/theory.md).
 """
 
 from __future__ import annotations
@@ -18,8 +24,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flexpin.errors import ModelError
+from flexpin.fem.solvers import SeriesResult
 
-__all__ = ["ritz_basis", "project", "excited_modes"]
+__all__ = ["ritz_basis", "project", "excited_modes", "mode_acceleration"]
 
 Array = NDArray[np.float64]
 
@@ -41,52 +48,53 @@ def ritz_basis(
     K: Array,
     M: Array,
     F: Array,
-    modes: int = 8,
-    configurations: int = 4,
     static_samples: int = 16,
+    blocks: int = 2,
     rtol: float = 1e-10,
     static_u: Array | None = None,
 ) -> Array:
-    """An M-orthonormal Ritz basis for the stacks K, M (N, nf, nf) and loads F (N, nf).
+    """An M-orthonormal basis of load-dependent Ritz vectors for the stacks K, M (N, nf, nf), loads F.
 
     Args:
         K: Stiffness stack (symmetric positive definite per sample).
         M: Mass stack.
-        F: Loads at the samples.
-        modes: Modes taken at each configuration.
-        configurations: Equally spaced samples whose modes enter.
-        static_samples: Equally spaced samples whose quasi-static solutions enter.
-        rtol: Relative singular-value cut-off of the static vectors and of the final basis.
+        F: Loads at the samples (N, nf).
+        static_samples: Equally spaced samples whose Ritz vectors enter.
+        blocks: Ritz vectors per sample: the quasi-static solution and ``blocks - 1`` inertia
+            corrections K^-1 M x.
+        rtol: Relative singular-value cut-off of the vectors (each block scaled to unit norm) and of
+            the final basis.
         static_u: The quasi-static solutions K u = f at every sample (N, nf) when already solved
             (e.g. for the equilibrium check); solved at the static samples otherwise.
 
     Returns:
-        (nf, r) basis with Phi^T mean(M) Phi = 1.
+        (nf, r) basis with Phi^T mean(M) Phi = 1; r = 0 when no load acts.
     """
     n, nf = F.shape
     if K.shape != (n, nf, nf) or M.shape != (n, nf, nf):
         raise ModelError(f"ritz_basis: K and M must be ({n}, {nf}, {nf}), got {K.shape}, {M.shape}")
+    if int(blocks) < 1:
+        raise ModelError(f"ritz_basis: blocks must be >= 1, got {blocks!r}")
     take = np.unique(np.linspace(0, n - 1, min(static_samples, n)).astype(int))
     if static_u is None:
-        static = np.linalg.solve(K[take], F[take][..., None])[..., 0].T  # (nf, s)
+        x = np.linalg.solve(K[take], F[take][..., None])[..., 0]  # (s, nf)
     elif np.shape(static_u) != (n, nf):
         raise ModelError(f"ritz_basis: static_u must be ({n}, {nf}), got {np.shape(static_u)}")
     else:
-        static = np.asarray(static_u)[take].T
+        x = np.asarray(static_u)[take]
     cols = []
-    if np.any(static):
-        U, s, _ = np.linalg.svd(static, full_matrices=False)
-        cols.append(U[:, s > rtol * s[0]])
-    count = min(modes, nf)
-    for k in np.unique(np.linspace(0, n - 1, min(configurations, n), endpoint=False).astype(int)):
-        L = np.linalg.cholesky(M[k])
-        Li = np.linalg.inv(L)
-        w, V = np.linalg.eigh(Li @ K[k] @ Li.T)
-        shapes = Li.T @ V
-        cols.append(shapes[:, excited_modes(shapes, F)[:count]])
-    Q = np.concatenate(cols, axis=1)
-    M_mean = M.mean(axis=0)
-    G = Q.T @ M_mean @ Q
+    for block in range(int(blocks)):
+        if block:
+            x = np.linalg.solve(K[take], (M[take] @ x[..., None]))[..., 0]
+        size = float(np.linalg.norm(x))
+        if size == 0.0:  # no load: nothing moves
+            break
+        cols.append(x / size)
+    if not cols:
+        return np.zeros((nf, 0))
+    U, s, _ = np.linalg.svd(np.concatenate(cols).T, full_matrices=False)
+    Q = U[:, s > rtol * s[0]]
+    G = Q.T @ M.mean(axis=0) @ Q
     lam, W = np.linalg.eigh(0.5 * (G + G.T))
     keep = lam > rtol * lam.max()
     return Q @ (W[:, keep] / np.sqrt(lam[keep]))
@@ -95,3 +103,40 @@ def ritz_basis(
 def project(basis: Array, *stacks: Array) -> tuple[Array, ...]:
     """Phi^T A Phi for (N, nf, nf) stacks, f Phi for (N, nf) loads (batched matrix products)."""
     return tuple(basis.T @ (A @ basis) if A.ndim == 3 else A @ basis for A in stacks)
+
+
+def mode_acceleration(
+    K: Array,
+    M: Array,
+    C: Array,
+    F: Array,
+    basis: Array,
+    reduced: SeriesResult,
+    G: Array | None = None,
+) -> Array:
+    """The full displacements u_k = K_k^-1 (f_k - M_k Phi a_k - d_k) of a reduced solution.
+
+    The inertia force and the damping force d = C Phi v + G Phi q come from the reduced solution; the
+    stiffness is the full one. The damping force goes whole to the right-hand side: the co-rotational
+    damping's two parts (beta K u' and G u) are large and cancel for a deflection that merely turns with
+    its link, which they only do on the same u.
+
+    Args:
+        K: The full (N, nf, nf) stiffness the reduced system was projected from (symmetric).
+        M: The full mass stack.
+        C: The full damping stack (its force C u' with G u is the damping force).
+        F: (N, nf) loads.
+        basis: (nf, r) Ritz basis Phi.
+        reduced: The reduced solution q, q', q'' at the N samples (``v`` and ``a`` given).
+        G: (N, nf, nf) damping force per unit displacement (the co-rotational term), or ``None``.
+
+    Returns:
+        (N, nf) displacements in equilibrium with the loads and the reduced inertia and damping forces.
+    """
+    if reduced.v is None or reduced.a is None:
+        raise ModelError("mode_acceleration: the reduced solution needs velocities and accelerations")
+    a, v = reduced.a @ basis.T, reduced.v @ basis.T
+    rhs = F - np.einsum("nij,nj->ni", M, a) - np.einsum("nij,nj->ni", C, v)
+    if G is not None:
+        rhs -= np.einsum("nij,nj->ni", G, reduced.u @ basis.T)
+    return np.linalg.solve(K, rhs[..., None])[..., 0]
