@@ -351,6 +351,7 @@ def resolves_in_time(structure: ArmStructure, tail: float = TIME_RESOLUTION_TAIL
 def _dynamic_u(
     structure: ArmStructure,
     u_qs: FloatArray,
+    factors: fem.CholeskyFactors | None,
     beta: float,
     period_s: float,
     method: str,
@@ -363,7 +364,7 @@ def _dynamic_u(
     Reduced: solved on the Ritz basis, u recovered by the mode-acceleration method.
     """
     K, M, F = structure.K, structure.M, structure.F
-    basis = fem.ritz_basis(K, M, F, static_u=u_qs) if reduced else None
+    basis = fem.ritz_basis(K, M, F, static_u=u_qs, factors=factors) if reduced else None
     if basis is not None and basis.shape[1] == 0:  # no load acts: nothing moves
         return np.zeros_like(F)
     G = corotational_damping(structure, beta)
@@ -379,7 +380,7 @@ def _dynamic_u(
     else:
         orbit = fem.transient_series(Md, Cd, Kd, Fd, period_s, cycles, substeps=sub, interpolation=between)
         orbit = orbit.last(n)
-    return orbit.u if basis is None else fem.mode_acceleration(K, M, beta * K, F, basis, orbit, G)
+    return orbit.u if basis is None else fem.mode_acceleration(K, M, beta * K, F, basis, orbit, G, factors)
 
 
 def elastic_response(
@@ -439,9 +440,9 @@ def elastic_response(
         u = fem.quasistatic_series(structure.K, structure.F).u
         u_static = u[::check_every]
     elif method in ("periodic", "transient"):
-        u_qs = fem.quasistatic_series(structure.K, structure.F).u  # the Ritz basis, the check
+        u_qs, factors = fem.factor_and_solve(structure.K, structure.F)  # the Ritz basis, the check
         u_static = u_qs[::check_every]
-        u = _dynamic_u(structure, u_qs, beta, period_s, method, cycles, fine, reduced)
+        u = _dynamic_u(structure, u_qs, factors, beta, period_s, method, cycles, fine, reduced)
     else:  # validated by the study; kept as a guard for library callers
         raise ValueError(f"unknown analysis method {method!r}")
     ends = fem.end_forces(

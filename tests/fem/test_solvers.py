@@ -11,6 +11,7 @@ from flexpin.fem import (
     assemble,
     assemble_series,
     default_axes,
+    factor_and_solve,
     modes,
     newmark,
     nodal_loads,
@@ -243,6 +244,21 @@ def test_quasistatic_series_solves_with_the_checking_factors():
     indefinite[2] -= 1.5 * np.linalg.eigvalsh(K[2])[0] * np.eye(6)
     with pytest.raises(SingularStiffness, match=r"sample 2\): .*not positive definite.*buckling"):
         quasistatic_series(indefinite, F)
+
+
+def test_kept_cholesky_factors_solve_again_with_the_same_stack():
+    rng = np.random.default_rng(4)
+    A = rng.normal(size=(5, 6, 6))
+    K = A @ np.swapaxes(A, 1, 2) + 6 * np.eye(6)
+    F, G = rng.normal(size=(2, 5, 6))
+    u, factors = factor_and_solve(K, F)
+    np.testing.assert_allclose(u, quasistatic_series(K, F).u, rtol=0, atol=0)
+    np.testing.assert_allclose(factors.solve(G), np.linalg.solve(K, G[..., None])[..., 0], rtol=1e-12)
+    some = factors.solve(G[[1, 3]], [4, 0])  # rows for samples 4 and 0
+    np.testing.assert_allclose(some, np.linalg.solve(K[[4, 0]], G[[1, 3], :, None])[..., 0], rtol=1e-12)
+    _, one = factor_and_solve(K[:1], F)  # one matrix for every sample
+    np.testing.assert_allclose(one.solve(G), np.linalg.solve(K[0], G.T).T, rtol=1e-12)
+    assert factor_and_solve(K[0], F)[1] is None  # a plain (nf, nf) K: solved once, nothing kept
 
 
 def test_cholesky_pivot_bound_per_matrix_of_a_stack():

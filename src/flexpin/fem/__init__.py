@@ -35,7 +35,14 @@ from flexpin.fem.elements import (
 from flexpin.fem.fourier import resample, spectral_tail
 from flexpin.fem.recovery import end_forces, nodal_displacements, section_forces, stresses
 from flexpin.fem.reduction import mode_acceleration, project, ritz_basis
-from flexpin.fem.series import SeriesResult, periodic_series, quasistatic_series, transient_series
+from flexpin.fem.series import (
+    CholeskyFactors,
+    SeriesResult,
+    factor_and_solve,
+    periodic_series,
+    quasistatic_series,
+    transient_series,
+)
 from flexpin.fem.solvers import (
     buckling,
     cholesky_pivots_ok,
@@ -55,6 +62,8 @@ __all__ = [
     "RigidLinkMap",
     "RotationalSpring",
     "SeriesResult",
+    "CholeskyFactors",
+    "factor_and_solve",
     "assemble",
     "project",
     "resample",

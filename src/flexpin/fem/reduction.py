@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flexpin.errors import ModelError
+from flexpin.fem.series import CholeskyFactors
 from flexpin.fem.solvers import SeriesResult
 
 __all__ = ["ritz_basis", "project", "excited_modes", "mode_acceleration"]
@@ -52,6 +53,7 @@ def ritz_basis(
     blocks: int = 2,
     rtol: float = 1e-10,
     static_u: Array | None = None,
+    factors: CholeskyFactors | None = None,
 ) -> Array:
     """An M-orthonormal basis of load-dependent Ritz vectors for the stacks K, M (N, nf, nf), loads F.
 
@@ -66,6 +68,7 @@ def ritz_basis(
             the final basis.
         static_u: The quasi-static solutions K u = f at every sample (N, nf) when already solved
             (e.g. for the equilibrium check); solved at the static samples otherwise.
+        factors: K's Cholesky factors (:func:`flexpin.fem.factor_and_solve`) for the solves, if kept.
 
     Returns:
         (nf, r) basis with Phi^T mean(M) Phi = 1; r = 0 when no load acts.
@@ -85,7 +88,11 @@ def ritz_basis(
     cols = []
     for block in range(int(blocks)):
         if block:
-            x = np.linalg.solve(K[take], (M[take] @ x[..., None]))[..., 0]
+            inertia = (M[take] @ x[..., None])[..., 0]
+            if factors is None:
+                x = np.linalg.solve(K[take], inertia[..., None])[..., 0]
+            else:
+                x = factors.solve(inertia, take.tolist())
         size = float(np.linalg.norm(x))
         if size == 0.0:  # no load: nothing moves
             break
@@ -113,6 +120,7 @@ def mode_acceleration(
     basis: Array,
     reduced: SeriesResult,
     G: Array | None = None,
+    factors: CholeskyFactors | None = None,
 ) -> Array:
     """The full displacements u_k = K_k^-1 (f_k - M_k Phi a_k - d_k) of a reduced solution.
 
@@ -129,6 +137,7 @@ def mode_acceleration(
         basis: (nf, r) Ritz basis Phi.
         reduced: The reduced solution q, q', q'' at the N samples (``v`` and ``a`` given).
         G: (N, nf, nf) damping force per unit displacement (the co-rotational term), or ``None``.
+        factors: K's Cholesky factors (:func:`flexpin.fem.factor_and_solve`), if kept.
 
     Returns:
         (N, nf) displacements in equilibrium with the loads and the reduced inertia and damping forces.
@@ -139,4 +148,4 @@ def mode_acceleration(
     rhs = F - np.einsum("nij,nj->ni", M, a) - np.einsum("nij,nj->ni", C, v)
     if G is not None:
         rhs -= np.einsum("nij,nj->ni", G, reduced.u @ basis.T)
-    return np.linalg.solve(K, rhs[..., None])[..., 0]
+    return factors.solve(rhs) if factors else np.linalg.solve(K, rhs[..., None])[..., 0]

@@ -14,6 +14,7 @@ superposition of the kept columns. It is therefore exactly the orbit a long damp
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
@@ -26,7 +27,14 @@ from flexpin.errors import ModelError
 from flexpin.fem.fourier import resample
 from flexpin.fem.solvers import _PIVOT_TOL, SeriesResult, _singular, check_regular, cholesky_pivots_ok, static
 
-__all__ = ["SeriesResult", "quasistatic_series", "transient_series", "periodic_series"]
+__all__ = [
+    "CholeskyFactors",
+    "SeriesResult",
+    "factor_and_solve",
+    "quasistatic_series",
+    "transient_series",
+    "periodic_series",
+]
 
 Array = NDArray[np.float64]
 
@@ -199,6 +207,61 @@ def _march_pq(
     return kept[:, 0], kept[:, 1], kept[:, 2]
 
 
+@dataclass(frozen=True)
+class CholeskyFactors:
+    """Lower Cholesky factors of an (N, nf, nf) stiffness stack, kept for more solves with it.
+
+    Attributes:
+        factors: One LAPACK factor per sample (its lower triangle is L, K_k = L L^T), or one for a
+            single K shared by every sample.
+    """
+
+    factors: tuple[Array, ...]
+
+    def solve(self, f: Array, samples: Sequence[int] | None = None) -> Array:
+        """K_k^-1 f_k for the rows of f (N', nf): one per sample, or per entry of ``samples``."""
+        which = range(len(f)) if samples is None else samples
+        out = np.empty_like(f, dtype=float)
+        single = len(self.factors) == 1
+        for row, k in enumerate(which):
+            out[row] = lapack.dpotrs(self.factors[0 if single else k], f[row], lower=1)[0]
+        return out
+
+
+def factor_and_solve(
+    K: Array | sp.spmatrix, F: ArrayLike, dof_names: Sequence[str] | None = None
+) -> tuple[Array, CholeskyFactors | None]:
+    """Solve K(t_k) u_k = f_k at every sample and keep the Cholesky factors for more solves.
+
+    Args:
+        K: (N, nf, nf) stack, or one (nf, nf) matrix for every sample.
+        F: (N, nf) loads.
+        dof_names: Names of the free dofs for the error message of a singular K.
+
+    Returns:
+        u (N, nf), and the factors of the (N, nf, nf) stack (``None`` for a single (nf, nf) K, or when
+        a K is indefinite but regular and was solved by LU).
+
+    Raises:
+        SingularStiffness: a K leaves a mechanism (the dofs it moves are named).
+    """
+    f = np.asarray(F, dtype=float)
+    if f.ndim != 2:
+        raise ModelError(f"quasistatic_series: loads F must be (N, nf), got {f.shape}")
+    if sp.issparse(K) or np.ndim(K) == 2:
+        if K.shape[0] != f.shape[1]:
+            raise ModelError(f"quasistatic_series: K is {K.shape}, loads are {f.shape}")
+        return static(K, f.T, dof_names).T, None
+    Ks = _stack(K, len(f), f.shape[1], "quasistatic_series: K")
+    solved = _cholesky_solves(Ks, f)
+    if solved is not None:
+        return solved[0], CholeskyFactors(solved[1])
+    # a (near-)singular or indefinite K: name a mechanism, else solve the indefinite K
+    for k in range(len(Ks)):
+        check_regular(Ks[k], dof_names, where=f"quasistatic_series (sample {k})")
+    return np.linalg.solve(Ks, f[..., None])[..., 0], None
+
+
 def quasistatic_series(
     K: Array | sp.spmatrix, F: ArrayLike, dof_names: Sequence[str] | None = None
 ) -> SeriesResult:
@@ -212,20 +275,8 @@ def quasistatic_series(
     Returns:
         u at the samples (time_s = sample index; v, a are ``None``).
     """
-    f = np.asarray(F, dtype=float)
-    if f.ndim != 2:
-        raise ModelError(f"quasistatic_series: loads F must be (N, nf), got {f.shape}")
-    if sp.issparse(K) or np.ndim(K) == 2:
-        if K.shape[0] != f.shape[1]:
-            raise ModelError(f"quasistatic_series: K is {K.shape}, loads are {f.shape}")
-        return SeriesResult(np.arange(len(f), dtype=float), static(K, f.T, dof_names).T)
-    Ks = _stack(K, len(f), f.shape[1], "quasistatic_series: K")
-    u = _cholesky_solves(Ks, f)
-    if u is None:  # a (near-)singular or indefinite K: name a mechanism, else solve the indefinite K
-        for k in range(len(Ks)):
-            check_regular(Ks[k], dof_names, where=f"quasistatic_series (sample {k})")
-        u = np.linalg.solve(np.broadcast_to(Ks, (len(f), *Ks.shape[1:])), f[..., None])[..., 0]
-    return SeriesResult(np.arange(len(f), dtype=float), u)
+    u, _ = factor_and_solve(K, F, dof_names)
+    return SeriesResult(np.arange(len(u), dtype=float), u)
 
 
 def _check_restrained(K0: Array) -> None:
@@ -245,23 +296,25 @@ def _check_restrained(K0: Array) -> None:
         raise _singular(0.5 * (K0 + K0.T), None, "periodic_series")  # names the dofs it moves
 
 
-def _cholesky_solves(Ks: Array, f: Array) -> Array | None:
+def _cholesky_solves(Ks: Array, f: Array) -> tuple[Array, tuple[Array, ...]] | None:
     """u_k = K_k^-1 f_k by LAPACK posv (factor and solve in one call; one call for a single K).
 
-    ``None`` when a K is not positive definite or a pivot is below 1e-11 of its largest diagonal.
-    The loop only calls LAPACK: it is 3-5x faster than numpy's batched ``cholesky`` + ``solve`` (which
-    copy every matrix and solve by LU) from 32 x 48 to 4096 x 102 (benchmarked).
+    Returns u and the factors, or ``None`` when a K is not positive definite or a pivot is below
+    1e-11 of its largest diagonal. The loop only calls LAPACK: it is 3-5x faster than numpy's batched
+    ``cholesky`` + ``solve`` (which copy every matrix and solve by LU) from 32 x 48 to 4096 x 102
+    (benchmarked).
     """
     single = len(Ks) == 1
     u = np.empty_like(f)
-    factor_diagonal = np.empty((len(Ks), f.shape[1]))
+    factors = []
     for k in range(len(Ks)):
         c, x, info = lapack.dposv(Ks[k], f.T if single else f[k], lower=1)
         if info != 0:
             return None
-        factor_diagonal[k] = np.diagonal(c)
+        factors.append(c)
         u[slice(None) if single else k] = x.T
-    return u if np.all(cholesky_pivots_ok(factor_diagonal, Ks)) else None
+    diagonal = np.array([np.diagonal(c) for c in factors])
+    return (u, tuple(factors)) if np.all(cholesky_pivots_ok(diagonal, Ks)) else None
 
 
 def transient_series(
