@@ -327,9 +327,16 @@ class FrameStructure:
         put(self, "body_masses", _readonly(bodies))
         put(self, "clamped", tuple(int(c) for c in self.clamped))
         options = (bool(self.planar), bool(self.timoshenko), bool(self.lumped), bool(self.rotary_inertia))
-        km = [_element_matrices(p, float(L), *options) for p, L in zip(props, lengths, strict=True)]
-        put(self, "k_local", _readonly(np.array([k for k, _ in km])))
-        put(self, "m_local", _readonly(np.array([m for _, m in km])))
+        # elements of one link share their properties and (up to round-off) their length: one pair of
+        # matrices per distinct element, built at the first one's length (lengths equal to 1e-12)
+        distinct: dict[tuple[BeamProperties, float], int] = {}
+        first = [
+            distinct.setdefault((p, float(f"{L:.12e}")), e)
+            for e, (p, L) in enumerate(zip(props, lengths, strict=True))
+        ]
+        km = {e: _element_matrices(props[e], float(lengths[e]), *options) for e in distinct.values()}
+        put(self, "k_local", _readonly(np.array([km[e][0] for e in first])))
+        put(self, "m_local", _readonly(np.array([km[e][1] for e in first])))
         topology = self._topology(elems)
         put(self, "element_dofs", _readonly(topology.element_dofs(), np.int64))
         dof_map, names = _dof_map(
