@@ -23,7 +23,7 @@ import numpy as np  # noqa: E402
 import scipy  # noqa: E402
 
 import flexpin  # noqa: E402
-from flexpin.analysis import _ARM_CACHE, _IK_CACHE, _KINEMATIC_ARM_CACHE, _RIGID_CACHE  # noqa: E402
+from flexpin.analysis import _ARM_CACHE, _IK_CACHE, _KINEMATIC_ARM_CACHE, _LINK_CACHE, _RIGID_CACHE  # noqa: E402
 from flexpin.sweep import Vary, run_sweep  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -31,7 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _cold(study):
     """Analyse with every per-process cache emptied: arm, IK and RNEA built as on a first call."""
-    for cache in (_ARM_CACHE, _KINEMATIC_ARM_CACHE, _IK_CACHE, _RIGID_CACHE):
+    for cache in (_ARM_CACHE, _KINEMATIC_ARM_CACHE, _IK_CACHE, _LINK_CACHE, _RIGID_CACHE):
         cache.items.clear()
     return flexpin.analyze(study)
 
@@ -39,7 +39,7 @@ def _cold(study):
 def _arm_loaded(study):
     """Analyse with the arm already built (URDF parsed, Pinocchio model made): IK, RNEA, structure and
     solve all run, as for a study on an arm loaded once."""
-    for cache in (_IK_CACHE, _RIGID_CACHE):
+    for cache in (_IK_CACHE, _LINK_CACHE, _RIGID_CACHE):
         cache.items.clear()
     return flexpin.analyze(study)
 

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import flexpin
-from flexpin.analysis import _IK_CACHE, _RIGID_CACHE
+from flexpin.analysis import _IK_CACHE, _LINK_CACHE, _RIGID_CACHE
+from flexpin.dynamics import rigid_motion
 from flexpin.elastic import elastic_response
 from flexpin.sweep import Vary, make_executor, run_sweep
 
@@ -41,8 +42,8 @@ def test_ritz_reduction_is_within_the_bound_of_the_full_model(case, bound):
 
 
 def test_rigid_stage_is_reused_when_only_the_stiffness_changes():
-    _IK_CACHE.items.clear()
-    _RIGID_CACHE.items.clear()
+    for cache in (_IK_CACHE, _LINK_CACHE, _RIGID_CACHE):
+        cache.items.clear()
     base = {"links.mass": "urdf", "analysis.method": "quasistatic"}
     a = flexpin.analyze(flexpin.load_study(None, base))
     b = flexpin.analyze(flexpin.load_study(None, {**base, "section.area_m2": 800e-6}))
@@ -55,6 +56,15 @@ def test_rigid_stage_is_reused_when_only_the_stiffness_changes():
     assert c.rigid is not d.rigid  # mass mode section: the masses change, RNEA runs again ...
     np.testing.assert_array_equal(c.q_rad, d.q_rad)  # ... on the same joint motion
     assert not np.allclose(c.tau_nm, d.tau_nm)
+    # ... and the same link kinematics (forward kinematics once): what RNEA alone gives
+    assert len(_LINK_CACHE.items) == 1
+    links = next(iter(_LINK_CACHE.items.values()))
+    np.testing.assert_array_equal(c.rigid.omega_world, links.omega_world)
+    joints = next(iter(_IK_CACHE.items.values()))
+    alone = rigid_motion(c.arm, c.path, joints)
+    for name in ("tau", "wrench_in_joint", "acceleration_origin_world", "end_position_m"):
+        np.testing.assert_array_equal(getattr(alone, name), getattr(c.rigid, name))
+    assert alone.equilibrium_residual == c.rigid.equilibrium_residual
 
 
 def _small_sweep(**kw):

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from flexpin import fem
 from flexpin._limits import check_memory
 from flexpin.deflection import deviation
-from flexpin.dynamics import RigidMotion, rigid_motion
+from flexpin.dynamics import RigidMotion, link_kinematics, rigid_motion
 from flexpin.elastic import (
     ElasticResponse,
     elastic_response,
@@ -167,7 +167,7 @@ class _Cache:
 
 
 _IK_CACHE, _RIGID_CACHE, _ARM_CACHE, _KINEMATIC_ARM_CACHE = _Cache(), _Cache(), _Cache(), _Cache()
-_SMOOTH_CACHE = _Cache()
+_LINK_CACHE, _SMOOTH_CACHE = _Cache(), _Cache()
 
 #: The study tables the arm model depends on (with the URDF file's bytes).
 _ARM_TABLES = ("robot", "material", "section", "links", "geometry", "joints")
@@ -291,8 +291,9 @@ def _rigid_stage(
         joints = _IK_CACHE.put(kinematic, _joint_motion(study, arm, path, n))
     t2 = time.perf_counter()
     rigid = _RIGID_CACHE.get(inertial)
-    if rigid is None:
-        rigid = _RIGID_CACHE.put(inertial, rigid_motion(arm, path, joints))
+    if rigid is None:  # the link kinematics hold while only the inertias change
+        links = _LINK_CACHE.get(kinematic) or _LINK_CACHE.put(kinematic, link_kinematics(arm, joints))
+        rigid = _RIGID_CACHE.put(inertial, rigid_motion(arm, path, joints, links))
     t3 = time.perf_counter()
     for key, dt in (("trajectory", t1 - t0), ("kinematics", t2 - t1), ("dynamics", t3 - t2)):
         timing[key] = timing.get(key, 0.0) + dt

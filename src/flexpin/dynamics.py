@@ -21,7 +21,7 @@ from flexpin.rigidfield import dalembert_wrench, rotate_inertia
 from flexpin.robot import ArmModel, LinkBeam
 from flexpin.trajectory import TaskPath
 
-__all__ = ["RigidMotion", "rigid_motion", "body_load_world"]
+__all__ = ["LinkKinematics", "RigidMotion", "link_kinematics", "rigid_motion", "body_load_world"]
 
 _SHAPES = {
     "q": ("nq",),
@@ -80,6 +80,58 @@ class RigidMotion:
         )
 
 
+@dataclass(frozen=True)
+class LinkKinematics:
+    """Motion of every joint frame at N samples, world axes (what RNEA's forward pass computes).
+
+    It depends on the kinematic model and the joint motion only, not on the inertias: a sweep over
+    sections reuses it (read-only arrays, index 0 the universe).
+    """
+
+    rotation_joint_to_world: NDArray[np.float64]  # (N, nj, 3, 3)
+    position_joint_m: NDArray[np.float64]  # (N, nj, 3)
+    end_position_m: NDArray[np.float64]  # (N, 3)
+    velocity_origin_world: NDArray[np.float64]  # (N, nj, 3)
+    omega_world: NDArray[np.float64]  # (N, nj, 3)
+    acceleration_origin_world: NDArray[np.float64]  # (N, nj, 3), classical
+    alpha_world: NDArray[np.float64]  # (N, nj, 3)
+
+    def __post_init__(self) -> None:
+        for value in vars(self).values():
+            value.setflags(write=False)
+
+
+def link_kinematics(arm: ArmModel, joints: JointMotion) -> LinkKinematics:
+    """Forward kinematics (placements, velocities, accelerations) of every joint along the motion."""
+    import pinocchio as pin
+
+    model, data = arm.model, arm.model.createData()
+    n, nj = joints.q.shape[0], model.njoints
+    bodies = range(1, nj)
+    placements = np.zeros((n, nj, 4, 4))
+    local = np.zeros((n, nj, 2, 6))  # v, a: spatial, local frame
+    end = np.zeros((n, 3))
+    for k in range(n):  # Pinocchio per sample; everything else on the stack
+        pin.forwardKinematics(model, data, joints.q[k], joints.v[k], joints.a[k])
+        placements[k, 1:] = [data.oMi[i].homogeneous for i in bodies]
+        local[k, 1:, 0] = [data.v[i].vector for i in bodies]
+        local[k, 1:, 1] = [data.a[i].vector for i in bodies]
+        end[k] = pin.updateFramePlacement(model, data, arm.end_frame_id).translation
+    R = np.ascontiguousarray(placements[..., :3, :3])
+    # the four local 3-vectors of every body (v, omega, a, alpha) to world axes at once
+    world = R @ np.swapaxes(local.reshape(n, nj, 4, 3), -1, -2)
+    v_lin, v_ang, a_lin, a_ang = np.moveaxis(world, -1, 0)
+    return LinkKinematics(
+        rotation_joint_to_world=R,
+        position_joint_m=np.ascontiguousarray(placements[..., :3, 3]),
+        end_position_m=end,
+        velocity_origin_world=v_lin,
+        omega_world=v_ang,
+        acceleration_origin_world=a_lin + cross(v_ang, v_lin),
+        alpha_world=a_ang,
+    )
+
+
 def body_load_world(
     beam: LinkBeam | None,
     Y_body: NDArray[np.float64],
@@ -134,13 +186,16 @@ def body_load_world(
     return out
 
 
-def rigid_motion(arm: ArmModel, path: TaskPath, joints: JointMotion) -> RigidMotion:
+def rigid_motion(
+    arm: ArmModel, path: TaskPath, joints: JointMotion, kinematics: LinkKinematics | None = None
+) -> RigidMotion:
     """Torques, joint wrenches and link motion along the path, with the free-body check.
 
     Args:
         arm: The arm (gravity in ``arm.model.gravity``).
         path: The task path (payload at the end frame).
         joints: The joint motion from :func:`flexpin.kinematics.solve_ik`.
+        kinematics: :func:`link_kinematics` of this arm's kinematic model and ``joints``, when known.
 
     Returns:
         The rigid motion; ``equilibrium_residual`` is the largest relative imbalance of any body
@@ -148,31 +203,21 @@ def rigid_motion(arm: ArmModel, path: TaskPath, joints: JointMotion) -> RigidMot
     """
     import pinocchio as pin
 
+    kin = link_kinematics(arm, joints) if kinematics is None else kinematics
     model, data = arm.model, arm.model.createData()
     n, nj = path.time_s.size, model.njoints
-    fid = arm.end_frame_id
-    jend = model.frames[fid].parentJoint
+    jend = model.frames[arm.end_frame_id].parentJoint
     beams = {b.joint_id: b for b in arm.beams}
-    out = {k: np.zeros((n, nj, *s[1:])) for k, s in _SHAPES.items() if s[0] == "nj"}
-    out["end_position_m"] = np.zeros((n, 3))
     tau = np.zeros((n, model.nv))
     sums = np.zeros((n, nj, 6))
-    f_local, v_local, a_local = np.zeros((n, nj, 6)), np.zeros((n, nj, 6)), np.zeros((n, nj, 6))
+    f_local = np.zeros((n, nj, 6))
     fext = [pin.Force.Zero() for _ in range(nj)]
     g = np.asarray(arm.gravity_m_s2)
     Q, V, A = joints.q, joints.v, joints.a
     bodies = range(1, nj)
-    placements = np.zeros((n, nj, 4, 4))
-    for k in range(n):  # Pinocchio per sample (kinematics, then RNEA); everything else on the stack
-        pin.forwardKinematics(model, data, Q[k], V[k], A[k])
-        placements[k, 1:] = [data.oMi[i].homogeneous for i in bodies]
-        v_local[k, 1:] = [data.v[i].vector for i in bodies]
-        a_local[k, 1:] = [data.a[i].vector for i in bodies]
-        out["end_position_m"][k] = pin.updateFramePlacement(model, data, fid).translation
-    out["rotation_joint_to_world"] = R_all = np.ascontiguousarray(placements[..., :3, :3])
-    out["position_joint_m"] = o_all = np.ascontiguousarray(placements[..., :3, 3])
+    R_all, o_all, end = kin.rotation_joint_to_world, kin.position_joint_m, kin.end_position_m
     # the payload at the end frame, as a wrench in the local frame of the end frame's parent joint
-    Rj, lever = R_all[:, jend], out["end_position_m"] - o_all[:, jend]
+    Rj, lever = R_all[:, jend], end - o_all[:, jend]
     Fp, Mp = path.payload_force_n, path.payload_moment_nm
     payload_local = np.concatenate(
         [np.einsum("nji,nj->ni", Rj, Fp), np.einsum("nji,nj->ni", Rj, Mp + cross(lever, Fp))], axis=1
@@ -181,17 +226,14 @@ def rigid_motion(arm: ArmModel, path: TaskPath, joints: JointMotion) -> RigidMot
         fext[jend] = pin.Force(payload_local[k])
         tau[k] = pin.rnea(model, data, Q[k], V[k], A[k], fext)
         f_local[k, 1:] = [data.f[i].vector for i in bodies]
-    out["wrench_in_joint"] = f_local
-    # the six local 3-vectors of every body (v, omega, a, alpha, force, moment) to world axes at once
-    local = np.concatenate([v_local, a_local, f_local], axis=-1).reshape(n, nj, 6, 3)
-    v_lin, v_ang, a_lin, a_ang, f_world, m_world = np.moveaxis(R_all @ np.swapaxes(local, -1, -2), -1, 0)
-    out["omega_world"], out["alpha_world"], out["velocity_origin_world"] = v_ang, a_ang, v_lin
-    out["acceleration_origin_world"] = a_lin + cross(v_ang, v_lin)
+    f_world, m_world = np.moveaxis(R_all @ np.swapaxes(f_local.reshape(n, nj, 2, 3), -1, -2), -1, 0)
+    v_lin, v_ang, a_ang = kin.velocity_origin_world, kin.omega_world, kin.alpha_world
+    a_origin = kin.acceleration_origin_world
     # free-body check of every body: what its parent and children apply, the payload, its inertia
     for i in range(1, nj):
         bal = np.concatenate([f_world[:, i], m_world[:, i]], axis=1)
         if i == jend:
-            lever = out["end_position_m"] - o_all[:, i]
+            lever = end - o_all[:, i]
             bal += np.concatenate([Fp, Mp + cross(lever, Fp)], axis=1)
         for c in range(i + 1, nj):
             if model.parents[c] == i:
@@ -203,12 +245,12 @@ def rigid_motion(arm: ArmModel, path: TaskPath, joints: JointMotion) -> RigidMot
             R_all[:, i],
             v_lin[:, i],
             v_ang[:, i],
-            out["acceleration_origin_world"][:, i],
+            a_origin[:, i],
             a_ang[:, i],
             g,
         )
         sums[:, i] = bal
-    f_all = out["wrench_in_joint"]
+    f_all = f_local
     f_scale = max(np.abs(f_all[..., :3]).max(), np.abs(path.payload_force_n).max(), 1e-300)
     m_scale = max(np.abs(f_all[..., 3:]).max(), np.abs(path.payload_moment_nm).max(), 1e-300)
     residual = float(
@@ -223,8 +265,15 @@ def rigid_motion(arm: ArmModel, path: TaskPath, joints: JointMotion) -> RigidMot
         joints.v,
         joints.a,
         tau,
+        wrench_in_joint=f_local,
+        rotation_joint_to_world=R_all,
+        position_joint_m=o_all,
+        omega_world=v_ang,
+        alpha_world=a_ang,
+        velocity_origin_world=v_lin,
+        acceleration_origin_world=a_origin,
+        end_position_m=end,
         payload_force_n=path.payload_force_n,
         payload_moment_nm=path.payload_moment_nm,
         equilibrium_residual=residual,
-        **out,
     )
