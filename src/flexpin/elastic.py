@@ -368,8 +368,9 @@ def _dynamic_u(
     if basis is not None and basis.shape[1] == 0:  # no load acts: nothing moves
         return np.zeros_like(F)
     G = corotational_damping(structure, beta)
-    Kd, Md, Cd, Fd = K + G, M, beta * K, F  # what the solver marches: full, or projected
-    if basis is not None:  # G first, while the stack it was just written to is in the cache
+    if basis is None:  # what the solver marches: the full model, or its projection
+        Kd, Md, Cd, Fd = K + G, M, beta * K, F
+    else:  # G first, while the stack it was just written to is in the cache
         (Gr,) = fem.project(basis, G)
         Kr, Md, Fd = fem.project(basis, K, M, F)
         Kd, Cd = Kr + Gr, beta * Kr

@@ -137,6 +137,23 @@ def test_time_varying_periodic_equals_long_damped_transient(substeps):
     assert rel(frozen.u, steady.u) > 1e-2
 
 
+def test_periodic_orbit_superposed_or_marched_again_is_the_same(monkeypatch):
+    """The orbit from the kept monodromy columns equals the one marched once more from the fixed point
+    (what long series do, to keep memory down)."""
+    from flexpin.fem import series
+
+    s = arm()
+    n = 48
+    K, M = assemble_series(s, moving_axes(s, n))
+    C = stiffness_proportional(K, M, 0.05)
+    F = tip_loads(s, n)
+    superposed = periodic_series(M, C, K, F, PERIOD_S, substeps=3)
+    monkeypatch.setattr(series, "_KEPT_ENTRIES", 0)
+    marched = periodic_series(M, C, K, F, PERIOD_S, substeps=3)
+    for x, y in ((superposed.u, marched.u), (superposed.v, marched.v), (superposed.a, marched.a)):
+        assert rel(x, y) < 1e-11  # measured 6e-15, 2e-14, 3e-13
+
+
 def test_quasistatic_series_matches_static_per_sample():
     s = arm()
     n = 8

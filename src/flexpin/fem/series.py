@@ -169,6 +169,11 @@ def _march(
     return states[:, 0], states[:, 1], states[:, 2]
 
 
+#: Up to this many kept entries (samples x 3 x nf x (2 nf + 1)) the orbit is superposed from the kept
+#: monodromy columns (the seed: 1e5); beyond, it is marched once more (one column).
+_KEPT_ENTRIES = 2**22
+
+
 def _march_pq(
     H: Array, shift: int, h: float, steps: int, every: int, p: Array, q: Array, w: Array
 ) -> tuple[Array, Array, Array]:
@@ -394,11 +399,12 @@ def periodic_series(
     h = period_s / (n * s)
     H, shift = _step_operators(Ms, Cs, Ks, f, h, n, s, interpolation)
     # one march of 2 nf + 1 columns: the unit predictor states y = (p, q) and last the loads from y = 0,
-    # kept at the samples
+    # kept at the samples when that is small (else only at the end, and the orbit marched once more)
     columns = np.eye(2 * nf, 2 * nf + 1)
     load = np.zeros(2 * nf + 1)
     load[-1] = 1.0
-    U, P, Q = _march_pq(H, shift, h, n * s, s, columns[:nf], columns[nf:], load)
+    superpose = n * 3 * nf * (2 * nf + 1) <= _KEPT_ENTRIES
+    U, P, Q = _march_pq(H, shift, h, n * s, s if superpose else n * s, columns[:nf], columns[nf:], load)
     end = np.concatenate([P[-1], Q[-1]], axis=0)  # y_N = Phi y_0 + b
     Phi, b = end[:, :-1], end[:, -1]
     try:
@@ -407,10 +413,13 @@ def periodic_series(
         y = np.full(2 * nf, np.nan)
     if not np.all(np.isfinite(y)):
         raise ModelError("periodic_series: the one-period map has an eigenvalue 1 (undamped resonance)")
-    # the orbit at the samples by superposition (sample 0 is sample N); (p, q) columns keep every
-    # state of the size of the orbit's (unit (u, v) columns would start with the stiff directions'
-    # accelerations K/M and lose their digits in the sum)
+    # the orbit at the samples (sample 0 is sample N): the kept columns superposed, (p, q) columns
+    # keeping every state of the size of the orbit's (unit (u, v) columns would start with the stiff
+    # directions' accelerations K/M and lose their digits in the sum); or the orbit marched from y_0
     y1 = np.append(y, 1.0)
+    if not superpose:
+        U, P, Q = _march_pq(H, shift, h, n * s, s, y[:nf, None], y[nf:, None], np.ones(1))
+        y1 = np.ones(1)
     u, p, q = (np.roll(X @ y1, 1, axis=0) for X in (U, P, Q))
     c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
     v = q - c2 * u
