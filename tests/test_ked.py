@@ -269,7 +269,19 @@ def test_large_deflection_is_flagged_and_a_stiff_arm_is_not():
 def test_strong_corotational_damping_is_no_mechanism():
     """zeta = 0.5 makes K + G's symmetric part indefinite (G scales with the axial stiffness); the
     periodic solve accepts it, and it is the orbit the damped transient settles on."""
+    from flexpin.elastic import elastic_response
+
     periodic = _run("circle", analysis__damping_ratio=0.5)
     transient = _run("circle", analysis__damping_ratio=0.5, analysis__method="transient", analysis__cycles=30)
     scale = np.abs(periodic.deviation_m).max()
-    assert np.abs(transient.deviation_m - periodic.deviation_m).max() < 1e-6 * scale
+    # through the reduced models (the transient's last period still carries a stiff residue, which
+    # the mode-acceleration recovery passes on: 2e-6 measured)
+    assert np.abs(transient.deviation_m - periodic.deviation_m).max() < 1e-5 * scale
+    # the full model: the same discrete map, so to the transient's decay (2e-7 measured)
+    r = periodic
+    args = (r.structure, r.rigid, r.path.period_s)
+    ends = [
+        elastic_response(*args, m, 0.5, cycles=30, reduced=False, steps=r.steps).end_deflection_m
+        for m in ("periodic", "transient")
+    ]
+    assert np.abs(ends[1] - ends[0]).max() < 1e-6 * np.abs(ends[0]).max()

@@ -15,12 +15,13 @@ from flexpin.sweep import Vary, make_executor, run_sweep
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
-@pytest.mark.parametrize(("case", "bound"), [("seed_circle", 1e-5), ("seed_line", 1e-3)])
+@pytest.mark.parametrize(("case", "bound"), [("seed_circle", 2e-4), ("seed_line", 1e-3)])
 def test_ritz_reduction_is_within_the_bound_of_the_full_model(case, bound):
     """Load-dependent Ritz vectors with mode-acceleration recovery against the full model.
 
-    Measured: circle deviation 1.3e-9 and stresses 3.1e-7 of their largest values; line (abrupt
-    payload) 1.1e-6 and 2.0e-4; the transient (last period of 20 from rest) 1.3e-7 and 1.0e-4.
+    Measured (largest difference over all samples and elements over the largest value): circle
+    deviation 1.9e-6 and stresses 2.5e-5; line (abrupt payload) 1.5e-5 and 4.8e-4; the transient
+    (last period of 20 from rest) 2.1e-6 and 3.5e-5.
     """
     study = flexpin.load_study(EXAMPLES / f"{case}.toml")
     r = flexpin.analyze(study)

@@ -59,18 +59,33 @@ def _system(n=16, nf=12, seed=7):
 
 def test_load_dependent_ritz_vectors_span_the_static_solutions_and_their_inertia_corrections():
     K, M, F = _system()
-    basis = ritz_basis(K, M, F, static_samples=4, blocks=2)
+    n = len(F)
+    basis = ritz_basis(K, M, F, static_samples=4, blocks=2, coverage=1.0)  # 4 samples, no refinement
     M_mean = M.mean(axis=0)
     np.testing.assert_allclose(basis.T @ M_mean @ basis, np.eye(basis.shape[1]), atol=1e-12)
-    take = np.unique(np.linspace(0, len(F) - 1, 4).astype(int))
+    take = np.arange(4) * n // 4  # equally spaced over the period
     x1 = np.linalg.solve(K[take], F[take][..., None])[..., 0]
     x2 = np.linalg.solve(K[take], (M[take] @ x1[..., None]))[..., 0]
     for x in (*x1, *x2):  # each is reproduced by its M-orthogonal projection on the basis
         np.testing.assert_allclose(basis @ (basis.T @ M_mean @ x), x, atol=1e-10 * np.abs(x).max())
-    assert ritz_basis(K, M, F, static_samples=4, blocks=1).shape[1] < basis.shape[1]
+    assert ritz_basis(K, M, F, static_samples=4, blocks=1, coverage=1.0).shape[1] < basis.shape[1]
     assert ritz_basis(K, M, np.zeros_like(F)).shape == (F.shape[1], 0)  # no load: nothing to span
     with pytest.raises(ModelError, match="blocks"):
         ritz_basis(K, M, F, blocks=0)
+
+
+def test_ritz_basis_takes_more_samples_until_it_covers_every_quasi_static_deflection():
+    K, M, F = _system()
+    u = np.linalg.solve(K, F[..., None])[..., 0]
+    M_mean = M.mean(axis=0)
+
+    def miss(basis):
+        return np.abs(u - (u @ M_mean @ basis) @ basis.T).max() / np.abs(u).max()
+
+    few = ritz_basis(K, M, F, static_samples=2, blocks=1, coverage=1.0)
+    assert miss(few) > 1e-3  # two samples do not resolve K(t)
+    covered = ritz_basis(K, M, F, static_samples=2, blocks=1, coverage=1e-6)
+    assert miss(covered) <= 1e-6 and covered.shape[1] > few.shape[1]
 
 
 def test_mode_acceleration_is_exact_on_a_complete_basis_and_recovers_the_elastic_forces():
@@ -86,7 +101,7 @@ def test_mode_acceleration_is_exact_on_a_complete_basis_and_recovers_the_elastic
 
     scale = np.abs(elastic_force(full)).max()
     for blocks in (12, 1):
-        basis = ritz_basis(K, M, F, static_samples=4, blocks=blocks)
+        basis = ritz_basis(K, M, F, static_samples=4, blocks=blocks, coverage=1.0)
         Kr, Mr, Cr, Fr = project(basis, K, M, C, F)
         reduced = periodic_series(Mr, Cr, Kr, Fr, period_s, substeps=4)
         u = mode_acceleration(K, M, C, F, basis, reduced)

@@ -49,25 +49,32 @@ def ritz_basis(
     K: Array,
     M: Array,
     F: Array,
-    static_samples: int = 16,
+    static_samples: int = 8,
     blocks: int = 2,
     rtol: float = 1e-10,
+    coverage: float = 1e-3,
     static_u: Array | None = None,
     factors: CholeskyFactors | None = None,
 ) -> Array:
     """An M-orthonormal basis of load-dependent Ritz vectors for the stacks K, M (N, nf, nf), loads F.
 
+    The vectors come from ``static_samples`` samples equally spaced over the period; while the basis
+    misses the quasi-static deflection of some sample by more than ``coverage`` of the largest one
+    (a motion the samples do not resolve), the count doubles, up to every sample.
+
     Args:
         K: Stiffness stack (symmetric positive definite per sample).
         M: Mass stack.
         F: Loads at the samples (N, nf).
-        static_samples: Equally spaced samples whose Ritz vectors enter.
+        static_samples: Samples whose Ritz vectors enter first.
         blocks: Ritz vectors per sample: the quasi-static solution and ``blocks - 1`` inertia
             corrections K^-1 M x.
         rtol: Relative singular-value cut-off of the vectors (each block scaled to unit norm) and of
             the final basis.
+        coverage: Largest relative miss of a sample's quasi-static deflection (its M-orthogonal
+            projection on the basis against itself) before more samples enter.
         static_u: The quasi-static solutions K u = f at every sample (N, nf) when already solved
-            (e.g. for the equilibrium check); solved at the static samples otherwise.
+            (e.g. for the equilibrium check); solved otherwise.
         factors: K's Cholesky factors (:func:`flexpin.fem.factor_and_solve`) for the solves, if kept.
 
     Returns:
@@ -76,21 +83,46 @@ def ritz_basis(
     n, nf = F.shape
     if K.shape != (n, nf, nf) or M.shape != (n, nf, nf):
         raise ModelError(f"ritz_basis: K and M must be ({n}, {nf}, {nf}), got {K.shape}, {M.shape}")
-    if int(blocks) < 1:
-        raise ModelError(f"ritz_basis: blocks must be >= 1, got {blocks!r}")
-    take = np.unique(np.linspace(0, n - 1, min(static_samples, n)).astype(int))
+    if int(blocks) < 1 or int(static_samples) < 1:
+        raise ModelError(
+            f"ritz_basis: blocks and static_samples must be >= 1, got {blocks!r}, {static_samples!r}"
+        )
     if static_u is None:
-        x = np.linalg.solve(K[take], F[take][..., None])[..., 0]  # (s, nf)
+        u = factors.solve(F) if factors else np.asarray(np.linalg.solve(K, F[..., None])[..., 0], dtype=float)
     elif np.shape(static_u) != (n, nf):
         raise ModelError(f"ritz_basis: static_u must be ({n}, {nf}), got {np.shape(static_u)}")
     else:
-        x = np.asarray(static_u)[take]
+        u = np.asarray(static_u, dtype=float)
+    M_mean = M.mean(axis=0)
+    count = min(int(static_samples), n)
+    while True:
+        basis = _load_dependent(K, M, M_mean, u, np.arange(count) * n // count, int(blocks), rtol, factors)
+        if count == n or basis.shape[1] == 0:
+            return basis
+        miss = u - (u @ M_mean @ basis) @ basis.T
+        if np.abs(miss).max() <= coverage * np.abs(u).max():
+            return basis
+        count = min(2 * count, n)
+
+
+def _load_dependent(
+    K: Array,
+    M: Array,
+    M_mean: Array,
+    u: Array,
+    take: NDArray[np.int64],
+    blocks: int,
+    rtol: float,
+    factors: CholeskyFactors | None,
+) -> Array:
+    """The M-orthonormal basis of the Ritz vectors of the samples ``take`` (u: quasi-static, all N)."""
+    x = u[take]
     cols = []
-    for block in range(int(blocks)):
+    for block in range(blocks):
         if block:
             inertia = (M[take] @ x[..., None])[..., 0]
             if factors is None:
-                x = np.linalg.solve(K[take], inertia[..., None])[..., 0]
+                x = np.asarray(np.linalg.solve(K[take], inertia[..., None])[..., 0], dtype=float)
             else:
                 x = factors.solve(inertia, take.tolist())
         size = float(np.linalg.norm(x))
@@ -98,10 +130,10 @@ def ritz_basis(
             break
         cols.append(x / size)
     if not cols:
-        return np.zeros((nf, 0))
+        return np.zeros((u.shape[1], 0))
     U, s, _ = np.linalg.svd(np.concatenate(cols).T, full_matrices=False)
     Q = U[:, s > rtol * s[0]]
-    G = Q.T @ M.mean(axis=0) @ Q
+    G = Q.T @ M_mean @ Q
     lam, W = np.linalg.eigh(0.5 * (G + G.T))
     keep = lam > rtol * lam.max()
     return Q @ (W[:, keep] / np.sqrt(lam[keep]))
