@@ -381,7 +381,10 @@ def _dynamic_u(
     else:
         orbit = fem.transient_series(Md, Cd, Kd, Fd, period_s, cycles, substeps=sub, interpolation=between)
         orbit = orbit.last(n)
-    return orbit.u if basis is None else fem.mode_acceleration(K, M, beta * K, F, basis, orbit, G, factors)
+    if basis is None:
+        return orbit.u
+    # C = beta K given as K and beta: no (N, nf, nf) beta K (600 MB at 32768 samples)
+    return fem.mode_acceleration(K, M, K, F, basis, orbit, G, factors, damping_scale=beta)
 
 
 def elastic_response(

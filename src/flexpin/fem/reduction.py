@@ -153,6 +153,7 @@ def mode_acceleration(
     reduced: SeriesResult,
     G: Array | None = None,
     factors: CholeskyFactors | None = None,
+    damping_scale: float = 1.0,
 ) -> Array:
     """The full displacements u_k = K_k^-1 (f_k - M_k Phi a_k - d_k) of a reduced solution.
 
@@ -170,6 +171,8 @@ def mode_acceleration(
         reduced: The reduced solution q, q', q'' at the N samples (``v`` and ``a`` given).
         G: (N, nf, nf) damping force per unit displacement (the co-rotational term), or ``None``.
         factors: K's Cholesky factors (:func:`flexpin.fem.factor_and_solve`), if kept.
+        damping_scale: Factor of C in the damping force (stiffness-proportional damping beta K can
+            be given as C = K and ``damping_scale = beta``, without forming beta K).
 
     Returns:
         (N, nf) displacements in equilibrium with the loads and the reduced inertia and damping forces.
@@ -177,7 +180,7 @@ def mode_acceleration(
     if reduced.v is None or reduced.a is None:
         raise ModelError("mode_acceleration: the reduced solution needs velocities and accelerations")
     a, v = reduced.a @ basis.T, reduced.v @ basis.T
-    rhs = F - np.einsum("nij,nj->ni", M, a) - np.einsum("nij,nj->ni", C, v)
+    rhs = F - np.einsum("nij,nj->ni", M, a) - np.einsum("nij,nj->ni", C, damping_scale * v)
     if G is not None:
         rhs -= np.einsum("nij,nj->ni", G, reduced.u @ basis.T)
     return factors.solve(rhs) if factors else np.linalg.solve(K, rhs[..., None])[..., 0]
