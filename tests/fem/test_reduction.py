@@ -112,5 +112,8 @@ def test_mode_acceleration_is_exact_on_a_complete_basis_and_recovers_the_elastic
         else:  # the static vectors of 4 of the 16 samples only
             plain = np.abs(elastic_force(reduced.u @ basis.T) - elastic_force(full)).max() / scale
             assert plain > 0.1 and error < 0.2 * plain
+    # C = 1e-2 K given as K and its factor: the same displacements
+    scaled = mode_acceleration(K, M, K, F, basis, reduced, damping_scale=1e-2)
+    np.testing.assert_allclose(scaled, u, rtol=0, atol=1e-13 * np.abs(u).max())
     with pytest.raises(ModelError, match="velocities"):
         mode_acceleration(K, M, C, F, basis, SeriesResult(reduced.time_s, reduced.u))
