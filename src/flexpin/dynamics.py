@@ -162,8 +162,11 @@ def body_load_world(
     """
     a0 = a_origin - g_world
     rigid_part = Y_body if beam is None else np.asarray(beam.remainder_inertia_in_joint)
-    Y = rotate_inertia(np.broadcast_to(rigid_part, (R.shape[0], 6, 6)), R)
-    out = -dalembert_wrench(Y, v_origin, omega, a0, alpha)
+    if beam is not None and not np.any(rigid_part):  # the beam carries all of the body's inertia
+        out = np.zeros((R.shape[0], 6))
+    else:
+        Y = rotate_inertia(np.broadcast_to(rigid_part, (R.shape[0], 6, 6)), R)
+        out = -dalembert_wrench(Y, v_origin, omega, a0, alpha)
     if beam is None:
         return out
     L, mu = beam.length_m, beam.mass_per_length_kg_m
