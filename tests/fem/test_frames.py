@@ -262,3 +262,24 @@ def test_scatter_plans_keep_index_arrays_of_short_stacks_only(monkeypatch):
     plan._stacked.clear()
     np.testing.assert_array_equal(plan.apply(values), kept)
     assert not plan._stacked
+
+
+def test_elements_equal_to_round_off_share_their_matrices_and_others_do_not():
+    """Evenly spaced nodes give lengths equal up to the last bits: one stiffness for the lot."""
+    from flexpin.fem import FrameStructure, elements
+
+    nodes = np.zeros((9, 3))
+    nodes[:, 0] = np.linspace(0.0, 0.7, 9)  # 0.0875 m elements, equal to round-off only
+    lengths = np.diff(nodes[:, 0])
+    assert len(set(lengths.tolist())) > 1
+    s = FrameStructure(nodes, chain(8), square(), planar=True, clamped=(0,))
+    k_first = elements.stiffness_local(square(), float(lengths[0]), planar=True)
+    for k in s.k_local:
+        np.testing.assert_array_equal(k, k_first)
+    # a length that differs beyond 1e-12 keeps its own matrix
+    nodes[-1, 0] += 1e-9
+    t = FrameStructure(nodes, chain(8), square(), planar=True, clamped=(0,))
+    assert not np.array_equal(t.k_local[-1], t.k_local[0])
+    np.testing.assert_array_equal(
+        t.k_local[-1], elements.stiffness_local(square(), 0.7 + 1e-9 - nodes[-2, 0], planar=True)
+    )
