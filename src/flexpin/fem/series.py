@@ -107,66 +107,10 @@ def _initial_acc(Ms: Array, Cs: Array, Ks: Array, f0: Array, u0: Array, v0: Arra
     return np.linalg.solve(Ms[0], f0 - Cs[0] @ v0 - Ks[0] @ u0)
 
 
-def _march(
-    H: Array,
-    shift: int,
-    h: float,
-    steps: int,
-    every: int,
-    u: Array,
-    v: Array,
-    a: Array,
-    w: Array | None = None,
-) -> tuple[Array, Array, Array]:
-    """March ``steps`` Newmark steps of the maps H (:func:`_step_operators`) from (u, v, a).
-
-    u, v, a are one state (nf,) or m columns (nf, m) marched at once; w (m,) is 1 for a column that
-    carries the loads (a state, the default) and 0 for one of the linear part (a column of the
-    monodromy). A step is three array operations on a work array with the blocks [v; a; p; q; W; u; d]
-    (W: the row w, padded with zeros to nf rows): u' = H_j [p; q; w], d = u' - u, and
-    [v'; a'; p'; q'] from [v; a; u; d] in one product, with v' = c2 d - v, a' = c0 d - c1 v - a (the
-    round-off of Newmark's own) and p' = c0 u + 4 c0 d - 2 c1 v - a, q' = c2 u + 2 c2 d - v (the
-    predictors c0 u' + c1 v' + a', c2 u' + v' of the next step, as c1 c2 = 2 c0).
-
-    Returns:
-        u, v, a (k, nf) or (k, nf, m) at the start and every ``every``-th step (``every = 0``: the last
-        state only, k = 1).
-    """
-    if u.ndim == 1:
-        U, V, Acc = _march(H, shift, h, steps, every, u[:, None], v[:, None], a[:, None])
-        return U[..., 0], V[..., 0], Acc[..., 0]
-    c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
-    nf, m = u.shape
-    # [v'; a'; p'; q'] from the blocks [v; a; p; q; W; u'; d]
-    update = np.array(
-        [
-            [-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, c2],
-            [-c1, -1.0, 0.0, 0.0, 0.0, 0.0, c0],
-            [-2.0 * c1, -1.0, 0.0, 0.0, 0.0, c0, 4.0 * c0],
-            [-1.0, 0.0, 0.0, 0.0, 0.0, c2, 2.0 * c2],
-        ]
-    )
-    work = np.zeros((2, 7, nf, m))  # the current step and the next, alternately
-    work[0, 0], work[0, 1], work[0, 5] = v, a, u
-    work[0, 2], work[0, 3] = c0 * u + c1 * v + a, c2 * u + v
-    work[:, 4, 0] = 1.0 if w is None else w
-    pqw = [X.reshape(7 * nf, m)[2 * nf : 4 * nf + 1] for X in work]
-    blocks = [X.reshape(7, nf * m) for X in work]
-    head = [X.reshape(7, nf * m)[:4] for X in work]
-    u_of, d_of = [X[5] for X in work], [X[6] for X in work]
-    maps = [H[(j + shift) % len(H)] for j in range(min(steps, len(H)))]
-    count = len(maps)
-    kept = [work[0, [5, 0, 1]].copy()]
-    dot, subtract = np.dot, np.subtract  # (np.dot: less call overhead than np.matmul here)
-    for j in range(steps):
-        b, c = j & 1, 1 - (j & 1)
-        dot(maps[j % count], pqw[b], out=u_of[c])
-        subtract(u_of[c], u_of[b], out=d_of[b])
-        dot(update, blocks[b], out=head[c])
-        if every and (j + 1) % every == 0:
-            kept.append(work[c, [5, 0, 1]].copy())
-    states = np.array(kept) if every else work[steps % 2, [5, 0, 1]][None]
-    return states[:, 0], states[:, 1], states[:, 2]
+def _states(u: Array, p: Array, q: Array, h: float) -> tuple[Array, Array, Array]:
+    """u, v, a from u and the Newmark predictors p = c0 u + c1 v + a, q = c2 u + v (step h)."""
+    v = q - (2.0 / h) * u
+    return u, v, p - (4.0 / h**2) * u - (4.0 / h) * v
 
 
 #: Up to this many kept entries (samples x 3 x nf x (2 nf + 1)) the orbit is superposed from the kept
@@ -174,7 +118,7 @@ def _march(
 _KEPT_ENTRIES = 2**22
 
 
-def _march_pq(
+def _march(
     H: Array, shift: int, h: float, steps: int, every: int, p: Array, q: Array, w: Array
 ) -> tuple[Array, Array, Array]:
     """March ``steps`` Newmark steps of the maps H on the predictors (p, q) of m columns (nf, m).
@@ -363,8 +307,11 @@ def transient_series(
     v = np.zeros(nf) if v0 is None else np.asarray(v0, dtype=float).reshape(nf)
     a = _initial_acc(Ms, Cs, Ks, f[0], u, v)
     total = int(cycles) * n
-    U, V, Acc = _march(H, shift, h, (total - 1) * s, s, u, v, a)
-    return SeriesResult(np.arange(total) * period_s / n, U, V, Acc)
+    c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
+    p, q = c0 * u + c1 * v + a, c2 * u + v
+    U, P, Q = _march(H, shift, h, (total - 1) * s, s, p[:, None], q[:, None], np.ones(1))
+    U, P, Q = (np.concatenate([x[None], X[..., 0]]) for x, X in ((u, U), (p, P), (q, Q)))
+    return SeriesResult(np.arange(total) * period_s / n, *_states(U, P, Q, h))
 
 
 def periodic_series(
@@ -404,7 +351,7 @@ def periodic_series(
     load = np.zeros(2 * nf + 1)
     load[-1] = 1.0
     superpose = n * 3 * nf * (2 * nf + 1) <= _KEPT_ENTRIES
-    U, P, Q = _march_pq(H, shift, h, n * s, s if superpose else n * s, columns[:nf], columns[nf:], load)
+    U, P, Q = _march(H, shift, h, n * s, s if superpose else n * s, columns[:nf], columns[nf:], load)
     end = np.concatenate([P[-1], Q[-1]], axis=0)  # y_N = Phi y_0 + b
     Phi, b = end[:, :-1], end[:, -1]
     try:
@@ -418,9 +365,7 @@ def periodic_series(
     # directions' accelerations K/M and lose their digits in the sum); or the orbit marched from y_0
     y1 = np.append(y, 1.0)
     if not superpose:
-        U, P, Q = _march_pq(H, shift, h, n * s, s, y[:nf, None], y[nf:, None], np.ones(1))
+        U, P, Q = _march(H, shift, h, n * s, s, y[:nf, None], y[nf:, None], np.ones(1))
         y1 = np.ones(1)
     u, p, q = (np.roll(X @ y1, 1, axis=0) for X in (U, P, Q))
-    c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
-    v = q - c2 * u
-    return SeriesResult(np.arange(n) * period_s / n, u, v, p - c0 * u - c1 * v)
+    return SeriesResult(np.arange(n) * period_s / n, *_states(u, p, q, h))
