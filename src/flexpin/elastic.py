@@ -23,7 +23,7 @@ from flexpin._arrays import cross
 from flexpin.deflection import end_deflection
 from flexpin.errors import SingularStiffness
 from flexpin.fem.reduction import excited_modes
-from flexpin.structure import ArmStructure
+from flexpin.structure import ArmStructure, joint_wrench_world
 
 __all__ = [
     "ElasticResponse",
@@ -131,13 +131,10 @@ def cut_wrenches(
         u = structure.frame_dofs(u_static, k)
         ends = fem.end_forces(structure.frame, u, structure.element_axes[k], structure.element_loads[k])
     cut = _cut_wrenches_world(structure, ends, k)
-    ref = []
-    for b, (j, _) in enumerate(structure.cuts):
-        R = rigid.rotation_joint_to_world[k, j]
-        force = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[k, j, :3])
-        moment = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[k, j, 3:])
-        lever = rigid.position_joint_m[k, j] - structure.node_positions_m[k, structure.links[b].nodes[0]]
-        ref.append(np.concatenate([force, moment + cross(lever, force)], axis=1))
+    ref = [
+        joint_wrench_world(rigid, j, structure.node_positions_m[k, structure.links[b].nodes[0]], k)
+        for b, (j, _) in enumerate(structure.cuts)
+    ]
     return cut, np.stack(ref, axis=1)
 
 

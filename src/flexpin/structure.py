@@ -38,7 +38,7 @@ from flexpin.rigidfield import (
 )
 from flexpin.sections import Material, Section
 
-__all__ = ["LinkMesh", "ArmStructure", "build_structure", "beam_properties"]
+__all__ = ["LinkMesh", "ArmStructure", "build_structure", "beam_properties", "joint_wrench_world"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -285,12 +285,15 @@ def _subtree_inertia_world(
     return total
 
 
-def _joint_wrench_world(rigid, joint_id: int, point_m: FloatArray) -> FloatArray:
-    """(N, 6) RNEA's wrench of joint ``joint_id`` (data.f) in world axes, about ``point_m`` (N, 3)."""
-    R = rigid.rotation_joint_to_world[:, joint_id]
-    force = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[:, joint_id, :3])
-    moment = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[:, joint_id, 3:])
-    lever = rigid.position_joint_m[:, joint_id] - point_m
+def joint_wrench_world(rigid, joint_id: int, point_m: FloatArray, k: slice = slice(None)) -> FloatArray:
+    """(N, 6) RNEA's wrench of joint ``joint_id`` (data.f) in world axes, about ``point_m`` (N, 3).
+
+    ``k``: the samples (``point_m`` is given at those).
+    """
+    R = rigid.rotation_joint_to_world[k, joint_id]
+    force = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[k, joint_id, :3])
+    moment = np.einsum("nij,nj->ni", R, rigid.wrench_in_joint[k, joint_id, 3:])
+    lever = rigid.position_joint_m[k, joint_id] - point_m
     return np.concatenate([force, moment + cross(lever, force)], axis=1)
 
 
@@ -378,7 +381,7 @@ def build_structure(
                 # rigid links between the two: their bodies ride on the upstream end node; their load
                 # is RNEA's wrench difference (their own d'Alembert wrench), exact
                 upstream = positions[prev_end]
-                rest = _joint_wrench_world(rigid, prev_child, upstream) - _joint_wrench_world(
+                rest = joint_wrench_world(rigid, prev_child, upstream) - joint_wrench_world(
                     rigid, i, upstream
                 )
                 body_loads.append((prev_end, -rest, b - 1))
@@ -462,11 +465,7 @@ def build_structure(
     end_offset = end_world - positions[end_node]
     if last.child_joint_id is not None:
         c = last.child_joint_id
-        Rc = rigid.rotation_joint_to_world[:, c]
-        fc = np.einsum("nij,nj->ni", Rc, rigid.wrench_in_joint[:, c, :3])
-        mc = np.einsum("nij,nj->ni", Rc, rigid.wrench_in_joint[:, c, 3:])
-        lever = rigid.position_joint_m[:, c] - positions[end_node]
-        body_loads.append((end_node, -np.concatenate([fc, mc + cross(lever, fc)], axis=1), len(beams) - 1))
+        body_loads.append((end_node, -joint_wrench_world(rigid, c, positions[end_node]), len(beams) - 1))
         body_nodes.append(end_node)
         body_series.append(_subtree_inertia_world(model, rigid, c, positions[end_node]))
     else:
