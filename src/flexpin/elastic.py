@@ -294,7 +294,17 @@ def with_geometric_stiffness(structure: ArmStructure) -> ArmStructure:
     """The structure with K(t) + K_G(t), K_G from each element's quasi-static axial force N(t).
 
     N is the mean of the element's end section forces (tension positive); K_G is linear in N.
+
+    Raises:
+        SingularStiffness: K + K_G is not positive definite at some sample (a buckled arm).
     """
+    with_kg, axial = _with_geometric(structure)
+    _check_buckling(with_kg, with_kg.K, axial)
+    return with_kg
+
+
+def _with_geometric(structure: ArmStructure) -> tuple[ArmStructure, FloatArray]:
+    """The structure with K + K_G (unchecked) and the elements' axial forces (N, ne) [N]."""
     frame = structure.frame
     u = structure.frame_dofs(fem.quasistatic_series(structure.K, structure.F).u)
     ends = fem.section_forces(fem.end_forces(frame, u, structure.element_axes, structure.element_loads))
@@ -303,9 +313,7 @@ def with_geometric_stiffness(structure: ArmStructure) -> ArmStructure:
     K_G = structure.frame_matrices(
         fem.transform_series(frame, axial[:, :, None, None] * unit[None], structure.element_axes)
     )
-    K = structure.K + K_G
-    _check_buckling(structure, K, axial)
-    return replace(structure, K=K)
+    return replace(structure, K=structure.K + K_G), axial
 
 
 def _check_buckling(structure: ArmStructure, K: FloatArray, axial_n: FloatArray) -> None:
@@ -428,24 +436,29 @@ def elastic_response(
     fine = samples if steps is None else int(steps)
     if fine % samples:
         raise ValueError(f"elastic_response: steps = {fine} is not a multiple of the {samples} samples")
-    if geometric_stiffness:
-        structure = with_geometric_stiffness(structure)
+    if method not in ("quasistatic", "periodic", "transient"):  # validated by the study; a guard
+        raise ValueError(f"unknown analysis method {method!r}")
+    axial = None
+    if geometric_stiffness:  # K + K_G, factored below (a failure there is diagnosed as buckling)
+        structure, axial = _with_geometric(structure)
+    try:  # K u = f: the quasi-static response, the Ritz basis, the equilibrium check
+        u_qs, factors = fem.factor_and_solve(structure.K, structure.F)
+    except SingularStiffness:
+        if axial is not None:
+            _check_buckling(structure, structure.K, axial)  # names the most compressed link
+        raise
+    u_static = u_qs[::check_every]
     K0, M0 = structure.K[0], structure.M[0]
     freqs, shapes = fem.modes(K0, M0, min(modes, K0.shape[0])) if arm_modes is None else arm_modes
     # the damping ratio holds for the first mode the loads excite (a planar arm analysed in 3D keeps
     # its out-of-plane modes at rest, and they do not set the damping)
     excited = excited_modes(shapes, structure.F)
     beta = 2.0 * damping_ratio / (2.0 * np.pi * float(freqs[excited[0] if excited.size else 0]))
-    u_static = None  # K u = f at the checked samples, when the method solves it anyway
     if method == "quasistatic":
-        u = fem.quasistatic_series(structure.K, structure.F).u
-        u_static = u[::check_every]
-    elif method in ("periodic", "transient"):
-        u_qs, factors = fem.factor_and_solve(structure.K, structure.F)  # the Ritz basis, the check
-        u_static = u_qs[::check_every]
+        u = u_qs
+    else:
         u = _dynamic_u(structure, u_qs, factors, beta, period_s, method, cycles, fine, reduced)
-    else:  # validated by the study; kept as a guard for library callers
-        raise ValueError(f"unknown analysis method {method!r}")
+    del factors  # N factors of nf^2 values: not kept through the recovery
     ends = fem.end_forces(
         structure.frame, structure.frame_dofs(u), structure.element_axes, structure.element_loads
     )
