@@ -43,6 +43,11 @@ def test_cut_wrenches_take_the_quasistatic_solution_when_given():
     rigid = _run("circle").rigid
     for given, solved in zip(cut_wrenches(st, rigid, every, u), cut_wrenches(st, rigid, every), strict=True):
         np.testing.assert_array_equal(given, solved)
+    # the given solution is the one used: a scaled one scales the cut wrenches (not RNEA's)
+    cut, ref = cut_wrenches(st, rigid, every)
+    cut_scaled, ref_scaled = cut_wrenches(st, rigid, every, 0.5 * u)
+    np.testing.assert_array_equal(ref_scaled, ref)
+    assert np.abs(cut_scaled - cut).max() > 0.1 * np.abs(cut).max()
 
 
 @pytest.mark.parametrize("spatial", [False, True])
