@@ -261,8 +261,6 @@ def _joint_motion(study: Study, arm: ArmModel, path: TaskPath, n: int) -> JointM
     n_out = study.trajectory.samples
     if n <= n_out or n % n_out or study.trajectory.kind == "seed_inp":
         return solve_ik(arm, path, study.ik, study.initial_q_rad)
-    from flexpin.seed_inp import resample
-
     coarse_path = sample_path(study.trajectory, study.payload, n_out)
     key = _stage_keys(study, arm, n_out)[0]
     coarse = _IK_CACHE.get(key) or _IK_CACHE.put(
@@ -274,7 +272,7 @@ def _joint_motion(study: Study, arm: ArmModel, path: TaskPath, n: int) -> JointM
     turns = 2 * np.pi * np.round((q[-1] - q[0] + step) / (2 * np.pi))
     trend_coarse = np.outer(np.arange(n_out) / n_out, turns)
     trend_fine = np.outer(np.arange(n) / n, turns)
-    guesses = resample(q - trend_coarse, n) + trend_fine
+    guesses = fem.resample(q - trend_coarse, n) + trend_fine
     return solve_ik(arm, path, study.ik, study.initial_q_rad, guesses=guesses)
 
 

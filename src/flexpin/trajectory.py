@@ -118,7 +118,7 @@ def _kinematics(spec: TrajectorySpec, t: NDArray[np.float64]) -> tuple[Any, ...]
         a = -r * w**2 * radial
         return p, v, a, radial, r * w
     if spec.kind == "seed_inp":
-        from flexpin.seed_inp import resample
+        from flexpin.fem.fourier import resample
 
         inp = spec.inp
         p, v, a = (resample(x, t.size) for x in (inp.position_m, inp.velocity_m_s, inp.acceleration_m_s2))
@@ -210,7 +210,7 @@ def sample_path(trajectory: TrajectorySpec, payload: PayloadSpec, n_samples: int
     p, v, a, dev, scale = _kinematics(trajectory, t)
     F, M = payload_force(payload, v, float(scale))
     if trajectory.kind == "seed_inp":  # the file's force inputs are the payload
-        from flexpin.seed_inp import resample
+        from flexpin.fem.fourier import resample
 
         F = resample(trajectory.inp.payload_force_n, t.size)
     rpy = trajectory.orientation_rpy_rad
