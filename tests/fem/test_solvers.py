@@ -278,6 +278,35 @@ def test_kept_cholesky_factors_solve_again_with_the_same_stack():
     assert factor_and_solve(K[0], F)[1] is None  # a plain (nf, nf) K: solved once, nothing kept
 
 
+def test_band_factors_of_a_chain_match_the_full_solve():
+    from flexpin.fem import lower_bandwidth
+
+    rng = np.random.default_rng(8)
+    n, nf, kd = 4, 30, 3
+    A = np.zeros((n, nf, nf))
+    for d in range(kd + 1):  # a banded SPD stack: diagonally dominant
+        band = rng.normal(size=(n, nf - d))
+        A[:, np.arange(d, nf), np.arange(nf - d)] = band
+        A[:, np.arange(nf - d), np.arange(d, nf)] = band
+    A[:, np.arange(nf), np.arange(nf)] = 2.0 * (kd + 1) + np.abs(A).sum(axis=2)
+    A[:, kd, 0] = A[:, 0, kd] = 0.0  # the widest entry vanishes at every sample but one
+    A[2, kd, 0] = A[2, 0, kd] = 0.5
+    assert lower_bandwidth(A) == kd and lower_bandwidth(A[0]) == kd and lower_bandwidth(A[:2]) == kd
+    F, G = rng.normal(size=(2, n, nf))
+    u, factors = factor_and_solve(A, F)
+    assert factors is not None and factors.banded and factors.factors[0].shape == (kd + 1, nf)
+    np.testing.assert_allclose(u, np.linalg.solve(A, F[..., None])[..., 0], rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(factors.solve(G), np.linalg.solve(A, G[..., None])[..., 0], rtol=1e-12)
+    _, one = factor_and_solve(A[2:3], F)  # one band factor for every sample
+    np.testing.assert_allclose(one.solve(G), np.linalg.solve(A[2], G.T).T, rtol=1e-12)
+    # a mechanism in a banded stack is named as on the full path
+    loose = A.copy()
+    loose[1, :, 7] = loose[1, 7, :] = 0.0
+    with pytest.raises(SingularStiffness, match=r"sample 1"):
+        factor_and_solve(loose, F)
+    assert not factor_and_solve(A[:, :8, :8], F[:, :8])[1].banded  # a band as wide as a third: full
+
+
 def test_cholesky_pivot_bound_per_matrix_of_a_stack():
     from flexpin.fem import cholesky_pivots_ok
 

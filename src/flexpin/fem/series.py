@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import cast
 
 import numpy as np
@@ -29,6 +30,7 @@ from flexpin.fem.solvers import _PIVOT_TOL, SeriesResult, _singular, check_regul
 
 __all__ = [
     "CholeskyFactors",
+    "lower_bandwidth",
     "SeriesResult",
     "factor_and_solve",
     "quasistatic_series",
@@ -161,20 +163,59 @@ class CholeskyFactors:
     """Lower Cholesky factors of an (N, nf, nf) stiffness stack, kept for more solves with it.
 
     Attributes:
-        factors: One LAPACK factor per sample (its lower triangle is L, K_k = L L^T), or one for a
-            single K shared by every sample.
+        factors: One LAPACK factor per sample, or one for a single K shared by every sample: a full
+            (nf, nf) array whose lower triangle is L (K_k = L L^T), or with ``banded`` L in LAPACK's
+            lower band storage (kd + 1, nf).
+        banded: Whether the factors are band factors (``dpbtrf``) rather than full ones (``dpotrf``).
     """
 
     factors: tuple[Array, ...]
+    banded: bool = False
 
     def solve(self, f: Array, samples: Sequence[int] | None = None) -> Array:
         """K_k^-1 f_k for the rows of f (N', nf): one per sample, or per entry of ``samples``."""
         which = range(len(f)) if samples is None else samples
         out = np.empty_like(f, dtype=float)
         single = len(self.factors) == 1
+        trs = lapack.dpbtrs if self.banded else lapack.dpotrs
         for row, k in enumerate(which):
-            out[row] = lapack.dpotrs(self.factors[0 if single else k], f[row], lower=1)[0]
+            out[row] = trs(self.factors[0 if single else k], f[row], lower=1)[0]
         return out
+
+
+#: Samples per chunk when the band of a stack is found (bounds the temporary boolean array).
+_BAND_CHUNK = 512
+
+
+def lower_bandwidth(K: ArrayLike) -> int:
+    """The lower bandwidth of a matrix or stack (..., nf, nf): the largest i - j with K[..., i, j] != 0.
+
+    Every matrix of a stack counts (an entry may vanish at one sample only, e.g. a coupling term that
+    goes with the sine of a link angle at zero angle).
+    """
+    A = np.asarray(K)
+    nf = A.shape[-1]
+    stack = A.reshape(-1, nf, nf)
+    pattern = np.zeros((nf, nf), dtype=bool)
+    for start in range(0, len(stack), _BAND_CHUNK):
+        pattern |= np.any(stack[start : start + _BAND_CHUNK] != 0.0, axis=0)
+    i, j = np.nonzero(np.tril(pattern))
+    return int((i - j).max(initial=0))
+
+
+@lru_cache(maxsize=16)
+def _band_index(nf: int, kd: int) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
+    """Rows, columns and validity of LAPACK's lower band storage: ab[d, j] = K[j + d, j] for j + d < nf."""
+    d, j = np.arange(kd + 1)[:, None], np.arange(nf)[None, :]
+    inside = j + d < nf
+    rows = np.where(inside, j + d, j)
+    return rows, np.broadcast_to(j, rows.shape).copy(), inside
+
+
+def _band_storage(K: Array, kd: int) -> Array:
+    """(..., kd + 1, nf) lower band storage of the symmetric (..., nf, nf) K of lower bandwidth ``kd``."""
+    rows, cols, inside = _band_index(K.shape[-1], kd)
+    return np.where(inside, K[..., rows, cols], 0.0)
 
 
 def factor_and_solve(
@@ -204,7 +245,7 @@ def factor_and_solve(
     Ks = _stack(K, len(f), f.shape[1], "quasistatic_series: K")
     solved = _cholesky_solves(Ks, f)
     if solved is not None:
-        return solved[0], CholeskyFactors(solved[1])
+        return solved
     # a (near-)singular or indefinite K: name a mechanism, else solve the indefinite K
     for k in range(len(Ks)):
         check_regular(Ks[k], dof_names, where=f"quasistatic_series (sample {k})")
@@ -245,25 +286,33 @@ def _check_restrained(K0: Array) -> None:
         raise _singular(0.5 * (K0 + K0.T), None, "periodic_series")  # names the dofs it moves
 
 
-def _cholesky_solves(Ks: Array, f: Array) -> tuple[Array, tuple[Array, ...]] | None:
-    """u_k = K_k^-1 f_k by LAPACK posv (factor and solve in one call; one call for a single K).
+def _cholesky_solves(Ks: Array, f: Array) -> tuple[Array, CholeskyFactors] | None:
+    """u_k = K_k^-1 f_k by LAPACK posv or, for a narrow band, pbsv (factor and solve in one call).
 
     Returns u and the factors, or ``None`` when a K is not positive definite or a pivot is below
     1e-11 of its largest diagonal. The loop only calls LAPACK: it is 3-5x faster than numpy's batched
     ``cholesky`` + ``solve`` (which copy every matrix and solve by LU) from 32 x 48 to 4096 x 102
-    (benchmarked).
+    (benchmarked). A beam chain numbered along the arm has a lower bandwidth of one element's dofs
+    less one (5 planar, 11 spatial): its band factor costs nf kd^2 instead of nf^3 / 3 flops, 3x faster
+    on the seed (48 dofs) and the spatial arms (96).
     """
-    single = len(Ks) == 1
+    single, nf = len(Ks) == 1, Ks.shape[-1]
+    kd = lower_bandwidth(Ks)
+    banded = 3 * (kd + 1) <= nf
+    mats = _band_storage(Ks, kd) if banded else Ks
+    sv = lapack.dpbsv if banded else lapack.dposv
     u = np.empty_like(f)
     factors = []
     for k in range(len(Ks)):
-        c, x, info = lapack.dposv(Ks[k], f.T if single else f[k], lower=1)
+        c, x, info = sv(mats[k], f.T if single else f[k], lower=1)
         if info != 0:
             return None
         factors.append(c)
         u[slice(None) if single else k] = x.T
-    diagonal = np.array([np.diagonal(c) for c in factors])
-    return (u, tuple(factors)) if np.all(cholesky_pivots_ok(diagonal, Ks)) else None
+    diagonal = np.array([c[0] if banded else np.diagonal(c) for c in factors])
+    if not np.all(cholesky_pivots_ok(diagonal, Ks)):
+        return None
+    return u, CholeskyFactors(tuple(factors), banded)
 
 
 def transient_series(
