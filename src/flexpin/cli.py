@@ -24,6 +24,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import numpy as np  # noqa: E402
 
+from flexpin._heap import retain_freed_memory  # noqa: E402
 from flexpin.errors import FlexpinError  # noqa: E402
 
 __all__ = ["main", "build_parser", "COMMANDS"]
@@ -355,6 +356,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:
         return int(exc.code) if isinstance(exc.code, int) else 2
     previous = _install_signals()
+    retain_freed_memory()  # this process runs flexpin only: keep freed memory for the next analysis
     try:
         return COMMANDS[args.command](args)
     except FlexpinError as exc:

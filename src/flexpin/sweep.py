@@ -152,7 +152,10 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> t
     if scheduler is None:
         if n == 1:
             return None, None
-        pool = ProcessPoolExecutor(max_workers=n)
+        from flexpin._heap import retain_freed_memory
+
+        # the pool's processes are flexpin's own: they keep the memory their analyses free
+        pool = ProcessPoolExecutor(max_workers=n, initializer=retain_freed_memory)
         return pool, pool
     try:
         from dask.distributed import Client, LocalCluster
@@ -165,6 +168,9 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> t
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
             client = Client(cluster)
             closer: Any = _Closers(client, cluster)
+            from flexpin._heap import retain_freed_memory
+
+            client.run(retain_freed_memory)  # the cluster's workers are flexpin's own too
         else:
             client = Client(scheduler, timeout="10s")
             closer = client
