@@ -193,7 +193,7 @@ def _clamped_chain_hz(dpn: int, shape: tuple[int, ...], k_bytes: bytes, m_bytes:
         block = slice(k * dpn, (k + 2) * dpn)
         K[block, block] += k_el[k]
         M[block, block] += m_el[k]
-    return float(fem.modes(K[dpn:, dpn:], M[dpn:, dpn:], 1)[0][0])
+    return float(fem.frequencies(K[dpn:, dpn:], M[dpn:, dpn:], 1)[0])
 
 
 def resonance_warnings(structure: ArmStructure, period_s: float, arm_frequencies_hz: FloatArray) -> list[str]:

@@ -6,11 +6,13 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from flexpin.errors import ModelError
 from flexpin.fem import (
     FrameStructure,
     assemble,
     assemble_geometric,
     buckling,
+    frequencies,
     modes,
     rigid_body_mass,
 )
@@ -42,6 +44,23 @@ def test_clamped_free_frequencies_and_convergence(planar):
     e2, e4 = frequency_errors(2, planar), frequency_errors(4, planar)
     assert np.log2(e2[0] / e4[0]) >= 3.0 and np.log2(e4[0] / e8[0]) >= 3.0
     assert e8[2] < e4[2] < e2[2]
+
+
+def test_frequencies_alone_are_those_of_the_modes_and_bad_matrices_are_named():
+    s = cantilever(L, 8, True)
+    K, M = assemble(s)
+    f, phi = modes(K, M, 3)
+    np.testing.assert_allclose(frequencies(K, M, 3), f, rtol=1e-12)
+    np.testing.assert_allclose(phi.T @ M @ phi, np.eye(3), atol=1e-10)  # mass-normalised
+    assert abs(frequencies(K, M, 1)[0] / exact_hz(BETA_L[0], s.properties[0]) - 1.0) < 1e-3
+    with pytest.raises(ModelError, match="mass matrix is not positive definite"):
+        modes(K, -M, 1)
+    bad = K.copy()
+    bad[0, 0] = np.nan
+    with pytest.raises(ModelError, match="non-finite"):
+        frequencies(bad, M, 1)
+    with pytest.raises(ModelError, match="count"):
+        modes(K, M, 0)
 
 
 def test_lumped_mass_converges_too():

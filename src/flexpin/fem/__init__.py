@@ -47,6 +47,7 @@ from flexpin.fem.series import (
 from flexpin.fem.solvers import (
     buckling,
     cholesky_pivots_ok,
+    frequencies,
     modes,
     newmark,
     periodic,
@@ -75,6 +76,7 @@ __all__ = [
     "assemble_geometric",
     "assemble_series",
     "buckling",
+    "frequencies",
     "cholesky_pivots_ok",
     "default_axes",
     "distributed_load_local",

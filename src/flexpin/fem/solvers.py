@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import cast
 
 import numpy as np
@@ -16,6 +17,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import lapack
 
 from flexpin.errors import ModelError, SingularStiffness
 
@@ -23,6 +25,7 @@ __all__ = [
     "SeriesResult",
     "static",
     "modes",
+    "frequencies",
     "buckling",
     "stiffness_proportional",
     "rayleigh",
@@ -202,19 +205,47 @@ def modes(K: Array | sp.spmatrix, M: ArrayLike | sp.spmatrix, count: int) -> tup
     Returns:
         (frequencies_hz (count,), shapes (nf, count)) with shapes^T M shapes = I.
     """
+    w2, phi = _lowest(K, M, count, vectors=True)
+    return _hz(w2), cast(Array, phi)
+
+
+def frequencies(K: Array | sp.spmatrix, M: ArrayLike | sp.spmatrix, count: int) -> Array:
+    """The ``count`` lowest natural frequencies [Hz] of K phi = omega^2 M phi, without the shapes."""
+    return _hz(_lowest(K, M, count, vectors=False)[0])
+
+
+def _hz(w2: Array) -> Array:
+    return np.sqrt(np.maximum(w2, 0.0)) / (2.0 * np.pi)
+
+
+def _lowest(
+    K: Array | sp.spmatrix, M: ArrayLike | sp.spmatrix, count: int, vectors: bool
+) -> tuple[Array, Array | None]:
+    """The ``count`` lowest eigenvalues omega^2 (and shapes) of K phi = omega^2 M phi."""
     nf = K.shape[0]
     if not 1 <= int(count) <= nf:
         raise ModelError(f"modes: count must lie in [1, {nf}], got {count!r}")
-    if nf <= _DENSE_LIMIT:
-        try:
-            w2, phi = sla.eigh(_dense(K), _dense(M), subset_by_index=[0, int(count) - 1])
-        except np.linalg.LinAlgError as exc:
-            raise ModelError(f"modes: the mass matrix is not positive definite ({exc})") from None
-    else:
+    if nf > _DENSE_LIMIT:
         w2, phi = spla.eigsh(sp.csc_matrix(K), k=int(count), M=sp.csc_matrix(M), sigma=-1.0)
         order = np.argsort(w2)
-        w2, phi = w2[order], phi[:, order]
-    return np.sqrt(np.maximum(w2, 0.0)) / (2.0 * np.pi), phi
+        return w2[order], phi[:, order]
+    Kd, Md = _dense(K), _dense(M)
+    if not (np.isfinite(Kd).all() and np.isfinite(Md).all()):
+        raise ModelError("modes: the stiffness or mass matrix has non-finite entries")
+    # LAPACK sygvx called directly: scipy's eigh adds a third of its time for these sizes (24-96 dofs)
+    w2, phi, found, _, info = lapack.dsygvx(
+        Kd, Md, itype=1, jobz="V" if vectors else "N", range="I", il=1, iu=int(count), lwork=_gvx_lwork(nf)
+    )
+    if info > nf:
+        raise ModelError(f"modes: the mass matrix is not positive definite (its leading minor {info - nf})")
+    if info != 0:
+        raise ModelError(f"modes: LAPACK sygvx did not converge ({info} eigenvectors)")
+    return w2[:found], phi[:, :found] if vectors else None
+
+
+@lru_cache(maxsize=32)
+def _gvx_lwork(nf: int) -> int:
+    return int(lapack.dsygvx_lwork(nf)[0])
 
 
 def buckling(K: ArrayLike | sp.spmatrix, K_G: ArrayLike | sp.spmatrix, count: int = 1) -> tuple[Array, Array]:
