@@ -66,6 +66,29 @@ def test_every_sample_gets_the_minimum_iterations(min_iterations):
     assert np.abs(j.a - plain.a).max() < 1e-10 * np.abs(plain.a).max()
 
 
+@pytest.mark.parametrize("example", ["seed_circle.toml", "ur5_line.toml"])
+def test_handing_samples_on_to_the_batched_steps_keeps_the_solution(example, monkeypatch):
+    """Path order stops a sample once Newton contracts there; the batched steps reach the same q."""
+    import flexpin.kinematics as kinematics
+
+    study = load_study(EXAMPLES / example, {"ik.min_iterations": 0})
+    arm = build_arm(study)
+    path = sample_path(study.trajectory, study.payload, 32)
+    calls = []
+    sequential = kinematics._newton_sequential
+    monkeypatch.setattr(
+        kinematics, "_newton_sequential", lambda *a: calls.append(sequential(*a)) or calls[-1]
+    )
+    handed = solve_ik(arm, path, study.ik, study.initial_q_rad)
+    monkeypatch.setattr(kinematics, "HANDOFF_RAD", 0.0)  # every sample to the step tolerance first
+    full = solve_ik(arm, path, study.ik, study.initial_q_rad)
+    (_, it_handed, step_handed, _), (_, it_full, step_full, _) = calls
+    assert it_handed.sum() < it_full.sum()  # fewer steps in path order ...
+    assert (step_handed >= study.ik.tolerance_rad).any() and (step_full < study.ik.tolerance_rad).all()
+    assert np.abs(handed.q - full.q).max() < 1e-12  # ... and the same solution
+    assert np.abs(handed.a - full.a).max() < 1e-10 * np.abs(full.a).max()
+
+
 def test_polishing_from_guesses_matches_the_sequential_solution():
     study = load_study(EXAMPLES / "seed_line.toml")
     arm = build_arm(study)

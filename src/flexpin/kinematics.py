@@ -41,6 +41,9 @@ RESIDUAL_M = 1e-12
 SINGULAR_RATIO = 1e-6
 #: Extra Newton steps allowed past ``max_iterations`` to polish the residual once the step is small.
 POLISH_STEPS = 30
+#: Newton in path order hands a sample on to the batched steps once it converges quadratically there:
+#: a second or later step below this [rad] and below a quarter of the step before.
+HANDOFF_RAD = 0.05
 
 
 @dataclass(frozen=True)
@@ -364,7 +367,10 @@ def _damped_steps(G: NDArray[np.float64]) -> NDArray[np.float64]:
 def _newton_sequential(
     kin: _Kinematics, path: TaskPath, options: IKOptions
 ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64], int]:
-    """Newton at every sample in path order, from the previous sample's solution, to the step tolerance.
+    """Newton at every sample in path order, from the previous sample's solution, until it converges.
+
+    A sample is left once its step is below the tolerance, or once Newton converges quadratically
+    there (``HANDOFF_RAD``): the steps still needed are made for all samples at once.
 
     Returns q (n, nq), the iteration counts, the last steps [rad] (n,) and how many samples were reached
     (fewer when Newton failed at the last of them: no step below the tolerance within ``max_iterations``,
@@ -379,17 +385,18 @@ def _newton_sequential(
     q, tol = task.q0.copy(), options.tolerance_rad
     integrate, step_at, max_iterations = pin.integrate, kin.step_at, options.max_iterations
     for k in range(n):
-        x, step, it = X[k], math.inf, 0
-        while it < max_iterations and not step < tol:
+        x, step, it, handed = X[k], math.inf, 0, False
+        while it < max_iterations and not (step < tol or handed):
             dq = step_at(q, x)
             q = integrate(model, q, dq)
             components = dq.tolist()  # plain floats: max and sum cost less than numpy's on nv values
-            step, it = max(map(abs, components)), it + 1
+            before, step, it = step, max(map(abs, components)), it + 1
             if not math.isfinite(sum(components)):  # NaN or inf anywhere (max may skip a NaN)
                 step = math.nan
                 break
+            handed = it > 1 and step < HANDOFF_RAD and step < 0.25 * before  # contracting
         Q[k], iters[k], steps[k] = q, it, step
-        if not step < tol:  # not converging: go on only if the residual is as small as accepted
+        if not (step < tol or handed):  # not converging: go on only if the residual is as small as accepted
             e = kin.rows_at(q, x)[: kin.m, -1]
             if not (math.isfinite(step) and math.sqrt(e @ e) <= 1e-9 * task.scale):
                 return Q, iters, steps, k + 1
@@ -561,7 +568,7 @@ def solve_ik(
         guesses = None if guesses is None else guesses[: unreachable.sample]
     kin = _Kinematics(arm, task, data)
     gave_up = None
-    if guesses is None:  # in path order to the step tolerance, then polished all at once
+    if guesses is None:  # in path order until Newton converges at each sample, then all at once
         Q, iters, steps, solved = _newton_sequential(kin, path, options)
         gave_up = solved - 1 if solved < len(Q) else None
         part = slice(0, solved)
