@@ -107,6 +107,9 @@ def test_slow_motion_periodic_equals_quasistatic():
     periodic = _run("circle", trajectory__speed_cpm=60.0)
     quasi = _run("circle", trajectory__speed_cpm=60.0, analysis__method="quasistatic")
     assert _rel(periodic.max_abs_deviation_m, quasi.max_abs_deviation_m) < 0.01
+    # the quasi-static method reports the same arm frequencies, and no damping acts in it
+    np.testing.assert_allclose(quasi.arm_frequencies_hz, periodic.arm_frequencies_hz, rtol=1e-10)
+    assert quasi.elastic.damping_beta_s == 0.0 < periodic.elastic.damping_beta_s
 
 
 @pytest.mark.parametrize("case", ["circle", "line"])

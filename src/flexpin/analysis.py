@@ -304,9 +304,10 @@ _Modes = tuple[NDArray[np.float64], NDArray[np.float64]]  # frequencies [Hz], sh
 def _arm_modes(study: Study, structure: ArmStructure) -> _Modes | None:
     """The arm's first modes at the first sample, for the solver resolution and the response.
 
-    ``None`` with geometric stiffness: the response's modes are then those of K + K_G.
+    ``None`` with geometric stiffness (the response's modes are then those of K + K_G) and for the
+    quasi-static method (the response needs the frequencies alone).
     """
-    if study.analysis.geometric_stiffness:
+    if study.analysis.geometric_stiffness or study.analysis.method == "quasistatic":
         return None
     K0, M0 = structure.K[0], structure.M[0]
     return fem.modes(K0, M0, min(study.analysis.modes, K0.shape[0]))

@@ -57,7 +57,8 @@ class ElasticResponse:
         peak_translation_m: (n_nodes,) the largest elastic translation of each node over the solver's
             steps [m] (likewise).
         arm_frequencies_hz: Natural frequencies of the arm frozen at the first sample [Hz].
-        damping_beta_s: The stiffness-proportional damping coefficient beta [s].
+        damping_beta_s: The stiffness-proportional damping coefficient beta [s] (0 for the
+            quasi-static method, where no damping acts).
         equilibrium_residual: Relative difference of the joint-cut wrenches from RNEA's.
     """
 
@@ -449,14 +450,16 @@ def elastic_response(
         raise
     u_static = u_qs[::check_every]
     K0, M0 = structure.K[0], structure.M[0]
-    freqs, shapes = fem.modes(K0, M0, min(modes, K0.shape[0])) if arm_modes is None else arm_modes
-    # the damping ratio holds for the first mode the loads excite (a planar arm analysed in 3D keeps
-    # its out-of-plane modes at rest, and they do not set the damping)
-    excited = excited_modes(shapes, structure.F)
-    beta = 2.0 * damping_ratio / (2.0 * np.pi * float(freqs[excited[0] if excited.size else 0]))
-    if method == "quasistatic":
-        u = u_qs
+    count = min(modes, K0.shape[0])
+    if method == "quasistatic":  # no damping acts: the arm's frequencies alone, for the result
+        freqs = fem.frequencies(K0, M0, count) if arm_modes is None else arm_modes[0]
+        beta, u = 0.0, u_qs
     else:
+        freqs, shapes = fem.modes(K0, M0, count) if arm_modes is None else arm_modes
+        # the damping ratio holds for the first mode the loads excite (a planar arm analysed in 3D
+        # keeps its out-of-plane modes at rest, and they do not set the damping)
+        excited = excited_modes(shapes, structure.F)
+        beta = 2.0 * damping_ratio / (2.0 * np.pi * float(freqs[excited[0] if excited.size else 0]))
         u = _dynamic_u(structure, u_qs, factors, beta, period_s, method, cycles, fine, reduced)
     del factors  # N factors of nf^2 values: not kept through the recovery
     ends = fem.end_forces(
