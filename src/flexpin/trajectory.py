@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from flexpin._arrays import readonly
+from flexpin._arrays import cross, readonly
 from flexpin.errors import StudyError
 from flexpin.study import PayloadSpec, TrajectorySpec
 
@@ -110,7 +110,7 @@ def _kinematics(spec: TrajectorySpec, t: NDArray[np.float64]) -> tuple[Any, ...]
     c, s = np.cos(phi)[:, None], np.sin(phi)[:, None]
     if spec.kind == "circle":
         e1 = np.asarray(spec.start_direction)
-        e2 = np.cross(n, e1)
+        e2 = cross(n, e1)
         r = float(spec.radius_m)  # type: ignore[arg-type]
         radial = c * e1 + s * e2
         p = np.asarray(spec.center_m) + r * radial
@@ -122,7 +122,7 @@ def _kinematics(spec: TrajectorySpec, t: NDArray[np.float64]) -> tuple[Any, ...]
 
         inp = spec.inp
         p, v, a = (resample(x, t.size) for x in (inp.position_m, inp.velocity_m_s, inp.acceleration_m_s2))
-        dev = np.cross(v, n)
+        dev = cross(v, n)
         size = np.linalg.norm(dev, axis=1)
         for k in np.flatnonzero(size < 1e-9 * max(float(size.max()), 1e-300)):  # at rest: keep the last
             dev[k] = dev[k - 1]
@@ -134,7 +134,7 @@ def _kinematics(spec: TrajectorySpec, t: NDArray[np.float64]) -> tuple[Any, ...]
         p = mid + c * half
         v = -w * s * half
         a = -(w**2) * c * half
-        d = np.cross(end - start, n)
+        d = cross(end - start, n)
         dev = np.tile(d / np.linalg.norm(d), (t.size, 1))
         return p, v, a, dev, float(np.linalg.norm(half)) * w
     from scipy.interpolate import CubicSpline
@@ -146,7 +146,7 @@ def _kinematics(spec: TrajectorySpec, t: NDArray[np.float64]) -> tuple[Any, ...]
     spline = CubicSpline(knots, closed, bc_type="periodic", axis=0)
     tau = np.mod(t, T)
     p, v, a = spline(tau), spline(tau, 1), spline(tau, 2)
-    tangent = np.cross(v, n)
+    tangent = cross(v, n)
     norms = np.linalg.norm(tangent, axis=1)
     if np.any(norms < 1e-12 * max(1.0, float(np.max(norms)))):
         raise StudyError(
