@@ -360,7 +360,8 @@ def build_structure(
         start = p + R @ beam.start_in_joint_m
         axes_w = R @ beam.rotation_beam_in_joint
         n_el = int(beam.elements)
-        s = np.linspace(0.0, beam.length_m, n_el + 1)
+        s = np.arange(n_el + 1) * (beam.length_m / n_el)  # np.linspace, without its overhead
+        s[-1] = beam.length_m
         pos = start[:, None, :] + s[None, :, None] * axes_w[:, None, :, 0]
 
         # root node: clamped to the base, shared with the upstream link, or tied through a spring

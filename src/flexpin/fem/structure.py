@@ -327,16 +327,18 @@ class FrameStructure:
         put(self, "body_masses", _readonly(bodies))
         put(self, "clamped", tuple(int(c) for c in self.clamped))
         options = (bool(self.planar), bool(self.timoshenko), bool(self.lumped), bool(self.rotary_inertia))
-        # elements of one link share their properties and (up to round-off) their length: one pair of
-        # matrices per distinct element, built at the first one's length (lengths equal to 1e-12)
-        distinct: dict[tuple[BeamProperties, float], int] = {}
-        first = [
-            distinct.setdefault((p, float(f"{L:.12e}")), e)
-            for e, (p, L) in enumerate(zip(props, lengths, strict=True))
-        ]
-        km = {e: _element_matrices(props[e], float(lengths[e]), *options) for e in distinct.values()}
-        put(self, "k_local", _readonly(np.array([km[e][0] for e in first])))
-        put(self, "m_local", _readonly(np.array([km[e][1] for e in first])))
+        # elements of one link share their properties object and (up to round-off) their length: one
+        # pair of matrices per distinct element, built at the first one's length (13 digits equal)
+        exponent = np.floor(np.log10(lengths))
+        digits = np.round(lengths / 10.0**exponent, 12)
+        distinct: dict[tuple[int, float, float], int] = {}
+        keys = zip(map(id, props), exponent.tolist(), digits.tolist(), strict=True)
+        first = [distinct.setdefault(key, e) for e, key in enumerate(keys)]
+        unique = list(distinct.values())
+        pairs = [_element_matrices(props[e], float(lengths[e]), *options) for e in unique]
+        where = np.searchsorted(unique, first)  # each element's pair (unique is ascending)
+        put(self, "k_local", _readonly(np.array([k for k, _ in pairs])[where]))
+        put(self, "m_local", _readonly(np.array([m for _, m in pairs])[where]))
         topology = self._topology(elems)
         put(self, "element_dofs", _readonly(topology.element_dofs(), np.int64))
         dof_map, names = _dof_map(
