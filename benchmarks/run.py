@@ -178,9 +178,11 @@ def main(argv=None) -> int:
         ("seed circle (quasistatic, mass section)", {"analysis.method": "quasistatic"}),
     ]:
         for workers in (1, os.cpu_count() or 1):
-            t0 = time.perf_counter()
-            run_sweep(None, [Vary("section.area_m2", values)], over, workers=workers)
-            wall = time.perf_counter() - t0
+            # all cores: the median of three sweeps (one sweep is a single sample of a noisy machine)
+            wall, _ = _median(
+                lambda o=over, w=workers: run_sweep(None, [Vary("section.area_m2", values)], o, workers=w),
+                1 if workers == 1 else 3,
+            )
             lines.append(f"| {label} | {workers} | {wall:.2f} | {wall / sweep_points * 1e3:.1f} |")
             print(f"(c) {label}, {workers} workers: {wall:.2f} s", flush=True)
 
