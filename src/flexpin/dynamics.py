@@ -111,12 +111,16 @@ def link_kinematics(arm: ArmModel, joints: JointMotion) -> LinkKinematics:
     placements = np.zeros((n, nj, 4, 4))
     local = np.zeros((n, nj, 2, 6))  # v, a: spatial, local frame
     end = np.zeros((n, 3))
+    oMi, v_local, a_local = data.oMi, data.v, data.a  # views of data's vectors: FK updates them
+    kinematics, frame, fid = pin.forwardKinematics, pin.updateFramePlacement, arm.end_frame_id
     for k in range(n):  # Pinocchio per sample; everything else on the stack
-        pin.forwardKinematics(model, data, joints.q[k], joints.v[k], joints.a[k])
-        placements[k, 1:] = [data.oMi[i].homogeneous for i in bodies]
-        local[k, 1:, 0] = [data.v[i].vector for i in bodies]
-        local[k, 1:, 1] = [data.a[i].vector for i in bodies]
-        end[k] = pin.updateFramePlacement(model, data, arm.end_frame_id).translation
+        kinematics(model, data, joints.q[k], joints.v[k], joints.a[k])
+        placement, motion = placements[k], local[k]
+        for i in bodies:  # entry by entry: a list of arrays would be converted first
+            placement[i] = oMi[i].homogeneous
+            motion[i, 0] = v_local[i].vector
+            motion[i, 1] = a_local[i].vector
+        end[k] = frame(model, data, fid).translation
     R = np.ascontiguousarray(placements[..., :3, :3])
     # the four local 3-vectors of every body (v, omega, a, alpha) to world axes at once
     world = R @ np.swapaxes(local.reshape(n, nj, 4, 3), -1, -2)
@@ -225,10 +229,13 @@ def rigid_motion(
     payload_local = np.concatenate(
         [np.einsum("nji,nj->ni", Rj, Fp), np.einsum("nji,nj->ni", Rj, Mp + cross(lever, Fp))], axis=1
     )
+    payload, f_data, rnea = fext[jend], data.f, pin.rnea
     for k in range(n):
-        fext[jend] = pin.Force(payload_local[k])
-        tau[k] = pin.rnea(model, data, Q[k], V[k], A[k], fext)
-        f_local[k, 1:] = [data.f[i].vector for i in bodies]
+        payload.vector = payload_local[k]  # the Force in fext, set in place
+        tau[k] = rnea(model, data, Q[k], V[k], A[k], fext)
+        wrenches = f_local[k]
+        for i in bodies:
+            wrenches[i] = f_data[i].vector
     f_world, m_world = np.moveaxis(R_all @ np.swapaxes(f_local.reshape(n, nj, 2, 3), -1, -2), -1, 0)
     v_lin, v_ang, a_ang = kin.velocity_origin_world, kin.omega_world, kin.alpha_world
     a_origin = kin.acceleration_origin_world
