@@ -227,10 +227,11 @@ def _stage_keys(study: Study, arm: ArmModel, n: int) -> tuple[str, str]:
 
     model = arm.model
     h = hashlib.sha256()
-    for M in model.jointPlacements:
-        h.update(np.asarray(M.homogeneous).tobytes())
+    placements, inertias, joints = model.jointPlacements, model.inertias, model.joints
+    for j in range(model.njoints):  # by index: iterating Pinocchio's vectors costs 3x more
+        h.update(np.asarray(placements[j].homogeneous).tobytes())
     h.update(np.asarray(model.frames[arm.end_frame_id].placement.homogeneous).tobytes())
-    h.update(str([model.joints[j].shortname() for j in range(model.njoints)]).encode())
+    h.update(str([joints[j].shortname() for j in range(model.njoints)]).encode())
     raw = study.raw
     parts = {
         "n": n,
@@ -243,8 +244,8 @@ def _stage_keys(study: Study, arm: ArmModel, n: int) -> tuple[str, str]:
     }
     h.update(json.dumps(parts, sort_keys=True, default=str).encode())
     kinematic = h.hexdigest()
-    for Y in model.inertias:
-        h.update(np.asarray(Y.matrix()).tobytes())
+    for j in range(model.njoints):
+        h.update(np.asarray(inertias[j].matrix()).tobytes())
     h.update(np.asarray(model.gravity.vector).tobytes())
     h.update(repr([(b.name, b.joint_id, b.length_m) for b in arm.beams]).encode())
     h.update(json.dumps(raw["payload"], sort_keys=True, default=str).encode())

@@ -148,8 +148,10 @@ def _limited_joints(model: Any) -> list[tuple[int, int, float, float]]:
     """
     out = []
     lower, upper = model.lowerPositionLimit, model.upperPositionLimit
-    for j, joint in enumerate(model.joints):
-        if j == 0 or joint.nq != 1:  # the universe, or a joint without one angle or length
+    joints = model.joints
+    for j in range(1, model.njoints):  # by index: iterating Pinocchio's vectors costs 3x more
+        joint = joints[j]
+        if joint.nq != 1:  # a joint without one angle or length
             continue
         i = joint.idx_q
         lo, hi = float(lower[i]), float(upper[i])
