@@ -199,8 +199,16 @@ def lower_bandwidth(K: ArrayLike) -> int:
     pattern = np.zeros((nf, nf), dtype=bool)
     for start in range(0, len(stack), _BAND_CHUNK):
         pattern |= np.any(stack[start : start + _BAND_CHUNK] != 0.0, axis=0)
-    i, j = np.nonzero(np.tril(pattern))
-    return int((i - j).max(initial=0))
+    return int(_offsets(nf)[pattern].max(initial=0))
+
+
+@lru_cache(maxsize=16)
+def _offsets(nf: int) -> NDArray[np.int64]:
+    """(nf, nf) i - j of every entry (read-only)."""
+    i = np.arange(nf)
+    out = i[:, None] - i[None, :]
+    out.setflags(write=False)
+    return out
 
 
 @lru_cache(maxsize=16)
