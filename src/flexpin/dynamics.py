@@ -187,8 +187,12 @@ def body_load_world(
     w_e = np.einsum("ni,ni->n", omega, e)[:, None]
     a_e = np.einsum("ni,ni->n", alpha, e)[:, None]
     out[:, :3] += mu * L * a_m
+    # e x acc(e) = alpha - (alpha . e) e + (omega . e) e x omega for the unit axis e
+    e_x_omega = cross(e, omega)
     out[:, 3:] += (
-        mu * L * cross(r_m, a_m) + mu * L**3 / 12 * cross(e, acc(e)) + it * (a_e * e + cross(omega, w_e * e))
+        mu * L * cross(r_m, a_m)
+        + mu * L**3 / 12 * (alpha - a_e * e + w_e * e_x_omega)
+        + it * (a_e * e - w_e * e_x_omega)
     )
     return out
 
