@@ -375,9 +375,10 @@ def _newton_sequential(
     there (``HANDOFF_RAD``): the steps still needed are made for all samples at once.
 
     Returns q (n, nq), the iteration counts, the last steps [rad] (n,) and how many samples were reached
-    (fewer when Newton failed at the last of them: no step below the tolerance within ``max_iterations``,
-    and a task residual above 1e-9 m (times the scale) or a non-finite step). The residual polish and the
-    minimum iteration count are left to :func:`_newton_batched`, which continues every sample at once.
+    (fewer when Newton failed at the last of them: neither a step below the tolerance nor a hand-off
+    within ``max_iterations``, and a task residual above 1e-9 m (times the scale) or a non-finite step).
+    The residual polish and the minimum iteration count are left to :func:`_newton_batched`, which
+    continues every sample at once.
     """
     import pinocchio as pin
 
