@@ -178,10 +178,7 @@ def body_load_world(
     e = Rb[:, :, 0]
     r_m = R @ (np.asarray(beam.start_in_joint_m) + L / 2 * beam.rotation_beam_in_joint[:, 0])
 
-    def acc(r: NDArray[np.float64]) -> NDArray[np.float64]:
-        return cross(alpha, r) + cross(omega, cross(omega, r))
-
-    a_m = a0 + acc(r_m)
+    a_m = a0 + cross(alpha, r_m) + cross(omega, cross(omega, r_m))  # the beam's middle
     sec = beam.section
     it = mu / sec.area_m2 * (sec.iy_m4 + sec.iz_m4) * L  # torsional inertia about the beam axis
     w_e = np.einsum("ni,ni->n", omega, e)[:, None]
