@@ -5,7 +5,7 @@ Run: ``python examples/seed_study.py`` (or ``flexpin seed-study --out docs/figur
 
 from pathlib import Path
 
-from flexpin.seedstudy import SEED_SWEEPS, seed_study
+from flexpin.seed_study import SEED_SWEEPS, seed_study
 
 
 def main(out_dir=None, sweeps=SEED_SWEEPS):

@@ -1,9 +1,9 @@
 """Use flexpin on a Pinocchio model you built yourself: the UR5 of ``examples/ur5_line.toml``.
 
 The model comes from ``pin.buildModelsFromUrdf`` (with the visual geometry and the ``package_dirs`` of
-example-robot-data), is handed to ``flexpin.robot.build_arm(study, model=..., visual_model=...)``, and
+example-robot-data), is handed to ``flexpin.build_arm(study, model=..., visual_model=...)``, and
 the rigid stages run on it: task path, IK (tool held pointing down), RNEA with the 3 kg payload. The
-joint wrenches come back as ``pin.Force`` (``flexpin.wrenches.joint_wrench_force``), and the torques
+joint wrenches come back as ``pin.Force`` (``flexpin.analysis.joint_wrench_force``), and the torques
 are checked against ``pin.rnea`` called on the user's own model.
 
 Run ``python examples/with_pinocchio.py``; ``main()`` returns the numbers it prints.
@@ -23,12 +23,10 @@ def main() -> dict[str, Any]:
     """Build the arm on a user model, run IK and RNEA, and return key numbers."""
     import pinocchio as pin
 
-    from flexpin.dynamics import rigid_motion
-    from flexpin.kinematics import solve_ik
+    from flexpin.analysis import joint_wrench_force
+    from flexpin.motion import rigid_motion, sample_path, solve_ik
     from flexpin.robot import build_arm
     from flexpin.study import load_study
-    from flexpin.trajectory import sample_path
-    from flexpin.wrenches import joint_wrench_force
 
     study = load_study(HERE / "ur5_line.toml", {"links.mass": "urdf"})  # keep the URDF inertias
     dirs = [str(d) for d in study.package_dirs]

@@ -9,29 +9,33 @@ Subcommands live in ``COMMANDS``; the error catalogue is docs/errors.md.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import signal
 import sys
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-# The analysis works on many small dense matrices: threaded BLAS only contends for the cores there
-# (measured: 2-3x slower on 2 cores); sweeps parallelise over processes instead. Set before numpy loads.
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+import numpy as np
+from threadpoolctl import threadpool_limits
 
-import numpy as np  # noqa: E402
-
-from flexpin._heap import retain_freed_memory  # noqa: E402
-from flexpin.errors import FlexpinError  # noqa: E402
+from flexpin.analysis.pipeline import analyze, natural_frequencies
+from flexpin.base.heap import retain_freed_memory
+from flexpin.errors import FlexpinError, OutputError
+from flexpin.io import check_output_path, write_json, write_text
+from flexpin.plots import save_figure, sweep_plot, write_plots
+from flexpin.seed_study import seed_study
+from flexpin.study.parse import load_study, parse_assignment
+from flexpin.sweep import SCALAR_METRICS, make_executor, parse_vary, run_sweep, sweep_csv
+from flexpin.viz.animation import serve, write_html
+from flexpin.viz.data import animation_data, check_playback
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
 
 def _overrides(items: Sequence[str]) -> dict[str, Any]:
-    from flexpin.study import parse_assignment
 
     return dict(parse_assignment(item) for item in items)
 
@@ -70,7 +74,6 @@ def _print_summary(study: Any, result: Any) -> None:
 
 
 def _output_dir(path: str) -> Path:
-    from flexpin.errors import OutputError
 
     folder = Path(path)
     if folder.exists() and not folder.is_dir():
@@ -84,10 +87,6 @@ def _output_dir(path: str) -> Path:
 
 def cmd_run(args: argparse.Namespace) -> int:
     """Run one study and print its summary; ``--json`` writes the result file, ``--plots`` figures."""
-    from flexpin.analysis import analyze
-    from flexpin.io import check_output_path, write_json
-    from flexpin.study import load_study
-
     study = load_study(args.study, _overrides(args.set))
     if args.json:
         check_output_path(args.json)
@@ -99,8 +98,6 @@ def cmd_run(args: argparse.Namespace) -> int:
             data["timing_s"] = {}  # measured seconds vary run to run: the file stays reproducible
         write_json(args.json, data)
     if plots is not None:
-        from flexpin.plots import write_plots
-
         plots.mkdir(exist_ok=True)
         written = write_plots(result, plots)
     _print_summary(study, result)
@@ -113,9 +110,6 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Run a study over a grid of values; write the sweep file, a CSV and a plot."""
-    from flexpin.io import check_output_path, write_json
-    from flexpin.sweep import parse_vary, run_sweep, sweep_csv
-
     varies = [parse_vary(v) for v in args.vary]
     for out in (args.json, args.csv, args.plot):
         if out:
@@ -126,8 +120,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
         def progress(it: Any, n: int) -> Any:
             return tqdm(it, total=n, desc="sweep", unit="run", file=sys.stderr)
-
-    from flexpin.sweep import make_executor
 
     executor, closer = make_executor(args.workers, args.scheduler)
     try:
@@ -145,11 +137,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.json:
         write_json(args.json, sweep)
     if args.csv:
-        _atomic_text(args.csv, sweep_csv(sweep))
+        write_text(args.csv, sweep_csv(sweep))
     if args.plot:
-        from flexpin.plots import save_figure, sweep_plot
-        from flexpin.sweep import SCALAR_METRICS
-
         key = varies[0].key
         ok = [r for r in sweep["runs"] if r["status"] == "ok"]
         metrics = {m: np.array([r[m] for r in ok]) for m in SCALAR_METRICS}
@@ -165,18 +154,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
-def _atomic_text(path: str, text: str) -> None:
-    from flexpin.io import write_text
-
-    write_text(path, text)
-
-
 def cmd_modes(args: argparse.Namespace) -> int:
     """Print the natural frequencies of the whole arm and of each link alone."""
-    from flexpin.analysis import natural_frequencies
-    from flexpin.io import check_output_path, write_json
-    from flexpin.study import load_study
-
     study = load_study(args.study, _overrides(args.set))
     if args.json:
         check_output_path(args.json)
@@ -193,11 +172,6 @@ def cmd_modes(args: argparse.Namespace) -> int:
 
 def cmd_animate(args: argparse.Namespace) -> int:
     """Animate the bending arm: a self-contained HTML page, or a live meshcat server."""
-    from flexpin.analysis import analyze
-    from flexpin.io import check_output_path
-    from flexpin.study import load_study
-    from flexpin.viz import animation_data, check_playback, serve, write_html
-
     check_playback(args.scale, args.speed)
     study = load_study(args.study, _overrides(args.set))
     if args.html:
@@ -221,8 +195,6 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
 def cmd_seed_study(args: argparse.Namespace) -> int:
     """Re-create the seed paper's Figures 2, 3 and 4 (PNG) with their numbers (CSV)."""
-    from flexpin.seedstudy import seed_study
-
     folder = _output_dir(args.out)
     progress = None
     if not args.quiet:
@@ -343,6 +315,19 @@ def _install_signals() -> Any:
         return None
 
 
+@contextlib.contextmanager
+def _single_threaded_blas() -> Iterator[None]:
+    """BLAS on one thread in this process and in the worker processes it starts.
+
+    The analysis works on many small dense matrices: threaded BLAS only contends for the cores there
+    (measured: 2-3x slower on 2 cores); sweeps run in parallel over processes instead.
+    """
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")  # for spawned workers, before they load numpy
+    with threadpool_limits(limits=1, user_api="blas"):  # this process has loaded numpy already
+        yield
+
+
 def _one_line(text: str, limit: int = 400) -> str:
     line = " ".join(str(text).split())
     return line if len(line) <= limit else line[: limit - 3] + "..."
@@ -358,7 +343,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     previous = _install_signals()
     retain_freed_memory()  # this process runs flexpin only: keep freed memory for the next analysis
     try:
-        return COMMANDS[args.command](args)
+        with _single_threaded_blas():
+            return COMMANDS[args.command](args)
     except FlexpinError as exc:
         print(f"flexpin: error: {_one_line(str(exc))}", file=sys.stderr)
         return 2

@@ -21,24 +21,26 @@ __all__ = [
     "SingularStiffness",
     "ModelError",
     "OutputError",
+    "UsageError",
     "nearest",
 ]
 
 
 class FlexpinError(Exception):
-    """Base class of the errors that a user's input can cause."""
-
-
-class StudyError(FlexpinError):
-    """A study file or override is invalid: unknown key, wrong type, non-physical value.
+    """Base class of the errors that a user's input can cause.
 
     Attributes:
-        key: The dotted key at fault (e.g. ``"section.area_m2"``), or ``None``.
+        key: Where the bad value came from (a dotted study key such as ``"section.area_m2"``, a command
+            line flag, an argument name), or ``None``.
     """
 
     def __init__(self, message: str, key: str | None = None) -> None:
         super().__init__(message)
         self.key = key
+
+
+class StudyError(FlexpinError):
+    """A study file or override is invalid: unknown key, wrong type, non-physical value."""
 
 
 class RobotError(FlexpinError):
@@ -57,11 +59,13 @@ class FrameNotFound(RobotError):
     def __init__(self, name: str, valid: Iterable[str], what: str = "frame", key: str | None = None) -> None:
         self.name = name
         self.valid = tuple(valid)
-        self.key = key
         hint = nearest(name, self.valid)
         tip = f" (did you mean {hint!r}?)" if hint else ""
         where = f"{key}: " if key else ""
-        super().__init__(f"{where}unknown {what} {name!r}{tip}; the model has: {', '.join(self.valid)}")
+        listed = ", ".join(self.valid[:40]) + (
+            f", ... ({len(self.valid)} in all)" if len(self.valid) > 40 else ""
+        )
+        super().__init__(f"{where}unknown {what} {name!r}{tip}; the model has: {listed}", key=key)
 
 
 class Unreachable(FlexpinError):
@@ -100,6 +104,10 @@ class ModelError(FlexpinError):
 
 class SingularStiffness(ModelError):
     """The stiffness matrix is singular: the structure is not restrained (a mechanism)."""
+
+
+class UsageError(FlexpinError):
+    """A command-line flag or a Python argument is invalid (wrong type, shape or range)."""
 
 
 class OutputError(FlexpinError):

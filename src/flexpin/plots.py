@@ -15,11 +15,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from flexpin.analysis.result import Result
+from flexpin.elastic.links import link_diagrams
+from flexpin.io import atomic_write
+
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
 __all__ = [
     "path_overlay",
+    "draw_path_overlay",
     "deviation_plot",
     "torque_plot",
     "link_diagram_plot",
@@ -60,7 +65,14 @@ def path_overlay(
         The figure.
     """
     fig = _figure()
-    ax = fig.add_subplot()
+    draw_path_overlay(fig.add_subplot(), rigid_path_m, flexible_path_m, scale, title or "End-point path")
+    return fig
+
+
+def draw_path_overlay(
+    ax: Any, rigid_path_m: FloatArray, flexible_path_m: FloatArray, scale: float = 100.0, title: str = ""
+) -> None:
+    """Draw the RB and the magnified FB path of :func:`path_overlay` into the matplotlib axes ``ax``."""
     i, j = _plane_axes(rigid_path_m)
     drawn = rigid_path_m + scale * (flexible_path_m - rigid_path_m)
     closed = np.vstack([rigid_path_m, rigid_path_m[:1]])
@@ -81,8 +93,7 @@ def path_overlay(
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best")
-    ax.set_title(title or "End-point path")
-    return fig
+    ax.set_title(title)
 
 
 def deviation_plot(time_s: FloatArray, deviation_m: FloatArray, title: str = "") -> Figure:
@@ -169,24 +180,20 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 120) -> Pa
     Returns:
         The path written.
     """
-    from flexpin.io import atomic_write
-
     return atomic_write(path, lambda stream: fig.savefig(stream, format="png", dpi=dpi))
 
 
-def write_plots(result: Any, directory: str | os.PathLike[str], scale: float = 100.0) -> list[Path]:
+def write_plots(result: Result, directory: str | os.PathLike[str], scale: float = 100.0) -> list[Path]:
     """Write the standard figures of a result into ``directory``.
 
     Args:
-        result: A :class:`flexpin.analysis.Result` with its flexible part.
+        result: A :class:`flexpin.Result` with its flexible part.
         directory: Existing output directory.
         scale: Magnification of the deflection in the path figure.
 
     Returns:
         The PNG files written: ``path.png``, ``deviation.png``, ``torques.png``, ``links.png``.
     """
-    from flexpin.elastic import link_diagrams
-
     out = Path(directory)
     worst = int(np.argmax(np.abs(result.deviation_m)))
     diagrams = link_diagrams(result.structure, result.elastic, worst * result.stride)

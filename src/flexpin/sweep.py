@@ -1,9 +1,12 @@
 """Parameter sweeps: run a study over a grid of values of one or more study keys.
 
 ``--vary KEY=START:STOP:COUNT`` gives COUNT equally spaced values from START to STOP (integers stay
-integers when the step is whole); several ``--vary`` span the full grid. Each point is one
-:func:`flexpin.analyze` of the study with the point's values as overrides. A failing point is recorded
-with its parameters and message (``status``) and the others are kept.
+integers when the step is whole); several ``--vary`` span the full grid. The study is read once: each
+point is one :func:`flexpin.analyze` of that snapshot with the point's values as overrides
+(:func:`flexpin.study.with_overrides`), so editing the files during the sweep changes nothing. Points
+run in chunks of neighbours, each chunk with its own :class:`~flexpin.analysis.AnalysisCache` (a sweep
+over sections re-sections one arm and reuses the IK). A failing point is recorded with its parameters
+and message (``status``) and the others are kept.
 """
 
 from __future__ import annotations
@@ -14,12 +17,17 @@ import os
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from flexpin.errors import FlexpinError, StudyError
+from flexpin.analysis.cache import AnalysisCache
+from flexpin.analysis.pipeline import analyze
+from flexpin.analysis.result import Result
+from flexpin.base.heap import retain_freed_memory
+from flexpin.errors import FlexpinError, UsageError
+from flexpin.study.parse import load_study, with_overrides
+from flexpin.study.spec import Study
 
 __all__ = [
     "Vary",
@@ -58,9 +66,9 @@ def _number(text: str, where: str) -> float | int:
     try:
         value = float(text)
     except ValueError:
-        raise StudyError(f"--vary {where}: {text!r} is not a number", key=where) from None
+        raise UsageError(f"--vary {where}: {text!r} is not a number", key=where) from None
     if not math.isfinite(value):
-        raise StudyError(f"--vary {where}: {text!r} is not finite", key=where)
+        raise UsageError(f"--vary {where}: {text!r} is not finite", key=where)
     return value
 
 
@@ -68,24 +76,24 @@ def parse_vary(text: str) -> Vary:
     """Parse ``KEY=START:STOP:COUNT``.
 
     Raises:
-        StudyError: Missing ``=``, not three numbers, COUNT < 1, START > STOP, or COUNT = 1 with
+        UsageError: Missing ``=``, not three numbers, COUNT < 1, START > STOP, or COUNT = 1 with
             START != STOP (an empty or inverted range).
     """
     key, sep, spec = text.partition("=")
     key = key.strip()
     if not sep or not key:
-        raise StudyError(f"--vary {text!r}: expected KEY=START:STOP:COUNT", key=key or None)
+        raise UsageError(f"--vary {text!r}: expected KEY=START:STOP:COUNT", key=key or None)
     parts = spec.split(":")
     if len(parts) != 3:
-        raise StudyError(f"--vary {key}: expected START:STOP:COUNT, got {spec!r}", key=key)
+        raise UsageError(f"--vary {key}: expected START:STOP:COUNT, got {spec!r}", key=key)
     start, stop = _number(parts[0], key), _number(parts[1], key)
     count = _number(parts[2], key)
     if not isinstance(count, int) or count < 1:
-        raise StudyError(f"--vary {key}: COUNT must be a whole number >= 1, got {parts[2]!r}", key=key)
+        raise UsageError(f"--vary {key}: COUNT must be a whole number >= 1, got {parts[2]!r}", key=key)
     if start > stop:
-        raise StudyError(f"--vary {key}: inverted range {start} > {stop} (give START <= STOP)", key=key)
+        raise UsageError(f"--vary {key}: inverted range {start} > {stop} (give START <= STOP)", key=key)
     if count > 1 and start == stop:
-        raise StudyError(f"--vary {key}: empty range {start}:{stop} with {count} points", key=key)
+        raise UsageError(f"--vary {key}: empty range {start}:{stop} with {count} points", key=key)
     if count == 1:
         return Vary(key, (start,))
     step = (stop - start) / (count - 1)
@@ -98,38 +106,45 @@ def grid(varies: Sequence[Vary]) -> list[dict[str, Any]]:
     """All combinations of the varied values, the last key varying fastest."""
     keys = [v.key for v in varies]
     if len(set(keys)) != len(keys):
-        raise StudyError(f"--vary names a key twice: {keys}")
+        raise UsageError(f"--vary names a key twice: {keys}")
     return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*(v.values for v in varies))]
 
 
-def _metrics(result: Any) -> dict[str, float]:
+def _metrics(result: Result) -> dict[str, float]:
     links = result.links or {}
+    freqs = result.arm_frequencies_hz if result.arm_frequencies_hz is not None else [float("nan")]
     return {
-        "max_abs_deviation_m": result.max_abs_deviation_m,
-        "rms_deviation_m": result.rms_deviation_m,
+        "max_abs_deviation_m": float(result.max_abs_deviation_m or 0.0),
+        "rms_deviation_m": float(result.rms_deviation_m or 0.0),
         "equilibrium_residual": result.equilibrium_residual,
-        "first_arm_frequency_hz": float(result.arm_frequencies_hz[0]),
+        "first_arm_frequency_hz": float(freqs[0]),
         "max_stress_pa": max((link["max_stress_pa"] for link in links.values()), default=0.0),
         "peak_torque_nm": float(np.max(np.abs(result.tau_nm))),
     }
 
 
-def run_point(
-    study_path: str | None, base_overrides: dict[str, Any], point: dict[str, Any]
-) -> dict[str, Any]:
-    """Analyse one grid point; never raises for a user error (it becomes the point's ``status``)."""
-    from flexpin.analysis import analyze
-    from flexpin.study import load_study
+def run_point(study: Study, point: dict[str, Any], cache: AnalysisCache | None = None) -> dict[str, Any]:
+    """Analyse one grid point; never raises for a user error (it becomes the point's ``status``).
 
+    Args:
+        study: The sweep's study (its snapshot; the point's values are applied as overrides).
+        point: Dotted keys to values.
+        cache: Reuse across the points of a chunk.
+    """
     row: dict[str, Any] = dict(point)
     try:
-        study = load_study(study_path, {**base_overrides, **point})
-        row.update(_metrics(analyze(study)))
+        row.update(_metrics(analyze(with_overrides(study, point), cache=cache)))
         row["status"] = "ok"
     except FlexpinError as exc:
         row.update({name: None for name in SCALAR_METRICS})
         row["status"] = f"error: {exc}"
     return row
+
+
+def run_points(study: Study, points: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Several neighbouring grid points in one task, sharing one :class:`AnalysisCache`."""
+    cache = AnalysisCache()
+    return [run_point(study, p, cache) for p in points]
 
 
 def make_executor(workers: int | None = None, scheduler: str | None = None) -> tuple[Executor | None, Any]:
@@ -144,23 +159,21 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> t
         ``(executor, closer)``: the executor (``None`` = in this process) and what to close afterwards.
 
     Raises:
-        StudyError: Dask requested but not installed, or no scheduler at the address.
+        UsageError: Dask requested but not installed, or no scheduler at the address.
     """
     n = (os.cpu_count() or 1) if workers is None else int(workers)
     if n < 1:
-        raise StudyError(f"--workers must be >= 1, got {workers}", key="workers")
+        raise UsageError(f"--workers must be >= 1, got {workers}", key="workers")
     if scheduler is None:
         if n == 1:
             return None, None
-        from flexpin._heap import retain_freed_memory
-
         # the pool's processes are flexpin's own: they keep the memory their analyses free
         pool = ProcessPoolExecutor(max_workers=n, initializer=retain_freed_memory)
         return pool, pool
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError:
-        raise StudyError(
+        raise UsageError(
             "--scheduler needs Dask: pip install 'flexpin[dask]' (dask[distributed])", key="scheduler"
         ) from None
     try:
@@ -168,14 +181,12 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> t
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
             client = Client(cluster)
             closer: Any = _Closers(client, cluster)
-            from flexpin._heap import retain_freed_memory
-
             client.run(retain_freed_memory)  # the cluster's workers are flexpin's own too
         else:
             client = Client(scheduler, timeout="10s")
             closer = client
     except OSError as exc:
-        raise StudyError(
+        raise UsageError(
             f"--scheduler {scheduler!r}: cannot reach the Dask scheduler ({exc})", key="scheduler"
         ) from None
     return client.get_executor(), closer
@@ -189,20 +200,18 @@ class _Closers:
         for item in self.items:
             item.close()
 
-
-def run_points(study_path: str | None, base_overrides: dict[str, Any], points: list[dict[str, Any]]) -> list:
-    """Several grid points in one task (one process keeps its caches across them)."""
-    return [run_point(study_path, base_overrides, p) for p in points]
+    def shutdown(self) -> None:
+        self.close()
 
 
 def _chunks(points: list[dict[str, Any]], workers: int) -> list[list[dict[str, Any]]]:
-    """Contiguous chunks, a few per worker: neighbouring points share rigid stages and caches."""
+    """Contiguous chunks, a few per worker: neighbouring points share rigid stages."""
     size = max(1, math.ceil(len(points) / (4 * max(workers, 1))))
     return [points[k : k + size] for k in range(0, len(points), size)]
 
 
 def run_sweep(
-    study_path: str | os.PathLike[str] | None,
+    study: Study | str | os.PathLike[str] | None,
     varies: Sequence[Vary],
     overrides: dict[str, Any] | None = None,
     workers: int = 1,
@@ -212,7 +221,7 @@ def run_sweep(
     """Run the grid and return the sweep file's content (schema ``flexpin.sweep/1``).
 
     Args:
-        study_path: The study file, or ``None`` for the embedded seed circle study.
+        study: A loaded study, or its file (read once here), or ``None`` for the embedded seed circle.
         varies: The varied keys.
         overrides: Fixed overrides applied to every point (as ``--set``).
         workers: Processes of the default local pool (1 = in this process).
@@ -222,31 +231,28 @@ def run_sweep(
     Returns:
         ``{"schema", "study", "varied", "runs"}``; ``runs`` in grid order.
     """
-    from flexpin.study import load_study
-
-    path = None if study_path is None else str(Path(study_path))
-    base = dict(overrides or {})
-    load_study(path, base)  # fail early on a bad study, before any point runs
+    base = study if isinstance(study, Study) else load_study(study)
+    if overrides:
+        base = with_overrides(base, overrides)  # fails early on a bad study, before any point runs
     points = grid(varies)
     wrap = progress or (lambda it, n: it)
     closer = None
     if executor is None and workers > 1:
-        import flexpin.analysis  # noqa: F401  (imported once here: forked workers inherit it)
-
         executor, closer = make_executor(workers)
     try:
         if executor is None:
-            runs = list(wrap((run_point(path, base, p) for p in points), len(points)))
+            cache = AnalysisCache()
+            runs = list(wrap((run_point(base, p, cache) for p in points), len(points)))
         else:
             chunks = _chunks(points, workers if closer is not None else 8)
-            futures = [executor.submit(run_points, path, base, chunk) for chunk in chunks]
+            futures = [executor.submit(run_points, base, chunk) for chunk in chunks]
             runs = [row for rows in wrap((f.result() for f in futures), len(futures)) for row in rows]
     finally:
         if closer is not None:
             closer.shutdown()
     return {
         "schema": "flexpin.sweep/1",
-        "study": path,
+        "study": None if study is None or base.path is None else str(base.path),
         "varied": [v.key for v in varies],
         "runs": runs,
     }

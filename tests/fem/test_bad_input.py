@@ -18,8 +18,7 @@ from flexpin.fem import (
     static,
     stiffness_local,
 )
-
-from ._helpers import cantilever, chain, square
+from tests.fem._helpers import cantilever, chain, square
 
 
 @pytest.mark.parametrize(

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from flexpin.errors import ModelError
 from flexpin.fem import (
     FrameStructure,
     RotationalSpring,
@@ -16,8 +19,7 @@ from flexpin.fem import (
     nodal_loads,
     static,
 )
-
-from ._helpers import E_PA, chain, square
+from tests.fem._helpers import E_PA, chain, square
 
 A_M, B_M, P_N = 0.4, 0.3, 80.0
 
@@ -130,7 +132,11 @@ def test_structures_of_one_topology_share_the_dof_map_and_a_joint_axis_is_part_o
     about_z = jointed_chain(False, RotationalSpring(1, 2, 2e3, axis=[0.0, 0.0, 1.0]))
     stiffer = jointed_chain(False, RotationalSpring(1, 2, 5e3, axis=[0.0, 0.0, 1.0]))
     about_y = jointed_chain(False, RotationalSpring(1, 2, 2e3, axis=[0.0, 1.0, 0.0]))
-    assert stiffer.dof_map is about_z.dof_map
+    assert stiffer.topology == about_z.topology and stiffer.topology != about_y.topology
+    shared = replace(stiffer, topology=about_z.topology)  # an equal topology met before: its dof map
+    assert shared.dof_map is about_z.dof_map and stiffer.dof_map is not about_z.dof_map
+    with pytest.raises(ModelError, match="not this structure's"):
+        replace(stiffer, topology=about_y.topology)
     B_z, B_y = about_z.dof_map.toarray(), about_y.dof_map.toarray()
     phi = about_z.dof_names.index("joint 1-2 phi")
     assert B_z[2 * 6 + 5, phi] == 1.0 and B_y[2 * 6 + 4, phi] == 1.0 and B_y[2 * 6 + 5, phi] == 0.0

@@ -16,8 +16,7 @@ from flexpin.fem import (
     modes,
     rigid_body_mass,
 )
-
-from ._helpers import E_PA, RHO, cantilever, chain, square
+from tests.fem._helpers import E_PA, RHO, cantilever, chain, square
 
 L = 0.5
 BETA_L = np.array([1.87510407, 4.69409113, 7.85475744])

@@ -17,8 +17,7 @@ from flexpin.fem import (
     static,
     stresses,
 )
-
-from ._helpers import cantilever, rectangle
+from tests.fem._helpers import cantilever, rectangle
 
 L, P_N, N_N = 0.6, 40.0, 2e3
 

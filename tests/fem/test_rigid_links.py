@@ -14,8 +14,7 @@ from flexpin.fem import (
     nodal_loads,
     rigid_link_transform,
 )
-
-from ._helpers import E_PA, square
+from tests.fem._helpers import E_PA, square
 
 L1, L2, A = 0.6, 0.35, 0.2  # first beam, second beam, rigid offset [m]
 

@@ -24,8 +24,7 @@ from flexpin.fem import (
     stiffness_proportional,
     transient_series,
 )
-
-from ._helpers import chain, square
+from tests.fem._helpers import chain, square
 
 PERIOD_S = 0.25
 
@@ -279,7 +278,7 @@ def test_kept_cholesky_factors_solve_again_with_the_same_stack():
 
 
 def test_band_factors_of_a_chain_match_the_full_solve():
-    from flexpin.fem import lower_bandwidth
+    from flexpin.fem.series import lower_bandwidth
 
     rng = np.random.default_rng(8)
     n, nf, kd = 4, 30, 3
@@ -308,7 +307,7 @@ def test_band_factors_of_a_chain_match_the_full_solve():
 
 
 def test_cholesky_pivot_bound_per_matrix_of_a_stack():
-    from flexpin.fem import cholesky_pivots_ok
+    from flexpin.fem.solvers import cholesky_pivots_ok
 
     K = np.array([np.diag([4.0, 1.0]), np.diag([4.0, 1e-12])])  # regular; near-singular
     L = np.linalg.cholesky(K)

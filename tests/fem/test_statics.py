@@ -15,8 +15,7 @@ from flexpin.fem import (
     shear_factor_rectangle,
     static,
 )
-
-from ._helpers import E_PA, NU, cantilever, rectangle, square
+from tests.fem._helpers import E_PA, NU, cantilever, rectangle, square
 
 L = 0.7
 CASES = [(planar, n) for planar in (True, False) for n in (1, 3, 8)]

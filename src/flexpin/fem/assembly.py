@@ -5,12 +5,10 @@ F = B^T (sum_e T_e^T f_e + nodal loads). The element matrices k_e, m_e are const
 frame; over a motion only the rotations T_e(t) change. The time-varying path rotates the 3x3 blocks of
 every element at every sample with vec(R b R^T) = (R (x) R) vec(b): one matrix product per run of
 elements that share their frame (a link), no loop over samples; it scatters onto the free dofs with a
-plan built once per topology (:mod:`flexpin.fem._scatter`).
+plan built once per topology and kept with it (:meth:`Topology.memo`, :mod:`flexpin.fem._scatter`).
 """
 
 from __future__ import annotations
-
-from functools import lru_cache
 
 import numpy as np
 import scipy.sparse as sp
@@ -19,7 +17,8 @@ from numpy.typing import ArrayLike, NDArray
 from flexpin.errors import ModelError
 from flexpin.fem._scatter import ScatterPlan, matrix_plan, vector_plan
 from flexpin.fem.elements import geometric_stiffness_local
-from flexpin.fem.structure import FrameStructure, Topology
+from flexpin.fem.structure import FrameStructure
+from flexpin.fem.topology import Topology
 
 __all__ = [
     "assemble",
@@ -65,25 +64,26 @@ def _to_global(structure: FrameStructure, local: Array, axes: Array) -> Array:
     lb = local.reshape(local.shape[:-2] + (n_blk, 3, n_blk, 3))
     spec = f"neip,{'eapbq' if local.ndim == 3 else 'neapbq'},nejq->neaibj"
     out = np.empty((len(axes), ne, 3 * n_blk, 3 * n_blk))  # written in place: no copy of the result
-    path = _einsum_path(spec, r.shape, lb.shape, r.shape)
-    np.einsum(spec, r, lb, r, optimize=path, out=out.reshape(len(axes), ne, n_blk, 3, n_blk, 3))
+    np.einsum(spec, r, lb, r, optimize=True, out=out.reshape(len(axes), ne, n_blk, 3, n_blk, 3))
     return out
 
 
-@lru_cache(maxsize=32)
 def _einsum_path(spec: str, *shapes: tuple[int, ...]) -> list[str | tuple[int, ...]]:
-    """The contraction order ``optimize=True`` picks for operands of these shapes, found once."""
+    """The contraction order ``optimize=True`` picks for operands of these shapes."""
     operands = [np.broadcast_to(0.0, shape) for shape in shapes]
     return np.einsum_path(spec, *operands, optimize=True)[0]
 
 
-@lru_cache(maxsize=32)
 def _body_plan(topology: Topology, body_nodes: tuple[int, ...]) -> ScatterPlan:
     """Plan of the rigid-body blocks (nb, dpn, dpn), about their nodes, onto the flattened free M."""
-    dpn = topology.dpn
-    dofs = np.array([[node * dpn + k for k in range(dpn)] for node in body_nodes], dtype=np.int64)
-    sources = np.arange(len(body_nodes) * dpn * dpn).reshape(len(body_nodes), dpn, dpn)
-    return matrix_plan(topology.dof_map(), dofs.reshape(-1, dpn), sources)
+
+    def make() -> ScatterPlan:
+        dpn = topology.dpn
+        dofs = np.array([[node * dpn + k for k in range(dpn)] for node in body_nodes], dtype=np.int64)
+        sources = np.arange(len(body_nodes) * dpn * dpn).reshape(len(body_nodes), dpn, dpn)
+        return matrix_plan(topology.dof_map(), dofs.reshape(-1, dpn), sources)
+
+    return topology.memo(("bodies", body_nodes), make)
 
 
 def _spring_stiffnesses(structure: FrameStructure) -> tuple[tuple[float, ...], ...]:
@@ -121,15 +121,17 @@ def _spring_matrix(topology: Topology, stiffness: tuple[tuple[float, ...], ...])
     return sp.csr_matrix((vals, (rows, cols)), shape=(n_full, n_full))
 
 
-@lru_cache(maxsize=32)
 def _spring_free(topology: Topology, stiffness: tuple[tuple[float, ...], ...]) -> Array:
-    """Spring stiffness on the free dofs, dense (nf, nf), read-only (cached per topology and values)."""
-    B = topology.dof_map()
-    full = _spring_matrix(topology, stiffness)
-    out = (B.T @ full @ B).tocsr()
-    dense = ((out + out.T) * 0.5).toarray()
-    dense.flags.writeable = False
-    return dense
+    """Spring stiffness on the free dofs, dense (nf, nf), read-only (kept per stiffness values)."""
+
+    def make() -> Array:
+        B = topology.dof_map()
+        out = (B.T @ _spring_matrix(topology, stiffness) @ B).tocsr()
+        dense = ((out + out.T) * 0.5).toarray()
+        dense.flags.writeable = False
+        return dense
+
+    return topology.memo(("springs", stiffness), make)
 
 
 def _body_part(structure: FrameStructure, masses: Array) -> Array:
@@ -266,16 +268,19 @@ def _rotated_blocks(
     return out.reshape(n, -1), (3 * ne * cols, ne * cols, 1)
 
 
-@lru_cache(maxsize=64)
 def _element_plan(topology: Topology, n_mats: int, which: int, strides: tuple[int, int, int]) -> ScatterPlan:
     """Plan of element matrix ``which`` of ``n_mats`` (layout of :func:`_rotated_blocks`) onto free K."""
-    dofs = topology.element_dofs()
-    ne, ke = dofs.shape
-    nb = ke // 3
-    e, r, c = np.ix_(np.arange(ne), np.arange(ke), np.arange(ke))
-    column = ((e * n_mats + which) * nb + r // 3) * nb + c // 3
-    sources = (r % 3) * strides[0] + (c % 3) * strides[1] + column * strides[2]
-    return matrix_plan(topology.dof_map(), dofs, sources)
+
+    def make() -> ScatterPlan:
+        dofs = topology.element_dofs()
+        ne, ke = dofs.shape
+        nb = ke // 3
+        e, r, c = np.ix_(np.arange(ne), np.arange(ke), np.arange(ke))
+        column = ((e * n_mats + which) * nb + r // 3) * nb + c // 3
+        sources = (r % 3) * strides[0] + (c % 3) * strides[1] + column * strides[2]
+        return matrix_plan(topology.dof_map(), dofs, sources)
+
+    return topology.memo(("elements", n_mats, which, strides), make)
 
 
 def _series(structure: FrameStructure, locals_: list[Array], axes: Array) -> list[Array]:
@@ -368,24 +373,29 @@ def element_loads_to_global(
     return _element_vector_plan(structure.topology).apply(glob.reshape(len(f), ne * ke))
 
 
-@lru_cache(maxsize=32)
 def _element_vector_plan(topology: Topology) -> ScatterPlan:
     """Plan of element vectors (ne, 2 dpn), flattened, onto the free dofs."""
-    dofs = topology.element_dofs()
-    return vector_plan(topology.dof_map(), dofs, np.arange(dofs.size).reshape(dofs.shape))
+
+    def make() -> ScatterPlan:
+        dofs = topology.element_dofs()
+        return vector_plan(topology.dof_map(), dofs, np.arange(dofs.size).reshape(dofs.shape))
+
+    return topology.memo("element vectors", make)
 
 
-@lru_cache(maxsize=32)
 def _node_vector_plan(topology: Topology) -> ScatterPlan:
     """Plan of nodal vectors (n, dpn), flattened, onto the free dofs."""
-    dofs = np.arange(topology.n_nodes * topology.dpn).reshape(topology.n_nodes, topology.dpn)
-    return vector_plan(topology.dof_map(), dofs, dofs)
+
+    def make() -> ScatterPlan:
+        dofs = np.arange(topology.n_nodes * topology.dpn).reshape(topology.n_nodes, topology.dpn)
+        return vector_plan(topology.dof_map(), dofs, dofs)
+
+    return topology.memo("node vectors", make)
 
 
-@lru_cache(maxsize=32)
 def _node_map(topology: Topology) -> sp.csr_matrix:
     """The rows of the dof map B of the nodes' dofs (n * dpn, nf), CSR (not to be modified)."""
-    return topology.dof_map()[: topology.n_nodes * topology.dpn].tocsr()
+    return topology.memo("node map", lambda: topology.dof_map()[: topology.n_nodes * topology.dpn].tocsr())
 
 
 def nodal_loads(structure: FrameStructure, f_nodal: ArrayLike) -> Array:

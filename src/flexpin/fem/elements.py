@@ -14,12 +14,11 @@ The element equation is ``k_e u_e = f_e + (end forces)``; ``u_local = T u_global
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
-from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from flexpin.base.checks import number
 from flexpin.errors import ModelError
 
 __all__ = [
@@ -29,9 +28,7 @@ __all__ = [
     "geometric_stiffness_local",
     "distributed_load_local",
     "point_load_local",
-    "transformation",
     "shear_factor_rectangle",
-    "shear_factor_circle",
     "dofs_per_node",
 ]
 
@@ -48,14 +45,8 @@ def shear_factor_rectangle(poisson_ratio: float) -> float:
     return 10.0 * (1.0 + poisson_ratio) / (12.0 + 11.0 * poisson_ratio)
 
 
-def shear_factor_circle(poisson_ratio: float) -> float:
-    """Cowper's shear factor of a solid circle: k = 6 (1 + nu) / (7 + 6 nu)."""
-    return 6.0 * (1.0 + poisson_ratio) / (7.0 + 6.0 * poisson_ratio)
-
-
 def _positive(name: str, value: float, where: str = "BeamProperties") -> None:
-    if not np.isfinite(value) or value <= 0.0:
-        raise ModelError(f"{where}: {name} must be positive and finite, got {value!r}")
+    number(value, f"{where}: {name}", error=ModelError)
 
 
 @dataclass(frozen=True)
@@ -94,16 +85,22 @@ class BeamProperties:
     mass_per_length_kg_m: float | None = None
 
     def __post_init__(self) -> None:
-        for name in ("youngs_modulus_pa", "shear_modulus_pa", "density_kg_m3", "area_m2", "iy_m4", "iz_m4"):
-            _positive(name, float(getattr(self, name)))
-        for name in ("j_m4", "shear_factor_y", "shear_factor_z"):
-            _positive(name, float(getattr(self, name)))
+        for name in (
+            "youngs_modulus_pa",
+            "shear_modulus_pa",
+            "density_kg_m3",
+            "area_m2",
+            "iy_m4",
+            "iz_m4",
+            "j_m4",
+            "shear_factor_y",
+            "shear_factor_z",
+        ):
+            _positive(name, getattr(self, name))
         for name in ("extreme_y_m", "extreme_z_m", "torsion_radius_m"):
-            value = float(getattr(self, name))
-            if not np.isfinite(value) or value < 0.0:
-                raise ModelError(f"BeamProperties: {name} must be >= 0, got {value!r}")
+            number(getattr(self, name), f"BeamProperties: {name}", strict=False, error=ModelError)
         if self.mass_per_length_kg_m is not None:
-            _positive("mass_per_length_kg_m", float(self.mass_per_length_kg_m))
+            _positive("mass_per_length_kg_m", self.mass_per_length_kg_m)
 
     @property
     def mu_kg_m(self) -> float:
@@ -119,9 +116,7 @@ class BeamProperties:
 
 
 def _check_length(length_m: float) -> float:
-    length = float(length_m)
-    _positive("length_m", length, "element")
-    return length
+    return number(length_m, "element: length_m", error=ModelError)
 
 
 def _bending(ei: float, length: float, phi: float, sign: float) -> Array:
@@ -151,15 +146,9 @@ def _layout(planar: bool) -> dict[str, list[int]]:
     return {"ax": [0, 6], "tor": [3, 9], "xy": [1, 5, 7, 11], "xz": [2, 4, 8, 10]}
 
 
-@lru_cache(maxsize=64)
-def _block_positions(idx: tuple[int, ...], n: int) -> NDArray[np.intp]:
-    """Flat positions in an (n, n) matrix of the block idx x idx, row-major."""
-    rows = np.array(idx, dtype=np.intp)
-    return (rows[:, None] * n + rows[None, :]).ravel()
-
-
 def _place(out: Array, idx: list[int], block: Array) -> None:
-    out.reshape(-1)[_block_positions(tuple(idx), out.shape[0])] += block.ravel()
+    """Add ``block`` to the rows and columns ``idx`` of ``out``."""
+    out[np.ix_(idx, idx)] += block
 
 
 def stiffness_local(props: BeamProperties, length_m: float, planar: bool, timoshenko: bool = False) -> Array:
@@ -399,28 +388,3 @@ def point_load_local(
     p = _vec(force, nq, "force")[:, None]
     c = _vec(moment, nm, "moment")[:, None]
     return _loads_at(np.array([a / L]), np.ones(1), L, p, c, planar)
-
-
-def transformation(axes: ArrayLike, planar: bool) -> Array:
-    """Element transformation T with u_local = T u_global.
-
-    Args:
-        axes: (3, 3) rotation whose columns are local x, y, z in the global frame. Planar elements
-            need local z = global z.
-        planar: 6x6 (blocks [[c, s, 0], [-s, c, 0], [0, 0, 1]]) if True, else 12x12 blockdiag(R^T x 4).
-
-    Returns:
-        The orthogonal transformation matrix.
-    """
-    R = np.asarray(axes, dtype=float)
-    if R.shape != (3, 3):
-        raise ModelError(f"transformation: axes must have shape (3, 3), got {R.shape}")
-    if not np.allclose(R.T @ R, np.eye(3), atol=1e-9):
-        raise ModelError(f"transformation: axes are not orthonormal: {R.tolist()}")
-    if planar:
-        if not np.allclose(R[:, 2], [0.0, 0.0, 1.0], atol=1e-9):
-            raise ModelError(f"transformation: planar element axes need local z = global z, got {R[:, 2]}")
-        block = np.eye(3)
-        block[:2, :2] = R[:2, :2].T
-        return cast(Array, np.kron(np.eye(2), block))  # numpy's kron stub widens float64 to floating
-    return np.kron(np.eye(4), R.T)

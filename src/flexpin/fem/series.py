@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import cast
 
 import numpy as np
@@ -24,8 +23,8 @@ import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import lapack
 
+from flexpin.base.fourier import resample
 from flexpin.errors import ModelError
-from flexpin.fem.fourier import resample
 from flexpin.fem.solvers import _PIVOT_TOL, SeriesResult, _singular, check_regular, cholesky_pivots_ok, static
 
 __all__ = [
@@ -86,7 +85,7 @@ def _step_operators(
     maps are those at the samples (step j ends at sample j + 1, shift 1); with s > 1 and linear
     interpolation those from the matrices interpolated to the ends of the n s steps (shift 0); with
     trigonometric interpolation the maps at the samples, interpolated to the n s step instants
-    (:func:`flexpin.fem.fourier.resample`, shift 1).
+    (:func:`flexpin.base.fourier.resample`, shift 1).
     """
     if interpolation not in ("linear", "trigonometric"):
         raise ModelError(f"interpolation must be 'linear' or 'trigonometric', got {interpolation!r}")
@@ -202,16 +201,12 @@ def lower_bandwidth(K: ArrayLike) -> int:
     return int(_offsets(nf)[pattern].max(initial=0))
 
 
-@lru_cache(maxsize=16)
 def _offsets(nf: int) -> NDArray[np.int64]:
-    """(nf, nf) i - j of every entry (read-only)."""
+    """(nf, nf) i - j of every entry."""
     i = np.arange(nf)
-    out = i[:, None] - i[None, :]
-    out.setflags(write=False)
-    return out
+    return i[:, None] - i[None, :]
 
 
-@lru_cache(maxsize=16)
 def _band_index(nf: int, kd: int) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
     """Rows, columns and validity of LAPACK's lower band storage: ab[d, j] = K[j + d, j] for j + d < nf."""
     d, j = np.arange(kd + 1)[:, None], np.arange(nf)[None, :]
@@ -349,7 +344,7 @@ def transient_series(
         substeps: Newmark steps per sample interval.
         interpolation: Between samples, ``"linear"``: matrices and loads linear in time;
             ``"trigonometric"``: the step maps interpolated trigonometrically (exact for smooth
-            periodic data resolved by the samples, see :func:`flexpin.fem.fourier.spectral_tail`).
+            periodic data resolved by the samples, see :func:`flexpin.base.fourier.spectral_tail`).
 
     Returns:
         u, v, a at the sample instants of every cycle: (cycles N, nf), t = 0 .. (cycles N - 1) T / N.

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import cast
 
 import numpy as np
@@ -19,6 +18,7 @@ import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import lapack
 
+from flexpin.base.arrays import readonly
 from flexpin.errors import ModelError, SingularStiffness
 
 __all__ = [
@@ -41,11 +41,7 @@ _DENSE_LIMIT = 2000
 
 
 def _ro(a: ArrayLike | None) -> Array | None:
-    if a is None:
-        return None
-    out = np.array(a, dtype=float)
-    out.flags.writeable = False
-    return out
+    return None if a is None else readonly(a)
 
 
 @dataclass(frozen=True)
@@ -243,7 +239,6 @@ def _lowest(
     return w2[:found], phi[:, :found] if vectors else None
 
 
-@lru_cache(maxsize=32)
 def _gvx_lwork(nf: int) -> int:
     return int(lapack.dsygvx_lwork(nf)[0])
 

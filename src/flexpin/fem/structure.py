@@ -1,28 +1,27 @@
-"""A frame structure: nodes, elements with local frames, supports, joint springs, rigid bodies, dof map.
+"""A frame structure: nodes, elements with local frames, supports, joint springs, rigid bodies.
 
-Full nodal dofs ``u_full`` (node-major, ``dpn`` per node, plus one relative-rotation dof per spatial
-one-axis joint) relate to the free dofs by a constant sparse map ``u_full = B u_free``: clamped and
-supported dofs are zero rows, the translations of a spring's second node repeat the first node's rows
-(tied), and a one-axis joint gives ``r_b = r_a + axis * phi``. Assembled matrices are ``B^T K_full B``.
+Its connectivity is a :class:`~flexpin.fem.topology.Topology`, which holds the dof map from the free
+dofs to the nodal ones; element stiffness and mass matrices are built once per run of elements with the
+same properties and length (a link's mesh).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import lru_cache
-from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
+from flexpin.base.arrays import readonly
+from flexpin.base.checks import number
 from flexpin.errors import ModelError
 from flexpin.fem.elements import BeamProperties, dofs_per_node, mass_local, stiffness_local
+from flexpin.fem.topology import Topology
 
-__all__ = ["RotationalSpring", "FrameStructure", "Topology", "default_axes", "rigid_body_mass"]
+__all__ = ["RotationalSpring", "FrameStructure", "default_axes", "rigid_body_mass"]
 
 Array = NDArray[np.float64]
-_NAMES = {3: ("ux", "uy", "rz"), 6: ("ux", "uy", "uz", "rx", "ry", "rz")}
 
 
 def rigid_body_mass(mass_kg: float, offset_m: ArrayLike, inertia_com_kg_m2: ArrayLike | None = None) -> Array:
@@ -39,9 +38,7 @@ def rigid_body_mass(mass_kg: float, offset_m: ArrayLike, inertia_com_kg_m2: Arra
     Returns:
         The symmetric 6x6 mass matrix.
     """
-    m = float(mass_kg)
-    if not np.isfinite(m) or m < 0.0:
-        raise ModelError(f"rigid_body_mass: mass_kg must be >= 0, got {mass_kg!r}")
+    m = number(mass_kg, "rigid_body_mass: mass_kg", strict=False, error=ModelError)
     c = np.asarray(offset_m, dtype=float).reshape(3)
     ic = np.zeros((3, 3)) if inertia_com_kg_m2 is None else np.asarray(inertia_com_kg_m2, dtype=float)
     if ic.shape != (3, 3):
@@ -110,146 +107,6 @@ def default_axes(nodes_m: Array, elements: NDArray[np.int64], planar: bool) -> A
     return np.stack([x, y, z], axis=2)
 
 
-def _readonly(a: ArrayLike, dtype: type = float) -> NDArray:
-    out: NDArray = np.array(a, dtype=dtype)
-    out.flags.writeable = False
-    return out
-
-
-_Spring = tuple[int, int, tuple[float, ...] | None]  # node_a, node_b, axis of a one-axis joint
-
-
-class Topology(NamedTuple):
-    """What the dof map and the assembly's index arrays depend on: a hashable key for their caches.
-
-    Attributes:
-        n_nodes: Number of nodes.
-        planar: 3 dofs per node, else 6.
-        elements: (node_i, node_j) of each element.
-        clamped: Clamped nodes.
-        supports: Extra fixed (node, dof index) pairs.
-        springs: (node_a, node_b, axis or ``None``) of each spring (stiffness values excluded).
-    """
-
-    n_nodes: int
-    planar: bool
-    elements: tuple[tuple[int, int], ...]
-    clamped: tuple[int, ...]
-    supports: tuple[tuple[int, int], ...]
-    springs: tuple[_Spring, ...]
-
-    @property
-    def dpn(self) -> int:
-        """Dofs per node."""
-        return dofs_per_node(self.planar)
-
-    def dof_map(self) -> sp.csr_matrix:
-        """The dof map B (n_full, nf) of this topology (cached; not to be modified)."""
-        return _dof_map(self.n_nodes, self.dpn, self.planar, self.clamped, self.supports, self.springs)[0]
-
-    def element_dofs(self) -> NDArray[np.int64]:
-        """(ne, 2 dpn) full-dof indices of each element's dofs."""
-        elems = np.array(self.elements, dtype=np.int64).reshape(-1, 2)
-        return (elems[:, :, None] * self.dpn + np.arange(self.dpn)).reshape(len(elems), 2 * self.dpn)
-
-
-@lru_cache(maxsize=32)
-def _dof_map(
-    n: int,
-    dpn: int,
-    planar: bool,
-    clamped: tuple[int, ...],
-    supports: tuple[tuple[int, int], ...],
-    springs: tuple[_Spring, ...],
-) -> tuple[sp.csr_matrix, tuple[str, ...]]:
-    """The dof map B and the free dofs' names of a topology (see the module docstring).
-
-    Cached: every sample and every analysis of one mesh share it (B is not to be modified).
-    """
-    n_trans = 2 if planar else 3
-    fixed = {c * dpn + k for c in clamped for k in range(dpn)}
-    for node, dof in supports:
-        if not (0 <= node < n and 0 <= dof < dpn):
-            raise ModelError(f"FrameStructure: support {(node, dof)} is outside {n} nodes x {dpn} dofs")
-        fixed.add(node * dpn + dof)
-    tied: dict[int, int] = {}
-    one_axis: list[tuple[int, int, tuple[float, ...]]] = []
-    for node_a, node_b, axis in springs:
-        if not (0 <= node_a < n and 0 <= node_b < n):
-            raise ModelError(f"FrameStructure: spring nodes {(node_a, node_b)} outside [0, {n - 1}]")
-        for k in range(n_trans):
-            tied[node_b * dpn + k] = node_a * dpn + k
-        if axis is not None:
-            if planar:
-                if abs(abs(axis[2]) - 1.0) > 1e-9:
-                    raise ModelError(f"FrameStructure: planar spring axis must be +-z, got {np.array(axis)}")
-            else:
-                one_axis.append((node_a, node_b, axis))
-                for k in range(3, 6):
-                    tied[node_b * dpn + k] = -1  # resolved below
-    cols: dict[int, int] = {}
-    names: list[str] = []
-    for d in range(n * dpn):
-        if d not in fixed and d not in tied:
-            cols[d] = len(names)
-            names.append(f"node {d // dpn} {_NAMES[dpn][d % dpn]}")
-    phi_col = {}
-    for i, (node_a, node_b, _) in enumerate(one_axis):
-        phi_col[i] = len(names)
-        names.append(f"joint {node_a}-{node_b} phi")
-    n_full = n * dpn + len(one_axis)
-    rows: dict[int, dict[int, float]] = {}
-
-    def row(d: int, depth: int = 0) -> dict[int, float]:
-        if depth > n * dpn:
-            raise ModelError("FrameStructure: springs tie nodes in a loop")
-        if d in rows:
-            return rows[d]
-        if d in fixed:
-            r: dict[int, float] = {}
-        elif d in cols:
-            r = {cols[d]: 1.0}
-        else:
-            r = dict(row(tied[d], depth + 1)) if tied[d] >= 0 else {}
-        rows[d] = r
-        return r
-
-    for i, (node_a, node_b, axis) in enumerate(one_axis):
-        for k in range(3):
-            d = node_b * dpn + 3 + k
-            if d in fixed:
-                rows[d] = {}
-                continue
-            r = dict(row(node_a * dpn + 3 + k))
-            r[phi_col[i]] = r.get(phi_col[i], 0.0) + axis[k]
-            rows[d] = r
-    ri, ci, vi = [], [], []
-    for d in range(n * dpn):
-        for c, v in row(d).items():
-            ri.append(d)
-            ci.append(c)
-            vi.append(v)
-    for i in range(len(one_axis)):
-        ri.append(n * dpn + i)
-        ci.append(phi_col[i])
-        vi.append(1.0)
-    if not names:
-        raise ModelError("FrameStructure: every dof is fixed; nothing to solve")
-    B = sp.csr_matrix((vi, (ri, ci)), shape=(n_full, len(names)))
-    return B, tuple(names)
-
-
-@lru_cache(maxsize=256)
-def _element_matrices(
-    props: BeamProperties, length_m: float, planar: bool, timoshenko: bool, lumped: bool, rotary_inertia: bool
-) -> tuple[Array, Array]:
-    """Stiffness and mass of one element, element frame (cached per properties and length; read-only)."""
-    k = stiffness_local(props, length_m, planar=planar, timoshenko=timoshenko)
-    m = mass_local(props, length_m, planar=planar, lumped=lumped, rotary_inertia=rotary_inertia)
-    k.flags.writeable = m.flags.writeable = False
-    return k, m
-
-
 @dataclass(frozen=True, eq=False)
 class FrameStructure:
     """Frame structure description (built once; solvers and assembly never change it).
@@ -266,6 +123,8 @@ class FrameStructure:
         body_nodes: (nb,) node of each rigid body.
         body_masses: (nb, 6, 6) mass about the node, global frame (planar uses ux, uy, rz).
         timoshenko, lumped, rotary_inertia: element options (see :mod:`flexpin.fem.elements`).
+        topology: The connectivity; give an equal :class:`Topology` met before (e.g. the same arm at
+            another sweep point) to reuse its dof map and assembly plans, else it is made here.
     """
 
     nodes_m: Array
@@ -281,13 +140,11 @@ class FrameStructure:
     timoshenko: bool = False
     lumped: bool = False
     rotary_inertia: bool = False
+    topology: Topology | None = field(default=None, repr=False)
     lengths_m: Array = field(init=False, repr=False)
     k_local: Array = field(init=False, repr=False)
     m_local: Array = field(init=False, repr=False)
     element_dofs: NDArray[np.int64] = field(init=False, repr=False)
-    dof_map: sp.csr_matrix = field(init=False, repr=False)
-    dof_names: tuple[str, ...] = field(init=False, repr=False)
-    topology: Topology = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         put = object.__setattr__
@@ -313,7 +170,6 @@ class FrameStructure:
         if np.any(~(lengths > 0.0)):
             e = int(np.flatnonzero(~(lengths > 0.0))[0])
             raise ModelError(f"FrameStructure: element {e} has zero length ({lengths[e]!r} m)")
-        dpn = dofs_per_node(self.planar)
         nb = len(self.body_nodes)
         bodies = (
             np.zeros((0, 6, 6)) if self.body_masses is None else np.asarray(self.body_masses, dtype=float)
@@ -321,32 +177,39 @@ class FrameStructure:
         if bodies.shape != (nb, 6, 6):
             raise ModelError(f"FrameStructure: body_masses must be ({nb}, 6, 6), got {bodies.shape}")
         for name, value in (("nodes_m", nodes), ("element_axes", axes), ("lengths_m", lengths)):
-            put(self, name, _readonly(value))
-        put(self, "elements", _readonly(elems, np.int64))
+            put(self, name, readonly(value))
+        put(self, "elements", readonly(elems, dtype=np.int64))
         put(self, "properties", props)
-        put(self, "body_masses", _readonly(bodies))
+        put(self, "body_masses", readonly(bodies))
         put(self, "clamped", tuple(int(c) for c in self.clamped))
-        options = (bool(self.planar), bool(self.timoshenko), bool(self.lumped), bool(self.rotary_inertia))
-        # elements of one link share their properties object and (up to round-off) their length: one
-        # pair of matrices per distinct element, built at the first one's length (13 digits equal)
-        exponent = np.floor(np.log10(lengths))
-        digits = np.round(lengths / 10.0**exponent, 12)
-        distinct: dict[tuple[int, float, float], int] = {}
-        keys = zip(map(id, props), exponent.tolist(), digits.tolist(), strict=True)
-        first = [distinct.setdefault(key, e) for e, key in enumerate(keys)]
-        unique = list(distinct.values())
-        pairs = [_element_matrices(props[e], float(lengths[e]), *options) for e in unique]
-        where = np.searchsorted(unique, first)  # each element's pair (unique is ascending)
-        put(self, "k_local", _readonly(np.array([k for k, _ in pairs])[where]))
-        put(self, "m_local", _readonly(np.array([m for _, m in pairs])[where]))
+        k_local, m_local = self._element_matrices(props, lengths)
+        put(self, "k_local", readonly(k_local))
+        put(self, "m_local", readonly(m_local))
         topology = self._topology(elems)
-        put(self, "element_dofs", _readonly(topology.element_dofs(), np.int64))
-        dof_map, names = _dof_map(
-            topology.n_nodes, dpn, topology.planar, topology.clamped, topology.supports, topology.springs
-        )
-        put(self, "dof_map", dof_map)
-        put(self, "dof_names", names)
-        put(self, "topology", topology)
+        if self.topology is not None and self.topology != topology:
+            raise ModelError("FrameStructure: the given topology is not this structure's")
+        put(self, "topology", self.topology if self.topology is not None else topology)
+        put(self, "element_dofs", readonly(topology.element_dofs(), dtype=np.int64))
+
+    def _element_matrices(self, props: tuple[BeamProperties, ...], lengths: Array) -> tuple[Array, Array]:
+        """Element stiffness and mass (ne, ke, ke), element frames, one pair per run of equal elements.
+
+        A run is consecutive elements of the same properties object whose lengths agree to 1e-12
+        (a link meshed in equal elements); its matrices are those at its first element's length.
+        """
+        k_local: list[Array] = []
+        m_local: list[Array] = []
+        run_length = 0.0  # the length of the current run's first element
+        for e, (p, length) in enumerate(zip(props, lengths.tolist(), strict=True)):
+            if e and p is props[e - 1] and abs(length - run_length) <= 1e-12 * run_length:
+                k_local.append(k_local[-1])
+                m_local.append(m_local[-1])
+                continue
+            run_length = length
+            k_local.append(stiffness_local(p, length, planar=self.planar, timoshenko=self.timoshenko))
+            options = {"lumped": self.lumped, "rotary_inertia": self.rotary_inertia}
+            m_local.append(mass_local(p, length, planar=self.planar, **options))
+        return np.array(k_local), np.array(m_local)
 
     # -- sizes ------------------------------------------------------------------------------------
     @property
@@ -365,6 +228,16 @@ class FrameStructure:
         return len(self.elements)
 
     @property
+    def dof_map(self) -> sp.csr_matrix:
+        """The dof map B (n_full, nf) from the free dofs to the nodal ones (and one-axis joint angles)."""
+        return self.topology.dof_map()  # type: ignore[union-attr]  # set in __post_init__
+
+    @property
+    def dof_names(self) -> tuple[str, ...]:
+        """Names of the free dofs, e.g. ``"node 3 uy"``."""
+        return self.topology.dof_names()  # type: ignore[union-attr]
+
+    @property
     def n_free(self) -> int:
         """Number of free dofs nf."""
         return int(self.dof_map.shape[1])
@@ -376,20 +249,8 @@ class FrameStructure:
             f"{len(self.springs)} springs, {len(self.body_nodes)} bodies, {self.n_free} free dofs)"
         )
 
-    # -- dof map ------------------------------------------------------------------------------------
     def _topology(self, elems: NDArray[np.int64]) -> Topology:
-        springs = tuple(
-            (s.node_a, s.node_b, None if s.axis is None else tuple(float(x) for x in s.axis))
-            for s in self.springs
-        )
-        return Topology(
-            n_nodes=len(self.nodes_m),
-            planar=bool(self.planar),
-            elements=tuple(map(tuple, elems.tolist())),  # Python ints
-            clamped=self.clamped,
-            supports=tuple((int(node), int(dof)) for node, dof in self.supports),
-            springs=springs,
-        )
+        return Topology.of(len(self.nodes_m), self.planar, elems, self.clamped, self.supports, self.springs)
 
     def one_axis_springs(self) -> list[RotationalSpring]:
         """The spatial one-axis joints, in the order of their ``phi`` dofs."""

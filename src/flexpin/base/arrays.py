@@ -1,0 +1,47 @@
+"""Arrays held by frozen dataclasses: read-only copies with checked shapes, and a short cross product."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["readonly", "cross"]
+
+
+def readonly(
+    x: Any, shape: tuple[int | None, ...] | None = None, name: str = "array", dtype: Any = float
+) -> NDArray[Any]:
+    """A read-only copy of ``x`` as ``dtype``, its shape checked when ``shape`` is given.
+
+    Args:
+        x: Anything numpy turns into an array.
+        shape: The expected shape; ``None`` entries match any size.
+        name: What the array is, for the message.
+        dtype: The element type (float64 by default).
+
+    Raises:
+        ValueError: The shape differs (the message shows both); a programming error, not a user one.
+    """
+    a = np.array(x, dtype=dtype)
+    if shape is not None and (
+        a.ndim != len(shape) or any(s is not None and s != n for s, n in zip(shape, a.shape, strict=True))
+    ):
+        want = "(" + ", ".join("*" if s is None else str(s) for s in shape) + ")"
+        raise ValueError(f"{name}: expected shape {want}, got {a.shape}")
+    a.setflags(write=False)
+    return a
+
+
+def cross(a: Any, b: Any) -> NDArray[np.float64]:
+    """``a x b`` over the last axis (length 3), broadcasting.
+
+    The products and differences of ``np.cross`` in its order (the same bits), without its axis
+    bookkeeping, which dominates for short stacks: component i is ``a[i+1] b[i+2] - a[i+2] b[i+1]``.
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return a.take(_NEXT, axis=-1) * b.take(_AFTER, axis=-1) - a.take(_AFTER, axis=-1) * b.take(_NEXT, axis=-1)
+
+
+_NEXT, _AFTER = np.array([1, 2, 0]), np.array([2, 0, 1])  # components i + 1 and i + 2 (mod 3)

@@ -1,0 +1,101 @@
+"""The equilibrium check of the whole-arm loads: the quasi-static cut wrenches against RNEA's.
+
+Under the d'Alembert loads alone the structure is in equilibrium, so the internal wrench at the cut just
+past each flexible link's root joint must equal the wrench RNEA says the joint transmits (Pinocchio's
+``data.f``, the parent on the subtree, in the joint frame), whatever the stiffness, when the beams'
+mass model equals the link inertias of the Pinocchio model.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flexpin import fem
+from flexpin.elastic.loads import joint_wrench_world
+from flexpin.elastic.whole_arm import ArmStructure
+from flexpin.motion.dynamics import RigidMotion
+
+__all__ = ["cut_wrenches", "equilibrium_residual"]
+
+FloatArray = NDArray[np.float64]
+
+
+def _cut_wrenches_world(structure: ArmStructure, end_forces: FloatArray, k: slice) -> FloatArray:
+    """(N, n_links, 6) wrench of the upstream structure on each link's subtree, about its root node."""
+    planar = structure.planar
+    out = []
+    for b, (_, e) in enumerate(structure.cuts):
+        f_loc = end_forces[:, e, 0]  # the node's force on the link's first element, element frame
+        axes = structure.element_axes[k, e]
+        if planar:
+            force = np.einsum("nij,nj->ni", axes[:, :, :2], f_loc[:, :2])
+            moment = np.zeros_like(force)
+            moment[:, 2] = f_loc[:, 2]
+            extra = structure.cut_loads[k, b]
+            force[:, :2] -= extra[:, :2]
+            moment[:, 2] -= extra[:, 2]
+        else:
+            force = np.einsum("nij,nj->ni", axes, f_loc[:, :3]) - structure.cut_loads[k, b, :3]
+            moment = np.einsum("nij,nj->ni", axes, f_loc[:, 3:]) - structure.cut_loads[k, b, 3:]
+        P = structure.world_to_fe
+        out.append(np.concatenate([force @ P, moment @ P], axis=1))
+    return np.stack(out, axis=1)
+
+
+def cut_wrenches(
+    structure: ArmStructure,
+    rigid: RigidMotion,
+    every: int = 1,
+    u_static: FloatArray | None = None,
+    end_forces: FloatArray | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """Quasi-static internal wrench at the cut past each flexible link's root joint, and RNEA's.
+
+    Both (N / every, n_links, 6), world axes, (force, moment about the link's root node); the first is
+    the force the upstream structure exerts on the link's subtree under K u = f, the second Pinocchio's
+    ``data.f`` of the link's joint transported to the same point. ``every``: use every n-th sample;
+    ``u_static``: the solution of K u = f at those samples (N / every, nf) when already solved;
+    ``end_forces``: its element end forces (:func:`flexpin.fem.end_forces`) when already recovered.
+    """
+    k = slice(None, None, every)
+    ends = end_forces
+    if ends is None:
+        if u_static is None:
+            u_static = fem.quasistatic_series(structure.K[k], structure.F[k]).u
+        u = structure.frame_dofs(u_static, k)
+        ends = fem.end_forces(structure.frame, u, structure.element_axes[k], structure.element_loads[k])
+    cut = _cut_wrenches_world(structure, ends, k)
+    ref = [
+        joint_wrench_world(rigid, j, structure.node_positions_m[k, structure.links[b].nodes[0]], k)
+        for b, (j, _) in enumerate(structure.cuts)
+    ]
+    return cut, np.stack(ref, axis=1)
+
+
+def equilibrium_residual(
+    structure: ArmStructure,
+    rigid: RigidMotion,
+    every: int = 1,
+    u_static: FloatArray | None = None,
+    end_forces: FloatArray | None = None,
+) -> float:
+    """Max relative difference between the quasi-static cut wrenches and RNEA's joint wrenches.
+
+    Forces and moments are scaled separately by their largest magnitude over samples and joints; a
+    planar structure is compared on what it carries (in-plane force, moment about the normal).
+    ``every``, ``u_static``, ``end_forces``: as for :func:`cut_wrenches`.
+    """
+    cut, ref = cut_wrenches(structure, rigid, every, u_static, end_forces)
+    if structure.planar:
+        P = structure.world_to_fe
+        ref = np.concatenate([ref[..., :3] @ P.T, ref[..., 3:] @ P.T], axis=-1)[..., [0, 1, 5]]
+        cut = np.concatenate([cut[..., :3] @ P.T, cut[..., 3:] @ P.T], axis=-1)[..., [0, 1, 5]]
+        groups = [slice(0, 2), slice(2, 3)]
+    else:
+        groups = [slice(0, 3), slice(3, 6)]
+    worst = 0.0
+    for g in groups:
+        scale = max(float(np.max(np.linalg.norm(ref[..., g], axis=-1))), 1e-300)
+        worst = max(worst, float(np.max(np.linalg.norm(cut[..., g] - ref[..., g], axis=-1))) / scale)
+    return worst

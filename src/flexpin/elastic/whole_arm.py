@@ -1,0 +1,435 @@
+"""The whole arm as one elastic frame structure at every sample of its rigid motion.
+
+Each flexible link is a straight beam meshed with frame elements; consecutive links share the node at
+their joint (a motor-held, rigid connection) or, with a joint stiffness, two nodes whose translations are
+tied and whose rotation about the joint axis is a torsional spring; a rigid link between two flexible
+ones is a rigid body: the downstream root node follows the upstream end node exactly (master-slave,
+u_s = u_m + theta_m x r, theta_s = theta_m, :mod:`flexpin.fem.constraints`) and the link's inertia hangs
+on the upstream end node; the base is clamped; a rigid subtree beyond the last flexible link and the URDF
+inertia a uniform beam does not carry hang on nodes as rigid bodies. Elastic displacements u are small,
+measured from the rigid configuration, in world axes:
+
+    M(t) u'' + C(t) u' + K(t) u = f(t).
+
+Element matrices are constant in their link frame; only rotations change with t. The load is the
+d'Alembert load of the rigid motion (:mod:`flexpin.elastic.loads`), plus the payload at the end frame
+and the inertial wrenches of the rigid bodies. :func:`build_structure` runs the steps: mesh each link,
+attach its root, hang the rigid bodies, then assemble.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flexpin import fem
+from flexpin.base.arrays import cross
+from flexpin.elastic.loads import (
+    beam_loads,
+    beam_properties,
+    element_frames,
+    joint_wrench_world,
+    plane_basis,
+    psd_part,
+    subtree_inertia_world,
+)
+from flexpin.errors import FrameNotFound, RobotError
+from flexpin.fem.constraints import RigidLinkMap
+from flexpin.fem.topology import Topology
+from flexpin.motion.dynamics import RigidMotion
+from flexpin.motion.rigidbody import (
+    dalembert_wrench,
+    point_acceleration,
+    point_velocity,
+    rotate_inertia,
+    shift_inertia,
+)
+from flexpin.robot.model import ArmModel, LinkBeam
+
+__all__ = ["LinkMesh", "ArmStructure", "build_structure"]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class LinkMesh:
+    """Where one flexible link sits in the structure.
+
+    Attributes:
+        name: Link name.
+        joint_id: Pinocchio joint carrying the link.
+        nodes: (n_el + 1,) global node indices, root to tip.
+        elements: (n_el,) global element indices, root to tip.
+        s_m: (n_el + 1,) distance of each node from the beam start [m].
+        length_m: Beam length [m].
+    """
+
+    name: str
+    joint_id: int
+    nodes: IntArray
+    elements: IntArray
+    s_m: FloatArray
+    length_m: float
+
+
+@dataclass(frozen=True)
+class ArmStructure:
+    """The arm's frame structure over the samples of one period (FE coordinates, see ``world_to_fe``).
+
+    Attributes:
+        frame: The FE topology and element properties (:class:`flexpin.fem.FrameStructure`).
+        links: One :class:`LinkMesh` per flexible link, root to tip.
+        world_to_fe: (3, 3) rotation from world to FE coordinates (planar arms: FE z = plane normal).
+        node_positions_m: (N, n_nodes, 3) rigid positions of the nodes, world frame [m].
+        element_axes: (N, n_el, 3, 3) element axes in FE coordinates (columns x, y, z).
+        element_omega: (N, n_el, 3) angular velocity of each element's link, FE coordinates [rad/s].
+        element_loads: (N, n_el, 2 dpn) consistent element loads in element frames [N, N m].
+        nodal_loads: (N, n_nodes, dpn) loads applied at nodes, FE coordinates [N, N m].
+        body_masses: (N, n_bodies, 6, 6) rigid bodies' spatial inertia about their node, FE coordinates.
+        K, M: (N, nf, nf) stiffness and mass on the free dofs.
+        F: (N, nf) load on the free dofs.
+        end_node: Node the end frame hangs on.
+        end_offset_m: (N, 3) world vector from that node to the end frame [m].
+        cuts: Per flexible link, (joint id, element index) of the cut just past its root joint.
+        cut_loads: (N, n_links, dpn) loads applied at a link's root node by the link itself (they cross
+            the cut with the link's first element), FE coordinates.
+        constraint: The rigid links' transformation ``u_frame = T(t) u`` from the free dofs of K, M, F
+            to the free dofs of ``frame`` (:class:`flexpin.fem.constraints.RigidLinkMap`; ``None`` when
+            there is no rigid link: the same dofs).
+        rigid_links: The rigid links between flexible links (master, slave nodes).
+    """
+
+    frame: fem.FrameStructure
+    links: tuple[LinkMesh, ...]
+    world_to_fe: FloatArray
+    node_positions_m: FloatArray
+    element_axes: FloatArray
+    element_omega: FloatArray
+    element_loads: FloatArray
+    nodal_loads: FloatArray
+    body_masses: FloatArray
+    K: FloatArray = field(repr=False)
+    M: FloatArray = field(repr=False)
+    F: FloatArray = field(repr=False)
+    end_node: int = 0
+    end_offset_m: FloatArray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
+    cuts: tuple[tuple[int, int], ...] = ()
+    cut_loads: FloatArray = field(default_factory=lambda: np.zeros((0, 0, 3)), repr=False)
+    constraint: RigidLinkMap | None = field(default=None, repr=False)
+    rigid_links: tuple[fem.RigidLink, ...] = ()
+
+    def frame_dofs(self, u: FloatArray, k: slice = slice(None)) -> FloatArray:
+        """Free-dof vectors (n, nf) of K, M, F at samples ``k`` as free dofs of ``frame``: T u."""
+        if self.constraint is None:
+            return u
+        return self.constraint.expand(u, k)
+
+    def frame_matrices(self, A: FloatArray) -> FloatArray:
+        """Matrices (N, nf_frame, nf_frame) on the frame's free dofs reduced to K's dofs: T^T A T."""
+        if self.constraint is None:
+            return A
+        return self.constraint.reduce(A)
+
+    @property
+    def planar(self) -> bool:
+        """Whether the structure is planar (3 dof per node)."""
+        return bool(self.frame.planar)
+
+    def __repr__(self) -> str:
+        n, nf = self.F.shape
+        return (
+            f"ArmStructure({len(self.links)} flexible links, {self.frame.nodes_m.shape[0]} nodes, "
+            f"{nf} free dofs, {n} samples, {'planar' if self.planar else 'spatial'})"
+        )
+
+
+@dataclass
+class _Builder:
+    """What the steps of :func:`build_structure` collect, node by node and element by element."""
+
+    arm: ArmModel
+    rigid: RigidMotion
+    P: FloatArray  # world to FE rotation
+    planar: bool
+    stiffness: dict[str, float]  # joints still to receive their spring
+    positions: list[FloatArray] = field(default_factory=list)  # (N, 3) world, one per node
+    elements: list[tuple[int, int]] = field(default_factory=list)
+    props: list[fem.BeamProperties] = field(default_factory=list)
+    axes: list[FloatArray] = field(default_factory=list)  # (N, n_el, 3, 3) FE coordinates, per link
+    omega: list[FloatArray] = field(default_factory=list)  # (N, n_el, 3) FE coordinates, per link
+    loads: list[FloatArray] = field(default_factory=list)  # (N, n_el, 2 dpn), per link
+    springs: list[fem.RotationalSpring] = field(default_factory=list)
+    meshes: list[LinkMesh] = field(default_factory=list)
+    cuts: list[tuple[int, int]] = field(default_factory=list)
+    body_nodes: list[int] = field(default_factory=list)
+    body_inertias: list[FloatArray] = field(default_factory=list)  # (N, 6, 6) world, about the node
+    body_loads: list[tuple[int, FloatArray, int]] = field(default_factory=list)  # (node, wrench, owner)
+    rigid_links: list[tuple[int, int]] = field(default_factory=list)  # (master, slave) nodes
+
+    def add_node(self, position: FloatArray) -> int:
+        self.positions.append(position)
+        return len(self.positions) - 1
+
+    def hang(self, node: int, inertia: FloatArray | None, wrench: FloatArray, owner: int) -> None:
+        """A rigid body on ``node``: its inertia (N, 6, 6) joins the mass, its wrench (N, 6) the loads."""
+        if inertia is not None:
+            self.body_nodes.append(node)
+            self.body_inertias.append(inertia)
+        self.body_loads.append((node, wrench, owner))
+
+
+def build_structure(
+    arm: ArmModel,
+    rigid: RigidMotion,
+    joint_stiffness_nm_rad: Mapping[str, float] | None = None,
+    timoshenko: bool = False,
+    spatial: bool = False,
+    shared: Callable[[Topology], Topology] | None = None,
+) -> ArmStructure:
+    """Build the whole arm's structure, matrices and d'Alembert loads at every sample.
+
+    Args:
+        arm: The arm.
+        rigid: Its rigid motion (N samples).
+        joint_stiffness_nm_rad: Joint name to torsional stiffness [N m/rad]; absent joints are rigid.
+        timoshenko: Use Timoshenko elements.
+        spatial: Use the spatial model (6 dof per node) even for a planar arm.
+        shared: Returns a topology equal to the one given that was met before (its dof map and assembly
+            plans already built), e.g. ``AnalysisCache.shared``; ``None``: the structure makes its own.
+
+    Returns:
+        The :class:`ArmStructure`.
+
+    Raises:
+        RobotError: No flexible link, gravity out of a planar arm's plane without ``spatial``, or a joint
+            stiffness on a joint that joins no two flexible links.
+        FrameNotFound: A joint stiffness names no joint of the arm.
+    """
+    if not arm.beams:
+        raise RobotError("no flexible link: name at least one in links.flexible")
+    stiffness = dict(joint_stiffness_nm_rad or {})
+    for name in stiffness:
+        if name not in arm.joint_names:
+            raise FrameNotFound(name, arm.joint_names, what="joint", key="joints.stiffness_nm_rad")
+    planar = arm.plane_normal is not None and not spatial
+    g_world = np.asarray(arm.gravity_m_s2, dtype=float)
+    P = plane_basis(np.asarray(arm.plane_normal)) if planar else np.eye(3)
+    if planar and abs(P[2] @ g_world) > 1e-9 * max(1.0, float(np.linalg.norm(g_world))):
+        raise RobotError(
+            "gravity has a component normal to the planar arm's plane: that load needs the spatial "
+            "analysis (set analysis.spatial = true)"
+        )
+    b = _Builder(arm, rigid, P, planar, stiffness)
+    end_node = -1
+    for k, beam in enumerate(arm.beams):
+        nodes_world = _link_nodes(rigid, beam)
+        root = _attach_root(b, k, beam, nodes_world[:, 0], end_node)
+        nodes = _mesh_link(b, k, beam, nodes_world, root)
+        _hang_remainder(b, k, beam, nodes, nodes_world)
+        end_node = nodes[-1]
+    _hang_end(b, end_node)
+    if b.stiffness:
+        raise RobotError(f"joint stiffness given for {sorted(b.stiffness)}, which join no two flexible links")
+    return _assemble(b, end_node, timoshenko, shared)
+
+
+def _link_nodes(rigid: RigidMotion, beam: LinkBeam) -> FloatArray:
+    """(N, n_el + 1, 3) rigid world positions of a link's nodes, equally spaced along its beam."""
+    R, p = rigid.rotation_joint_to_world[:, beam.joint_id], rigid.position_joint_m[:, beam.joint_id]
+    start = p + R @ beam.start_in_joint_m
+    axis = (R @ beam.rotation_beam_in_joint)[:, :, 0]
+    s = np.arange(beam.elements + 1) * (beam.length_m / beam.elements)
+    s[-1] = beam.length_m
+    return start[:, None, :] + s[None, :, None] * axis[:, None, :]
+
+
+def _attach_root(b: _Builder, k: int, beam: LinkBeam, root_world: FloatArray, upstream_end: int) -> int:
+    """The root node of link ``k``: clamped to the base, the upstream end node, or tied through a spring.
+
+    Between two flexible links that do not touch, the downstream root follows the upstream end node as
+    a rigid body (master-slave); the rigid links between them hang on the upstream end node.
+    """
+    if k == 0:
+        return b.add_node(root_world)  # the clamped base node
+    gap = np.max(np.linalg.norm(b.positions[upstream_end] - root_world, axis=1))
+    attach = upstream_end
+    if gap > 1e-9 * max(1.0, beam.length_m):  # a rigid offset: master-slave constraint
+        attach = b.add_node(root_world)
+        b.rigid_links.append((upstream_end, attach))
+    upstream = b.arm.beams[k - 1]
+    if upstream.child_joint_id is not None and upstream.child_joint_id != beam.joint_id:
+        # rigid links between the two: their bodies ride on the upstream end node; their load is RNEA's
+        # wrench difference (their own d'Alembert wrench), exact
+        at = b.positions[upstream_end]
+        rest = joint_wrench_world(b.rigid, upstream.child_joint_id, at) - joint_wrench_world(
+            b.rigid, beam.joint_id, at
+        )
+        inertia = subtree_inertia_world(
+            b.arm.model, b.rigid, upstream.child_joint_id, at, stop_joint=beam.joint_id
+        )
+        b.hang(upstream_end, inertia, -rest, k - 1)
+    name = b.arm.model.names[beam.joint_id]
+    if name not in b.stiffness:
+        return attach
+    root = b.add_node(root_world)
+    R0 = b.rigid.rotation_joint_to_world[0, beam.joint_id]
+    axis = b.P @ (R0 @ _joint_axis_in_joint(b.arm.model, beam.joint_id))
+    b.springs.append(fem.RotationalSpring(attach, root, np.array([b.stiffness.pop(name)]), axis))
+    return root
+
+
+def _mesh_link(b: _Builder, k: int, beam: LinkBeam, nodes_world: FloatArray, root: int) -> list[int]:
+    """Add link ``k``'s nodes past its root and its elements, with their frames, properties and loads."""
+    rigid, n_el, N = b.rigid, beam.elements, nodes_world.shape[0]
+    nodes = [root] + [b.add_node(nodes_world[:, j]) for j in range(1, n_el + 1)]
+    axes_w = b.rigid.rotation_joint_to_world[:, beam.joint_id] @ beam.rotation_beam_in_joint
+    frame, swap = element_frames(b.P, axes_w, b.planar)
+    prop = beam_properties(beam, planar_swap=swap)
+    loads = beam_loads(rigid, beam, prop, frame, b.P, nodes_world, np.asarray(b.arm.gravity_m_s2), b.planar)
+    first = len(b.elements)
+    b.elements.extend(zip(nodes[:-1], nodes[1:], strict=True))
+    b.props.extend([prop] * n_el)
+    b.axes.append(np.broadcast_to(frame[:, None], (N, n_el, 3, 3)))
+    b.omega.append(np.broadcast_to((rigid.omega_world[:, beam.joint_id] @ b.P.T)[:, None], (N, n_el, 3)))
+    b.loads.append(loads)
+    b.cuts.append((beam.joint_id, first))
+    s = np.arange(n_el + 1) * (beam.length_m / n_el)
+    s[-1] = beam.length_m
+    b.meshes.append(
+        LinkMesh(
+            beam.name, beam.joint_id, np.array(nodes), np.arange(first, first + n_el), s, float(beam.length_m)
+        )
+    )
+    return nodes
+
+
+def _hang_remainder(b: _Builder, k: int, beam: LinkBeam, nodes: list[int], nodes_world: FloatArray) -> None:
+    """The URDF inertia the uniform beam does not carry: a rigid body on the node nearest its centre."""
+    rem = np.asarray(beam.remainder_inertia_in_joint, dtype=float)
+    if not np.any(np.abs(rem) > 1e-12 * max(1.0, np.abs(rem).max())):
+        return
+    rigid, i, N = b.rigid, beam.joint_id, nodes_world.shape[0]
+    R, p = rigid.rotation_joint_to_world[:, i], rigid.position_joint_m[:, i]
+    s = np.arange(beam.elements + 1) * (beam.length_m / beam.elements)
+    s[-1] = beam.length_m
+    along = s[:, None] * beam.rotation_beam_in_joint[:, 0] + beam.start_in_joint_m
+    j = int(np.argmin(np.linalg.norm(along - b.arm.model.inertias[i].lever, axis=1)))
+    at = nodes_world[:, j]
+    r = (at - p)[:, None, :]
+    w, al = rigid.omega_world[:, i], rigid.alpha_world[:, i]
+    about = shift_inertia(rotate_inertia(np.broadcast_to(rem, (N, 6, 6)), R), at - p)
+    v_node = point_velocity(rigid.velocity_origin_world[:, i], w, r)[:, 0]
+    acc = point_acceleration(rigid.acceleration_origin_world[:, i], w, al, r)[:, 0]
+    wrench = dalembert_wrench(about, v_node, w, acc - np.asarray(b.arm.gravity_m_s2), al)
+    b.hang(nodes[j], psd_part(about), wrench, k)
+
+
+def _hang_end(b: _Builder, end_node: int) -> None:
+    """What hangs beyond the last flexible link: the rigid subtree (through RNEA's wrench) or the payload."""
+    last, at = b.arm.beams[-1], b.positions[end_node]
+    owner = len(b.arm.beams) - 1
+    if last.child_joint_id is not None:
+        c = last.child_joint_id
+        b.hang(
+            end_node,
+            subtree_inertia_world(b.arm.model, b.rigid, c, at),
+            -joint_wrench_world(b.rigid, c, at),
+            owner,
+        )
+        return
+    F = b.rigid.payload_force_n
+    moment = b.rigid.payload_moment_nm + cross(b.rigid.end_position_m - at, F)
+    b.hang(end_node, None, np.concatenate([F, moment], axis=1), owner)
+
+
+def _assemble(
+    b: _Builder, end_node: int, timoshenko: bool, shared: Callable[[Topology], Topology] | None
+) -> ArmStructure:
+    """The FE structure of what the steps collected, its K, M and F at every sample."""
+    P, planar, N = b.P, b.planar, b.rigid.time_s.shape[0]
+    dpn = 3 if planar else 6
+    node_world = np.stack(b.positions, axis=1)  # (N, nn, 3)
+    origin = b.rigid.position_joint_m[0, b.arm.beams[0].joint_id] + 0.0  # the first flexible joint at t_0
+    node_fe = (node_world - origin) @ P.T
+    if planar:
+        node_fe[..., 2] = 0.0
+    element_axes, element_loads = np.concatenate(b.axes, axis=1), np.concatenate(b.loads, axis=1)
+    Pb = np.zeros((6, 6))
+    Pb[:3, :3], Pb[3:, 3:] = P, P
+    bodies = (
+        np.stack([Pb @ m @ Pb.T for m in b.body_inertias], axis=1)
+        if b.body_inertias
+        else np.zeros((N, 0, 6, 6))
+    )
+    nodal = np.zeros((N, len(b.positions), dpn))
+    cut_loads = np.zeros((N, len(b.meshes), dpn))  # loads at a link's root node that belong to the link
+    for node, wrench, owner in b.body_loads:
+        w_fe = wrench @ Pb.T
+        w_fe = w_fe[:, [0, 1, 5]] if planar else w_fe
+        nodal[:, node] += w_fe
+        if node == b.meshes[owner].nodes[0]:
+            cut_loads[:, owner] += w_fe
+    options = {
+        "nodes_m": node_fe[0],
+        "elements": np.array(b.elements),
+        "planar": planar,
+        "clamped": (0,),
+        "springs": tuple(b.springs),
+    }
+    topology = Topology.of(len(b.positions), planar, options["elements"], (0,), (), options["springs"])
+    frame = fem.FrameStructure(
+        **options,
+        properties=tuple(b.props),
+        element_axes=element_axes[0],
+        body_nodes=tuple(b.body_nodes),
+        body_masses=bodies[0],
+        timoshenko=timoshenko,
+        topology=topology if shared is None else shared(topology),
+    )
+    K, M = fem.assemble_series(frame, element_axes, bodies)
+    F = fem.element_loads_to_global(frame, element_loads, element_axes) + fem.nodal_loads(frame, nodal)
+    links = tuple(fem.RigidLink(m, s) for m, s in b.rigid_links)
+    T = None
+    if links:
+        offsets = np.stack([node_fe[:, s] - node_fe[:, m] for m, s in b.rigid_links], axis=1)
+        T = fem.rigid_link_transform(frame, links, offsets)
+        K, M, F = T.reduce(K), T.reduce(M), T.reduce(F)
+        K, M = 0.5 * (K + np.swapaxes(K, 1, 2)), 0.5 * (M + np.swapaxes(M, 1, 2))
+    return ArmStructure(
+        frame=frame,
+        links=tuple(b.meshes),
+        world_to_fe=P,
+        node_positions_m=node_world,
+        element_axes=element_axes,
+        element_omega=np.concatenate(b.omega, axis=1),
+        element_loads=element_loads,
+        nodal_loads=nodal,
+        body_masses=bodies,
+        K=K,
+        M=M,
+        F=np.asarray(F),
+        end_node=end_node,
+        end_offset_m=b.rigid.end_position_m - b.positions[end_node],
+        cuts=tuple(b.cuts),
+        cut_loads=cut_loads,
+        constraint=T,
+        rigid_links=links,
+    )
+
+
+def _joint_axis_in_joint(model: Any, joint_id: int) -> FloatArray:
+    """Unit rotation axis of a revolute joint in its own frame (from its motion subspace)."""
+    import pinocchio as pin
+
+    data = model.createData()
+    pin.computeJointJacobians(model, data, pin.neutral(model))
+    J = pin.getJointJacobian(model, data, joint_id, pin.ReferenceFrame.LOCAL)
+    w = J[3:, model.joints[joint_id].idx_v]
+    if model.joints[joint_id].nv != 1 or np.linalg.norm(w) < 1e-9:
+        raise RobotError(f"joint {model.names[joint_id]!r}: joint stiffness needs a revolute joint")
+    return w / np.linalg.norm(w)

@@ -1,0 +1,26 @@
+"""The rigid motion: the task path, inverse kinematics, RNEA and every link's rigid-body motion.
+
+:func:`sample_path` gives the :class:`TaskPath` (end-frame motion and payload), :func:`solve_ik` the
+:class:`JointMotion`, :func:`rigid_motion` the :class:`RigidMotion` (torques, joint wrenches, link
+motion) with the free-body check of every body.
+"""
+
+from flexpin.motion.dynamics import LinkKinematics, RigidMotion, link_kinematics, rigid_motion
+from flexpin.motion.ik import JointMotion, solve_ik
+from flexpin.motion.path import TaskPath, payload_force, rpy_matrix, sample_path
+from flexpin.motion.task import posture_rows, reach
+
+__all__ = [
+    "JointMotion",
+    "LinkKinematics",
+    "RigidMotion",
+    "TaskPath",
+    "link_kinematics",
+    "payload_force",
+    "posture_rows",
+    "reach",
+    "rigid_motion",
+    "rpy_matrix",
+    "sample_path",
+    "solve_ik",
+]

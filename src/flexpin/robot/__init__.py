@@ -1,0 +1,21 @@
+"""The robot: a serial Pinocchio arm from a URDF or a ``pin.Model``, with the beam of each flexible link.
+
+:func:`build_arm` gives the :class:`ArmModel`; it is made in two steps, the :class:`KinematicArm`
+(:func:`kinematic_arm`: checks, URDF edits, segments) and its beams (:func:`section_arm`).
+"""
+
+from flexpin.robot.arm import build_arm, kinematic_arm
+from flexpin.robot.beams import BeamSpec, beam_specs, section_arm
+from flexpin.robot.model import ArmModel, KinematicArm, LinkBeam, beam_inertia
+
+__all__ = [
+    "ArmModel",
+    "BeamSpec",
+    "KinematicArm",
+    "LinkBeam",
+    "beam_inertia",
+    "beam_specs",
+    "build_arm",
+    "kinematic_arm",
+    "section_arm",
+]

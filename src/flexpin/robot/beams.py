@@ -1,0 +1,118 @@
+"""The beams of a kinematic arm for a material and section, and the body inertias they give.
+
+Mass mode ``"section"``: the beam is uniform, ``mu = rho A``, and each flexible body's inertia becomes
+what rides on its joint besides the beam plus the beam's own (dynamic parameters add, so the body is
+the same sum whichever section it had before). Mode ``"urdf"``: the URDF inertia is kept, the beam
+carries ``mu = m / L`` and the rest is the link's ``remainder_inertia_in_joint``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from flexpin.base.digest import content_digest
+from flexpin.errors import StudyError
+from flexpin.robot.model import ArmModel, KinematicArm, LinkBeam, beam_inertia
+from flexpin.robot.segments import LinkSegment
+from flexpin.study.sections import Material, Section
+from flexpin.study.spec import Study
+
+__all__ = ["BeamSpec", "beam_specs", "section_arm"]
+
+
+@dataclass(frozen=True)
+class BeamSpec:
+    """Material, section and element count of one flexible link."""
+
+    material: Material
+    section: Section
+    elements: int
+
+
+def beam_specs(study: Study, links: Sequence[str]) -> tuple[BeamSpec, ...]:
+    """The beam of each of ``links``: the study's material, section and element count, after overrides."""
+    out = []
+    for name in links:
+        ov = study.link_overrides.get(name)
+        out.append(
+            BeamSpec(
+                ov.material if ov and ov.material else study.material,
+                ov.section if ov and ov.section else study.section,
+                ov.elements if ov and ov.elements else study.elements,
+            )
+        )
+    return tuple(out)
+
+
+def section_arm(arm: KinematicArm, specs: Sequence[BeamSpec]) -> ArmModel:
+    """The :class:`ArmModel` of a kinematic arm whose flexible links get the beams ``specs`` (in order).
+
+    The kinematic arm is not changed (its model is copied before the beam inertias are added).
+
+    Raises:
+        StudyError: Mass mode "urdf" and a flexible link without mass.
+    """
+    import pinocchio as pin
+
+    if len(specs) != len(arm.segments):
+        raise ValueError(f"section_arm: {len(specs)} beam specs for {len(arm.segments)} flexible links")
+    model = arm.model.copy()
+    beams = []
+    for k, (seg, spec) in enumerate(zip(arm.segments, specs, strict=True)):
+        L, R = seg.length_m, seg.rotation_beam_in_joint
+        if arm.beam_free_inertias is not None:  # mass mode "section"
+            mu = spec.material.density_kg_m3 * spec.section.area_m2
+            beam = pin.Inertia(*beam_inertia(mu, L, spec.section, seg.start_in_joint_m, R))
+            params = arm.beam_free_inertias[k] + beam.toDynamicParameters()
+            model.inertias[seg.joint_id] = pin.Inertia.FromDynamicParameters(params)
+        else:
+            mass = arm.link_masses_kg[k] if arm.link_masses_kg is not None else 0.0
+            if mass <= 0.0:
+                raise StudyError(f"links.mass = 'urdf' but link {seg.name!r} has no mass", "links.mass")
+            mu = mass / L
+        beams.append(_link_beam(model, seg, spec, mu))
+    return ArmModel(
+        model=model,
+        urdf_xml=arm.urdf_xml,
+        urdf_path=arm.urdf_path,
+        end_frame=arm.end_frame,
+        end_frame_id=arm.end_frame_id,
+        joint_names=arm.joint_names,
+        beams=tuple(beams),
+        gravity_m_s2=np.array(model.gravity.linear),
+        plane_normal=arm.plane_normal,
+        package_dirs=arm.package_dirs,
+        frozen_joints=arm.frozen_joints,
+        rigid_links=arm.rigid_links,
+        visual_model=arm.visual_model,
+        kinematic_digest=arm.kinematics_digest,
+        digest=content_digest(arm.digest, [repr(s) for s in specs]),
+    )
+
+
+def _link_beam(model: Any, seg: LinkSegment, spec: BeamSpec, mu: float) -> LinkBeam:
+    """The :class:`LinkBeam` of a segment, with the part of its body's inertia the beam does not carry."""
+    import pinocchio as pin
+
+    L, R = seg.length_m, seg.rotation_beam_in_joint
+    Y_beam = pin.Inertia(*beam_inertia(mu, L, spec.section, seg.start_in_joint_m, R)).matrix()
+    remainder = model.inertias[seg.joint_id].matrix() - Y_beam
+    remainder[np.abs(remainder) < 1e-14 * max(1.0, np.abs(Y_beam).max())] = 0.0
+    return LinkBeam(
+        seg.name,
+        seg.joint_id,
+        seg.start_in_joint_m,
+        seg.end_in_joint_m,
+        R,
+        L,
+        spec.material,
+        spec.section,
+        spec.elements,
+        mu,
+        seg.child_joint_id,
+        remainder,
+    )

@@ -1,0 +1,348 @@
+"""Study files: parse, override, validate and resolve a TOML study into a frozen :class:`Study`.
+
+Every quantity carries its unit in its key (``docs/study.md`` lists every key, unit and default).
+``--set KEY=VALUE`` overrides (:func:`apply_override`) are applied to the parsed tables before
+validation, so an override is checked exactly like a value in the file. Every file the study names is
+read once, here; :func:`with_overrides` re-validates a study with more overrides from its snapshot
+(a sweep's points), never from the disk.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from collections.abc import Mapping
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from flexpin.errors import RobotError, StudyError
+from flexpin.study import checks as ck
+from flexpin.study import registry
+from flexpin.study.sections import make_material, make_section
+from flexpin.study.spec import RobotSpec, Study
+from flexpin.study.tables import (
+    Reader,
+    resolve_analysis,
+    resolve_ik,
+    resolve_links,
+    resolve_payload,
+    resolve_trajectory,
+)
+
+__all__ = [
+    "load_study",
+    "parse_study",
+    "with_overrides",
+    "apply_override",
+    "parse_assignment",
+    "default_study_path",
+    "TABLES",
+    "SEED_STEEL",
+]
+
+TABLES = (
+    "robot",
+    "material",
+    "section",
+    "links",
+    "geometry",
+    "joints",
+    "trajectory",
+    "payload",
+    "ik",
+    "analysis",
+)
+ROBOT_KEYS = ("urdf", "end_frame", "gravity_m_s2", "initial_q_rad", "package_dirs")
+SEED_STEEL = {"youngs_modulus_pa": 200e9, "density_kg_m3": 7800.0, "poisson_ratio": 0.35}
+DEFAULT_SECTION = {"shape": "square", "area_m2": 500e-6}
+
+
+def parse_assignment(text: str) -> tuple[str, Any]:
+    """Split ``KEY=VALUE``; VALUE is read as a TOML value, else kept as a bare string.
+
+    Raises:
+        StudyError: No ``=`` or an empty key.
+    """
+    key, sep, value = text.partition("=")
+    key = key.strip()
+    if not sep or not key or any(not part for part in key.split(".")):
+        raise StudyError(f"--set expects KEY=VALUE with a dotted KEY, got {text!r}", key=key or None)
+    try:
+        return key, tomllib.loads(f"v = {value.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        return key, value.strip()
+
+
+def apply_override(tables: dict[str, Any], key: str, value: Any) -> None:
+    """Set ``tables[a][b][c] = value`` for ``key = "a.b.c"``, creating tables as needed (in place).
+
+    Raises:
+        StudyError: A part of the path is a value, not a table.
+    """
+    parts = key.split(".")
+    node = tables
+    for i, part in enumerate(parts[:-1]):
+        nxt = node.setdefault(part, {})
+        if not isinstance(nxt, dict):
+            raise StudyError(
+                f"cannot set {key!r}: {'.'.join(parts[: i + 1])!r} is a value, not a table", key=key
+            )
+        node = nxt
+    node[parts[-1]] = value
+
+
+def default_study_path() -> Path:
+    """The embedded seed circle study (the default of ``flexpin run``)."""
+    return Path(str(resources.files("flexpin") / "data" / "seed_circle.toml"))
+
+
+def _read(path: Path, what: str, key: str | None = None) -> bytes:
+    """The bytes of a file the study needs, or a :class:`StudyError` saying why not."""
+    if path.is_dir():
+        raise StudyError(f"{what} {str(path)!r} is a directory, not a file", key=key)
+    try:
+        return path.read_bytes()
+    except FileNotFoundError:
+        raise StudyError(f"{what} {str(path)!r} does not exist", key=key) from None
+    except OSError as exc:
+        raise StudyError(f"{what} {str(path)!r} cannot be read: {exc.strerror or exc}", key=key) from None
+
+
+def load_study(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> Study:
+    """Read a TOML study file (``None``: the embedded seed circle study), apply overrides, validate.
+
+    Args:
+        path: The study file.
+        overrides: Dotted keys to values, as ``--set``.
+
+    Returns:
+        The validated study, with the bytes of every file it read.
+
+    Raises:
+        StudyError: Missing or unreadable file, TOML syntax error, invalid key or value.
+    """
+    file = (Path(path) if path is not None else default_study_path()).resolve()
+    data = _read(file, "study file")
+    try:
+        tables = tomllib.loads(data.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise StudyError(
+            f"study file {str(file)!r} is not UTF-8 text: {exc.reason} at byte {exc.start}"
+        ) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise StudyError(f"study file {str(file)!r} is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise StudyError(f"study file {str(file)!r} nests its tables or arrays too deeply") from None
+    return parse_study(tables, file, overrides, {str(file): data})
+
+
+def with_overrides(study: Study, overrides: Mapping[str, Any]) -> Study:
+    """The study with more overrides, validated again from its own tables and file bytes (no disk)."""
+    return parse_study(study.tables, study.path, {**study.overrides, **overrides}, study.files)
+
+
+def parse_study(
+    tables: Mapping[str, Any],
+    path: Path | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    files: Mapping[str, bytes] | None = None,
+) -> Study:
+    """Validate parsed study tables (after applying ``overrides``) into a :class:`Study`.
+
+    Args:
+        tables: The parsed TOML.
+        path: The study file; relative paths are resolved against its directory (else the cwd).
+        overrides: Dotted keys to values.
+        files: Bytes of files already read, by resolved path (a snapshot); others are read from disk.
+
+    Returns:
+        The validated study.
+
+    Raises:
+        StudyError: An invalid key or value; the message says whether the file or an override gave it.
+    """
+    try:
+        return _parse(tables, path, dict(overrides or {}), dict(files or {}))
+    except StudyError as exc:
+        place = _place(exc.key, path, overrides)
+        raise StudyError(f"{exc} ({place})", key=exc.key) from None
+
+
+def _place(key: str | None, file: Path | None, overrides: Mapping[str, Any] | None) -> str:
+    """Where a bad key came from: the ``--set`` override that wrote it, or the study file."""
+    for k in overrides or {}:
+        if key is not None and (key == k or key.startswith(k + ".") or k.startswith(key + ".")):
+            return f"from --set {k}"
+    return f"in study file {str(file)!r}" if file is not None else "in the study tables"
+
+
+def _parse(
+    tables: Mapping[str, Any], path: Path | None, overrides: dict[str, Any], files: dict[str, bytes]
+) -> Study:
+    t = copy.deepcopy(dict(tables))
+    for key, value in overrides.items():
+        apply_override(t, key, value)
+    ck.check_keys(t, TABLES, "")
+    base = path.parent if path is not None else Path.cwd()
+
+    def read(file: Path, key: str) -> bytes:
+        name = str(file.resolve())
+        if name not in files:
+            files[name] = _read(file, f"{key}: file", key)
+        return files[name]
+
+    raw: dict[str, Any] = {}
+    material, section, raw["material"], raw["section"] = _materials(t)
+    links, raw["links"] = resolve_links(ck.table(t.get("links", {}), "links"), raw["material"], _given(t))
+    geometry, raw["geometry"] = _geometry(ck.table(t.get("geometry", {}), "geometry"))
+    robot, raw["robot"] = _robot(ck.table(t.get("robot", {}), "robot"), base, read, links, geometry)
+    stiffness, raw["joints"] = _joints(ck.table(t.get("joints", {}), "joints"))
+    if "trajectory" not in t:
+        raise StudyError(
+            "the study needs a [trajectory] table (kind = circle | line | waypoints | seed_inp)",
+            key="trajectory",
+        )
+    trajectory, raw["trajectory"] = resolve_trajectory(ck.table(t["trajectory"], "trajectory"), base, read)
+    if trajectory.kind == "seed_inp" and "payload" in t:
+        raise StudyError(
+            "payload: with trajectory.kind = 'seed_inp' the payload comes from the file; remove [payload]",
+            key="payload",
+        )
+    default_payload = {"kind": "none"} if trajectory.kind == "seed_inp" else {}
+    payload, raw["payload"] = resolve_payload(ck.table(t.get("payload", default_payload), "payload"))
+    ik, raw["ik"] = resolve_ik(ck.table(t.get("ik", {}), "ik"))
+    analysis, raw["analysis"] = resolve_analysis(ck.table(t.get("analysis", {}), "analysis"))
+    _check_finite(raw, "")
+    return Study(
+        raw={k: raw[k] for k in TABLES},
+        path=path,
+        robot=robot,
+        material=material,
+        section=section,
+        elements=links["elements"],
+        link_overrides=links["per_link"],
+        joint_stiffness_nm_rad=stiffness,
+        trajectory=trajectory,
+        payload=payload,
+        ik=ik,
+        analysis=analysis,
+        tables=copy.deepcopy(dict(tables)),
+        overrides=dict(overrides),
+        files=files,
+    )
+
+
+def _given(t: Mapping[str, Any]) -> dict[str, Any]:
+    return ck.table(t.get("material", {}), "material")
+
+
+def _materials(t: Mapping[str, Any]) -> tuple[Any, Any, dict[str, Any], dict[str, Any]]:
+    """[material] and [section]: the default material and section, and their resolved tables."""
+    given = _given(t)
+    ck.check_keys(given, (*SEED_STEEL, "shear_modulus_pa"), "material")
+    table = {**SEED_STEEL, **given}
+    material = make_material(table, "material")
+    section_table = ck.table(t.get("section", {}), "section")
+    if not section_table or set(section_table) == {"shape"} and section_table["shape"] == "square":
+        section_table = {**DEFAULT_SECTION, **section_table}
+    section = make_section(section_table, "section")
+    return material, section, {**table, "shear_modulus_pa": material.shear_modulus_pa}, section_table
+
+
+def _geometry(g: dict[str, Any]) -> tuple[tuple[dict[str, float], float | None], dict[str, Any]]:
+    """[geometry]: new link lengths, or the length ratio of the two flexible links."""
+    ck.check_keys(g, ("link_lengths_m", "length_ratio"), "geometry")
+    if "link_lengths_m" in g and "length_ratio" in g:
+        raise StudyError(
+            "geometry: give link_lengths_m or length_ratio, not both", key="geometry.length_ratio"
+        )
+    lengths = {
+        ck.string(k, "geometry.link_lengths_m"): ck.number(v, f"geometry.link_lengths_m.{k}")
+        for k, v in ck.table(g.get("link_lengths_m", {}), "geometry.link_lengths_m").items()
+    }
+    ratio = ck.number(g["length_ratio"], "geometry.length_ratio") if "length_ratio" in g else None
+    return (lengths, ratio), ({"link_lengths_m": lengths} if ratio is None else {"length_ratio": ratio})
+
+
+def _joints(j: dict[str, Any]) -> tuple[Mapping[str, float], dict[str, Any]]:
+    """[joints]: the torsional stiffness of compliant joints."""
+    ck.check_keys(j, ("stiffness_nm_rad",), "joints")
+    stiff = {
+        k: ck.number(v, f"joints.stiffness_nm_rad.{k}")
+        for k, v in ck.table(j.get("stiffness_nm_rad", {}), "joints.stiffness_nm_rad").items()
+    }
+    return stiff, {"stiffness_nm_rad": stiff}
+
+
+def _robot(
+    r: dict[str, Any],
+    base: Path,
+    read: Reader,
+    links: dict[str, Any],
+    geometry: tuple[dict[str, float], float | None],
+) -> tuple[RobotSpec, dict[str, Any]]:
+    """[robot] (with what the robot stage needs of [links] and [geometry]): the robot spec."""
+    ck.check_keys(r, ROBOT_KEYS, "robot")
+    if "urdf" not in r:
+        raise StudyError(
+            "robot.urdf is required (path of the URDF, relative to the study file, "
+            "or example-robot-data:NAME)",
+            key="robot.urdf",
+        )
+    urdf = ck.string(r["urdf"], "robot.urdf")
+    urdf_path, package_dirs = _urdf_location(urdf, base)
+    given_dirs = r.get("package_dirs", [])
+    if not isinstance(given_dirs, list):
+        raise StudyError(
+            f"robot.package_dirs must be a list of paths, got {given_dirs!r}", "robot.package_dirs"
+        )
+    extra = [ck.string(d, "robot.package_dirs") for d in given_dirs]
+    end_frame = ck.string(r.get("end_frame", "tip"), "robot.end_frame")
+    gravity = ck.vector(r.get("gravity_m_s2", [0.0, 0.0, 0.0]), "robot.gravity_m_s2")
+    q0 = ck.vector(r["initial_q_rad"], "robot.initial_q_rad", None) if "initial_q_rad" in r else None
+    raw: dict[str, Any] = {"urdf": urdf, "end_frame": end_frame, "gravity_m_s2": gravity}
+    if extra:
+        raw["package_dirs"] = extra
+    if q0 is not None:
+        raw["initial_q_rad"] = q0
+    lengths, ratio = geometry
+    spec = RobotSpec(
+        urdf_path=urdf_path,
+        urdf_bytes=read(urdf_path, "robot.urdf"),
+        package_dirs=tuple((base / d).resolve() for d in extra) + package_dirs,
+        end_frame=end_frame,
+        gravity_m_s2=(gravity[0], gravity[1], gravity[2]),
+        initial_q_rad=None if q0 is None else tuple(q0),
+        flexible=links["flexible"],
+        frames=links["frames"],
+        link_names=tuple(links["per_link"]),
+        link_lengths_m=lengths,
+        length_ratio=ratio,
+        mass_mode=links["mass"],
+    )
+    return spec, raw
+
+
+def _urdf_location(urdf: str, base: Path) -> tuple[Path, tuple[Path, ...]]:
+    """URDF file and the ``package_dirs`` it needs: a path (relative to ``base``) or a registry name."""
+    if registry.is_registry_name(urdf):
+        try:
+            path, share = registry.resolve_urdf(urdf)
+        except RobotError as exc:
+            raise StudyError(str(exc), key="robot.urdf") from None
+        return path, (share,)
+    return (base / urdf).resolve(), ()
+
+
+def _check_finite(node: Any, where: str) -> None:
+    """Refuse NaN or infinite numbers anywhere in the resolved study (a guard behind the key checks)."""
+    if isinstance(node, dict):
+        for k, v in node.items():
+            _check_finite(v, f"{where}.{k}" if where else k)
+    elif isinstance(node, list):
+        for v in node:
+            _check_finite(v, where)
+    elif isinstance(node, float) and not math.isfinite(node):
+        raise StudyError(f"{where} must be finite, got {node!r}", key=where)

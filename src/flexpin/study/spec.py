@@ -1,0 +1,231 @@
+"""The validated study: one frozen spec per stage that reads it, and the study that holds them.
+
+A :class:`Study` is a snapshot: it keeps the bytes of every file it was read from (the study file, the
+URDF, a trajectory file), so the stages never read the disk again, the same study gives the same
+result whatever happens to the files afterwards, and :attr:`Study.digest` (its content) keys the reuse
+of stage results across sweep points (``flexpin.analysis.AnalysisCache``).
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flexpin.base.digest import content_digest
+from flexpin.study.sections import Material, Section
+
+__all__ = [
+    "Study",
+    "RobotSpec",
+    "LinkOverride",
+    "TrajectorySpec",
+    "PayloadSpec",
+    "IKOptions",
+    "AnalysisOptions",
+]
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """What the robot stage reads of a study: the description and how it is turned into an arm.
+
+    Attributes:
+        urdf_path: The robot description (resolved path; a registry name resolved to its file).
+        urdf_bytes: Its bytes, read once when the study was loaded.
+        package_dirs: Folders where ``package://`` mesh paths resolve.
+        end_frame: Frame whose origin follows the path.
+        gravity_m_s2: Gravity in the world frame [m/s^2].
+        initial_q_rad: IK initial guess and posture (nq values), or ``None`` (the neutral one).
+        flexible: Names of the flexible links, or ``None`` (every link with a non-zero beam).
+        frames: Per link, the ``(from_frame, to_frame)`` that replace its beam's ends (``None``: kept).
+        link_names: Link names the study refers to (``[links.NAME]`` tables), checked against the model.
+        link_lengths_m: Link name to new beam length [m].
+        length_ratio: l_last / l_first of the two flexible links at constant total length, or ``None``.
+        mass_mode: ``"section"`` (link inertia rebuilt from the beam) or ``"urdf"`` (kept).
+    """
+
+    urdf_path: Path
+    urdf_bytes: bytes = field(repr=False)
+    package_dirs: tuple[Path, ...]
+    end_frame: str
+    gravity_m_s2: tuple[float, float, float]
+    initial_q_rad: tuple[float, ...] | None
+    flexible: tuple[str, ...] | None
+    frames: Mapping[str, tuple[str | None, str | None]]
+    link_names: tuple[str, ...]
+    link_lengths_m: Mapping[str, float]
+    length_ratio: float | None
+    mass_mode: str
+
+    @property
+    def digest(self) -> str:
+        """The content of this spec (the URDF's bytes included), as a hex digest."""
+        fields = {
+            k: dict(v) if isinstance(v, Mapping) else v for k, v in vars(self).items() if k != "urdf_bytes"
+        }
+        return content_digest(self.urdf_bytes, fields)
+
+
+@dataclass(frozen=True)
+class LinkOverride:
+    """Per-link beam overrides; ``None`` fields fall back to the study's defaults."""
+
+    section: Section | None = None
+    material: Material | None = None
+    elements: int | None = None
+
+
+@dataclass(frozen=True)
+class TrajectorySpec:
+    """The task path of the end frame.
+
+    Attributes:
+        kind: ``circle``, ``line``, ``waypoints`` or ``seed_inp`` (the seed paper's File 1 format).
+        period_s: T = 60 / speed_cpm [s].
+        samples: Samples per period of the output.
+        orientation: ``free`` (only the position is prescribed) or ``fixed`` (the end frame keeps one
+            orientation: ``orientation_rpy_rad`` if given, else its orientation at the initial
+            configuration).
+        orientation_rpy_rad: (3,) roll, pitch, yaw [rad] of the held orientation (world frame,
+            ``R = Rz(yaw) Ry(pitch) Rx(roll)``), or ``None``.
+        center_m, radius_m, normal, start_direction: Circle (normal and start direction unit, orthogonal).
+        start_m, end_m: Line ends [m] (p = mid + (start - mid) cos(2 pi t / T)).
+        points_m: (n, 3) waypoints of a closed periodic spline [m].
+        inp: The samples read from a ``seed_inp`` file (path, rates and payload).
+    """
+
+    kind: str
+    period_s: float
+    samples: int
+    orientation: str
+    normal: NDArray[np.float64] | None = None
+    center_m: NDArray[np.float64] | None = None
+    radius_m: float | None = None
+    start_direction: NDArray[np.float64] | None = None
+    start_m: NDArray[np.float64] | None = None
+    end_m: NDArray[np.float64] | None = None
+    points_m: NDArray[np.float64] | None = None
+    inp: Any = None
+    orientation_rpy_rad: NDArray[np.float64] | None = None
+
+
+@dataclass(frozen=True)
+class PayloadSpec:
+    """The payload at the end frame: ``tangential``, ``constant``, ``seed_line`` or ``none``."""
+
+    kind: str
+    magnitude_n: float
+    force_n: NDArray[np.float64]
+    moment_nm: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class IKOptions:
+    """Newton-Raphson options: step tolerance [rad], minimum and maximum iterations."""
+
+    tolerance_rad: float = 0.001
+    min_iterations: int = 5
+    max_iterations: int = 20
+
+
+@dataclass(frozen=True)
+class AnalysisOptions:
+    """Options of the elastic analysis (the ``[analysis]`` table; ``docs/study.md``)."""
+
+    method: str = "periodic"
+    damping_ratio: float = 0.02
+    steps_per_period: int | None = None
+    cycles: int = 20
+    modes: int = 6
+    timoshenko: bool = False
+    geometric_stiffness: bool = False
+    spatial: bool = False
+
+
+@dataclass(frozen=True)
+class Study:
+    """A validated study: resolved tables, one spec per stage, and the bytes of the files it read.
+
+    Attributes:
+        raw: The resolved tables (defaults filled, JSON-serialisable, paths as given; treat as
+            read-only: :meth:`resolved` returns a copy).
+        path: The study file, or ``None`` for a study built from tables.
+        robot: What the robot stage reads (:class:`RobotSpec`).
+        material: Default material of the flexible links.
+        section: Default cross-section of the flexible links.
+        elements: Default element count per link.
+        link_overrides: Per-link beam overrides, by link name.
+        joint_stiffness_nm_rad: Joint name to torsional stiffness [N m/rad]; absent joints are rigid.
+        trajectory: The task path.
+        payload: The payload at the end frame.
+        ik: Newton-Raphson options.
+        analysis: Options of the elastic analysis.
+        tables: The tables as parsed, before overrides (what :func:`flexpin.study.with_overrides`
+            starts from).
+        overrides: The dotted-key overrides applied (as ``--set``).
+        files: The bytes of every file read, by resolved path (the study file, the URDF, a
+            trajectory file): the snapshot later stages and re-parses read instead of the disk.
+    """
+
+    raw: dict[str, Any]
+    path: Path | None
+    robot: RobotSpec
+    material: Material
+    section: Section
+    elements: int
+    link_overrides: Mapping[str, LinkOverride]
+    joint_stiffness_nm_rad: Mapping[str, float]
+    trajectory: TrajectorySpec
+    payload: PayloadSpec
+    ik: IKOptions
+    analysis: AnalysisOptions
+    tables: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
+    overrides: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
+    files: Mapping[str, bytes] = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def digest(self) -> str:
+        """The study's content (resolved tables and the bytes of every file read), as a hex digest."""
+        return content_digest(self.raw, *(x for name in sorted(self.files) for x in (name, self.files[name])))
+
+    @property
+    def urdf_path(self) -> Path:
+        """The robot description file."""
+        return self.robot.urdf_path
+
+    @property
+    def end_frame(self) -> str:
+        """The frame whose origin follows the path."""
+        return self.robot.end_frame
+
+    @property
+    def gravity_m_s2(self) -> tuple[float, float, float]:
+        """Gravity in the world frame [m/s^2]."""
+        return self.robot.gravity_m_s2
+
+    @property
+    def initial_q_rad(self) -> tuple[float, ...] | None:
+        """The IK initial guess and posture, or ``None``."""
+        return self.robot.initial_q_rad
+
+    @property
+    def package_dirs(self) -> tuple[Path, ...]:
+        """Folders where ``package://`` mesh paths resolve."""
+        return self.robot.package_dirs
+
+    def resolved(self) -> dict[str, Any]:
+        """Return a deep copy of the resolved study tables."""
+        return copy.deepcopy(self.raw)
+
+    def __repr__(self) -> str:
+        return (
+            f"Study(path={str(self.path)!r}, urdf={self.raw['robot']['urdf']!r}, "
+            f"trajectory={self.trajectory.kind!r}, payload={self.payload.kind!r}, "
+            f"mass={self.robot.mass_mode!r})"
+        )

@@ -1,0 +1,298 @@
+"""Validation of the study tables [links], [trajectory], [payload], [ik] and [analysis].
+
+Each ``resolve_*`` returns the typed, frozen spec and the resolved table (defaults filled) for
+``Study.raw``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flexpin.base.arrays import readonly
+from flexpin.errors import StudyError
+from flexpin.study import checks as ck
+from flexpin.study.sections import make_material, make_section
+from flexpin.study.seed_inp import parse_seed_inp
+from flexpin.study.spec import AnalysisOptions, IKOptions, LinkOverride, PayloadSpec, TrajectorySpec
+
+__all__ = [
+    "resolve_links",
+    "resolve_trajectory",
+    "resolve_payload",
+    "resolve_ik",
+    "resolve_analysis",
+]
+
+LINK_KEYS = ("section", "material", "elements", "from_frame", "to_frame")
+KIND_KEYS = {
+    "circle": ("center_m", "radius_m", "normal", "start_direction"),
+    "line": ("start_m", "end_m", "normal"),
+    "waypoints": ("points_m", "normal"),
+    "seed_inp": ("file", "normal"),
+}
+COMMON_TRAJ = ("kind", "speed_cpm", "samples", "orientation", "orientation_rpy_rad")
+
+
+def resolve_links(
+    t: dict[str, Any], material_table: dict[str, Any], material_given: dict[str, Any]
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Validate [links]; per-link ``material`` merges over the study material, ``section`` replaces it."""
+    raw: dict[str, Any] = {}
+    flexible = None
+    if "flexible" in t:
+        if not isinstance(t["flexible"], list):
+            raise StudyError(
+                f"links.flexible must be a list of link names, got {t['flexible']!r}", "links.flexible"
+            )
+        flexible = tuple(ck.string(x, "links.flexible") for x in t["flexible"])
+        raw["flexible"] = list(flexible)
+    elements = ck.integer(t.get("elements", 8), "links.elements", 1)
+    mass = ck.choice(t.get("mass", "section"), "links.mass", ("section", "urdf"))
+    raw.update(elements=elements, mass=mass)
+    per_link: dict[str, LinkOverride] = {}
+    frames: dict[str, tuple[str | None, str | None]] = {}
+    for name, sub in t.items():
+        if name in ("flexible", "elements", "mass"):
+            continue
+        if not isinstance(sub, dict):
+            ck.check_keys({name: 0}, ("flexible", "elements", "mass"), "links")
+        where = f"links.{name}"
+        ck.check_keys(sub, LINK_KEYS, where)
+        entry: dict[str, Any] = {}
+        sec = mat = None
+        if "section" in sub:
+            entry["section"] = ck.table(sub["section"], f"{where}.section")
+            sec = make_section(entry["section"], f"{where}.section")
+        if "material" in sub:
+            given = ck.table(sub["material"], f"{where}.material")
+            ck.check_keys(given, tuple(material_table) + ("shear_modulus_pa",), f"{where}.material")
+            base = {k: v for k, v in material_table.items() if k != "shear_modulus_pa"}
+            if "shear_modulus_pa" in material_given and not (
+                {"youngs_modulus_pa", "poisson_ratio"} & set(given)
+            ):
+                base["shear_modulus_pa"] = material_given["shear_modulus_pa"]
+            mat = make_material({**base, **given}, f"{where}.material")
+            entry["material"] = {**base, **given, "shear_modulus_pa": mat.shear_modulus_pa}
+        n = ck.integer(sub["elements"], f"{where}.elements", 1) if "elements" in sub else None
+        if n is not None:
+            entry["elements"] = n
+        ends = {k: ck.string(sub[k], f"{where}.{k}") for k in ("from_frame", "to_frame") if k in sub}
+        entry.update(ends)
+        if ends:
+            frames[name] = (ends.get("from_frame"), ends.get("to_frame"))
+        per_link[name] = LinkOverride(sec, mat, n)
+        raw[name] = entry
+    return {
+        "flexible": flexible,
+        "elements": elements,
+        "mass": mass,
+        "per_link": per_link,
+        "frames": frames,
+    }, raw
+
+
+def _unit(v: list[float]) -> NDArray[np.float64]:
+    a = np.asarray(v, dtype=float)
+    return a / np.linalg.norm(a)
+
+
+#: Reads a file of the study: (path, the study key that names it) -> its bytes.
+Reader = Callable[[Path, str], bytes]
+
+
+def _resolve_seed_inp(t: dict[str, Any], base: Path, read: Reader) -> tuple[TrajectorySpec, dict[str, Any]]:
+    """Validate a ``seed_inp`` trajectory: the path, its rates and the payload come from the file."""
+    ck.check_keys(t, ("kind", "samples", "orientation") + KIND_KEYS["seed_inp"], "trajectory")
+    if "file" not in t:
+        raise StudyError("trajectory.file is required for kind 'seed_inp'", key="trajectory.file")
+    name = ck.string(t["file"], "trajectory.file")
+    inp = parse_seed_inp(read(base / name, "trajectory.file"), base / name)
+    samples = ck.integer(t.get("samples", len(inp.time_s)), "trajectory.samples", 4)
+    orientation = ck.choice(t.get("orientation", "free"), "trajectory.orientation", ("free",))
+    normal = ck.vector(t.get("normal", [0.0, 0.0, 1.0]), "trajectory.normal", nonzero=True)
+    raw = {
+        "kind": "seed_inp",
+        "file": name,
+        "speed_cpm": 60.0 / inp.period_s,
+        "samples": samples,
+        "orientation": orientation,
+        "normal": normal,
+    }
+    spec = TrajectorySpec(
+        kind="seed_inp",
+        period_s=inp.period_s,
+        samples=samples,
+        orientation=orientation,
+        normal=readonly(_unit(normal)),
+        inp=inp,
+    )
+    return spec, raw
+
+
+def _required(t: dict[str, Any], keys: tuple[str, ...], kind: str) -> None:
+    for key in keys:
+        if key not in t:
+            raise StudyError(f"trajectory.{key} is required for kind {kind!r}", key=f"trajectory.{key}")
+
+
+def _circle(
+    t: dict[str, Any], normal: list[float], n: NDArray[np.float64]
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The circle's keys: resolved (raw) and for the spec."""
+    _required(t, ("center_m", "radius_m"), "circle")
+    center = ck.vector(t["center_m"], "trajectory.center_m")
+    radius = ck.number(t["radius_m"], "trajectory.radius_m")
+    start = ck.vector(t.get("start_direction", [1.0, 0.0, 0.0]), "trajectory.start_direction", nonzero=True)
+    s = np.asarray(start) - np.dot(start, n) * n
+    if np.linalg.norm(s) < 1e-9 * np.linalg.norm(start):
+        raise StudyError(
+            "trajectory.start_direction must not be parallel to trajectory.normal",
+            key="trajectory.start_direction",
+        )
+    raw = {"center_m": center, "radius_m": radius, "normal": normal, "start_direction": start}
+    spec = {
+        "center_m": readonly(center),
+        "radius_m": radius,
+        "start_direction": readonly(s / np.linalg.norm(s)),
+    }
+    return raw, spec
+
+
+def _line(
+    t: dict[str, Any], normal: list[float], n: NDArray[np.float64]
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The line's keys: resolved (raw) and for the spec."""
+    _required(t, ("start_m", "end_m"), "line")
+    a, b = ck.vector(t["start_m"], "trajectory.start_m"), ck.vector(t["end_m"], "trajectory.end_m")
+    d = np.subtract(b, a)
+    if np.linalg.norm(d) == 0.0:
+        raise StudyError("trajectory.end_m must differ from trajectory.start_m", key="trajectory.end_m")
+    if np.linalg.norm(np.cross(d, n)) < 1e-9 * np.linalg.norm(d):
+        raise StudyError("trajectory.normal must not be parallel to the line", key="trajectory.normal")
+    return {"start_m": a, "end_m": b, "normal": normal}, {"start_m": readonly(a), "end_m": readonly(b)}
+
+
+def _waypoints(
+    t: dict[str, Any], normal: list[float], n: NDArray[np.float64]
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The waypoints' keys: resolved (raw) and for the spec."""
+    if "points_m" not in t or not isinstance(t["points_m"], list) or len(t["points_m"]) < 3:
+        raise StudyError(
+            "trajectory.points_m must hold at least 3 points [x, y, z]", key="trajectory.points_m"
+        )
+    pts = [ck.vector(p, "trajectory.points_m") for p in t["points_m"]]
+    arr = np.asarray(pts)
+    if np.any(np.linalg.norm(np.diff(np.vstack([arr, arr[:1]]), axis=0), axis=1) == 0.0):
+        raise StudyError("trajectory.points_m has two equal consecutive points", key="trajectory.points_m")
+    return {"points_m": pts, "normal": normal}, {"points_m": readonly(arr)}
+
+
+_SHAPES = {"circle": _circle, "line": _line, "waypoints": _waypoints}
+
+
+def resolve_trajectory(t: dict[str, Any], base: Path, read: Reader) -> tuple[TrajectorySpec, dict[str, Any]]:
+    """Validate [trajectory]; a ``seed_inp`` file is read by ``read`` relative to the folder ``base``."""
+    if "kind" not in t:
+        raise StudyError(
+            "trajectory.kind is required (circle | line | waypoints | seed_inp)", key="trajectory.kind"
+        )
+    kind = ck.choice(t["kind"], "trajectory.kind", tuple(KIND_KEYS))
+    if kind == "seed_inp":
+        return _resolve_seed_inp(t, base, read)
+    ck.check_keys(t, COMMON_TRAJ + KIND_KEYS[kind], "trajectory")
+    speed = ck.number(t.get("speed_cpm", 600.0), "trajectory.speed_cpm")
+    samples = ck.integer(t.get("samples", 32), "trajectory.samples", 4)
+    orientation = ck.choice(t.get("orientation", "free"), "trajectory.orientation", ("free", "fixed"))
+    raw: dict[str, Any] = {"kind": kind, "speed_cpm": speed, "samples": samples, "orientation": orientation}
+    rpy = None
+    if "orientation_rpy_rad" in t:
+        if orientation != "fixed":
+            raise StudyError(
+                "trajectory.orientation_rpy_rad needs trajectory.orientation = 'fixed'",
+                key="trajectory.orientation_rpy_rad",
+            )
+        rpy = ck.vector(t["orientation_rpy_rad"], "trajectory.orientation_rpy_rad")
+        raw["orientation_rpy_rad"] = rpy
+    normal = ck.vector(t.get("normal", [0.0, 0.0, 1.0]), "trajectory.normal", nonzero=True)
+    n = _unit(normal)
+    shape_raw, shape_spec = _SHAPES[kind](t, normal, n)
+    raw.update(shape_raw)
+    spec = TrajectorySpec(
+        kind=kind,
+        period_s=60.0 / speed,
+        samples=samples,
+        orientation=orientation,
+        orientation_rpy_rad=None if rpy is None else readonly(rpy),
+        normal=readonly(n),
+        **shape_spec,
+    )
+    return spec, raw
+
+
+def resolve_payload(t: dict[str, Any]) -> tuple[PayloadSpec, dict[str, Any]]:
+    """Validate [payload]."""
+    kind = ck.choice(
+        t.get("kind", "tangential"), "payload.kind", ("tangential", "constant", "seed_line", "none")
+    )
+    ck.check_keys(
+        t, ("kind", "magnitude_n") + (("force_n", "moment_nm") if kind == "constant" else ()), "payload"
+    )
+    mag = ck.number(t.get("magnitude_n", 50.0), "payload.magnitude_n", strict=False)
+    force = ck.vector(t.get("force_n", [0.0, 0.0, 0.0]), "payload.force_n")
+    moment = ck.vector(t.get("moment_nm", [0.0, 0.0, 0.0]), "payload.moment_nm")
+    raw: dict[str, Any] = {"kind": kind}
+    if kind in ("tangential", "seed_line"):
+        raw["magnitude_n"] = mag
+    if kind == "constant":
+        raw.update(force_n=force, moment_nm=moment)
+    return PayloadSpec(kind, mag, readonly(force), readonly(moment)), raw
+
+
+def resolve_ik(t: dict[str, Any]) -> tuple[IKOptions, dict[str, Any]]:
+    """Validate [ik]."""
+    ck.check_keys(t, ("tolerance_rad", "min_iterations", "max_iterations"), "ik")
+    tol = ck.number(t.get("tolerance_rad", 0.001), "ik.tolerance_rad")
+    lo = ck.integer(t.get("min_iterations", 5), "ik.min_iterations", 0)
+    hi = ck.integer(t.get("max_iterations", 20), "ik.max_iterations", 1)
+    if hi < lo:
+        raise StudyError(
+            f"ik.max_iterations ({hi}) must be >= ik.min_iterations ({lo})", key="ik.max_iterations"
+        )
+    return IKOptions(tol, lo, hi), {"tolerance_rad": tol, "min_iterations": lo, "max_iterations": hi}
+
+
+def resolve_analysis(t: dict[str, Any]) -> tuple[AnalysisOptions, dict[str, Any]]:
+    """Validate [analysis]."""
+    keys = (
+        "method",
+        "damping_ratio",
+        "steps_per_period",
+        "cycles",
+        "modes",
+        "timoshenko",
+        "geometric_stiffness",
+        "spatial",
+    )
+    ck.check_keys(t, keys, "analysis")
+    method = ck.choice(
+        t.get("method", "periodic"), "analysis.method", ("periodic", "quasistatic", "transient")
+    )
+    zeta = ck.number(t.get("damping_ratio", 0.02), "analysis.damping_ratio", strict=False, high=1.0)
+    steps = (
+        ck.integer(t["steps_per_period"], "analysis.steps_per_period", 4) if "steps_per_period" in t else None
+    )
+    cycles = ck.integer(t.get("cycles", 20), "analysis.cycles", 1)
+    modes = ck.integer(t.get("modes", 6), "analysis.modes", 3)
+    timo = ck.boolean(t.get("timoshenko", False), "analysis.timoshenko")
+    geo = ck.boolean(t.get("geometric_stiffness", False), "analysis.geometric_stiffness")
+    spatial = ck.boolean(t.get("spatial", False), "analysis.spatial")
+    raw: dict[str, Any] = {"method": method, "damping_ratio": zeta}
+    if steps is not None:
+        raw["steps_per_period"] = steps
+    raw.update(cycles=cycles, modes=modes, timoshenko=timo, geometric_stiffness=geo, spatial=spatial)
+    return AnalysisOptions(method, zeta, steps, cycles, modes, timo, geo, spatial), raw

@@ -1,0 +1,238 @@
+"""The error catalogue (docs/errors.md), driven through the CLI: exit 2, 1-3 lines, no traceback, files kept.
+
+Each case names the stage, the command line (``{study}`` = the seed circle study, ``{tmp}`` = a scratch
+folder with the fixture files of :func:`_fixtures`) and a pattern the message must match. docs/errors.md
+lists the same cases; ``test_catalogue_documents_every_case`` keeps the two in step.
+"""
+
+import os
+import re
+from pathlib import Path
+
+import pytest
+
+from flexpin.cli import main
+from tests.helpers import EXAMPLES, ROOT
+
+SEED = EXAMPLES / "seed_circle.toml"
+URDF = ROOT / "src" / "flexpin" / "data" / "two_link.urdf"
+RUN = ["run", "{study}"]
+SWEEP = ["sweep", "{study}", "--quiet"]
+
+#: id -> (stage, argv, pattern). The --json/--csv output of every case is a file that must survive.
+CASES: dict[str, tuple[str, list[str], str]] = {
+    "missing study": ("study file", ["run", "{tmp}/none.toml"], r"study file '.*none.toml' does not exist"),
+    "study is a folder": ("study file", ["run", "{tmp}"], r"is a directory, not a file"),
+    "study not UTF-8": ("study file", ["run", "{tmp}/binary.toml"], r"binary.toml' is not UTF-8 text"),
+    "TOML syntax": (
+        "study file",
+        ["run", "{tmp}/syntax.toml"],
+        r"not valid TOML: .*\(at line 3, column \d+\)",
+    ),
+    "unknown key": (
+        "study file",
+        ["run", "{tmp}/typo.toml"],
+        r"unknown study key 'trajectory.radius'; did you mean 'trajectory.radius_m'"
+        r".*\(in study file '.*typo.toml'\)",
+    ),
+    "unknown --set key": (
+        "study file",
+        [*RUN, "--set", "payload.magnitude=3"],
+        r"did you mean 'payload.magnitude_n'.*\(from --set payload.magnitude\)",
+    ),
+    "--set without =": ("study file", [*RUN, "--set", "section.area_m2"], r"--set expects KEY=VALUE"),
+    "wrong type": (
+        "study file",
+        [*RUN, "--set", 'section.area_m2="big"'],
+        r"section.area_m2 must be a number",
+    ),
+    "negative": ("study file", [*RUN, "--set", "section.area_m2=-1e-4"], r"section.area_m2 must be positive"),
+    "zero": (
+        "study file",
+        [*RUN, "--set", "material.youngs_modulus_pa=0"],
+        r"youngs_modulus_pa must be positive",
+    ),
+    "NaN": (
+        "study file",
+        [*RUN, "--set", "material.density_kg_m3=nan"],
+        r"density_kg_m3 must be finite, got nan",
+    ),
+    "infinite": ("study file", [*RUN, "--set", "trajectory.speed_cpm=inf"], r"speed_cpm must be finite"),
+    "too few samples": (
+        "study file",
+        [*RUN, "--set", "trajectory.samples=3"],
+        r"trajectory.samples must be >= 4",
+    ),
+    "too much memory": (
+        "study file",
+        [*RUN, "--set", "trajectory.samples=10000000"],
+        r"would need about .* GiB .* reduce trajectory.samples, analysis.steps_per_period",
+    ),
+    "too many elements": ("study file", [*RUN, "--set", "links.elements=4000"], r"would need about .* GiB"),
+    "missing URDF": (
+        "robot",
+        [*RUN, "--set", "robot.urdf=nothere.urdf"],
+        r"robot.urdf: file .* does not exist",
+    ),
+    "malformed URDF": (
+        "robot",
+        ["run", "{tmp}/bad.toml"],
+        r"^flexpin: error: malformed URDF '.*bad.urdf': XML error: syntax error: line 1, column 0",
+    ),
+    "floating base": (
+        "robot",
+        ["run", "{tmp}/float.toml"],
+        r"float.urdf: joint 'float' is 'floating': a floating",
+    ),
+    "closed loop": (
+        "robot",
+        ["run", "{tmp}/loop.toml"],
+        r"loop.urdf: link 'link2' is the child of joints 'j2', "
+        r"'jloop': a closed kinematic loop",
+    ),
+    "unknown link": (
+        "robot",
+        [*RUN, "--set", 'links.flexible=["link2", "link9"]'],
+        r"links.flexible: unknown link 'link9'.*"
+        r"the model has: .*link3",
+    ),
+    "unknown frame": (
+        "robot",
+        [*RUN, "--set", "robot.end_frame=tipp"],
+        r"robot.end_frame: unknown frame 'tipp' \(did you mean "
+        r"'tip'\?\); the model has: .*link3.*tip",
+    ),
+    "end frame upstream": (
+        "robot",
+        [*RUN, "--set", "robot.end_frame=link2"],
+        r"robot.end_frame 'link2' .*not "
+        r"downstream of the flexible link 'link3'",
+    ),
+    "unreachable": (
+        "path",
+        [*RUN, "--set", "trajectory.radius_m=0.5"],
+        r"sample 0: point \(0.896, 0.059, 0\) m "
+        r"lies 0.8979\d* m from the base, outside the reach \[0.1, 0.7\] m",
+    ),
+    "IK not converging": (
+        "path",
+        [*RUN, "--set", "ik.max_iterations=1", "--set", "ik.min_iterations=0"],
+        r"sample 0: Newton.* did not reach point .* raise ik.max_iterations",
+    ),
+    "singular path": (
+        "path",
+        [*RUN, "--set", "trajectory.center_m=[0.35, 0.0, 0.0]", "--set", "trajectory.radius_m=0.35"],
+        r"sample \d+: .*singular configuration",
+    ),
+    "buckled links": (
+        "path",
+        [*RUN, "--set", "analysis.geometric_stiffness=true", "--set", "section.area_m2=1e-6"],
+        r"sample 0: with analysis.geometric_stiffness the stiffness is not positive definite: .*buckling "
+        r"load of the arm \(link2 carries [\d.]+ N of compression\)",
+    ),
+    "inverted range": ("sweep", [*SWEEP, "--vary", "section.area_m2=2e-4:1e-4:3"], r"inverted range"),
+    "empty range": ("sweep", [*SWEEP, "--vary", "section.area_m2=1e-4:1e-4:3"], r"empty range"),
+    "--vary without =": ("sweep", [*SWEEP, "--vary", "section.area_m2"], r"expected KEY=START:STOP:COUNT"),
+    "missing output folder": (
+        "output",
+        [*RUN, "--json", "{tmp}/no/r.json"],
+        r"output directory '.*/no' .* "
+        r"does not exist",
+    ),
+    "output is a folder": ("output", [*RUN, "--json", "{tmp}"], r"is a directory; give a file name"),
+    "plots folder missing": ("output", [*RUN, "--plots", "{tmp}/no/figs"], r"does not exist"),
+    "unwritable output": ("output", [*RUN, "--json", "{tmp}/r.json"], r"is not writable"),
+}
+
+
+def _urdf_study(tmp: Path, name: str, urdf_text: str) -> None:
+    (tmp / f"{name}.urdf").write_text(urdf_text)
+    text = SEED.read_text().replace('"../robots/two_link.urdf"', f'"{name}.urdf"')
+    (tmp / f"{name}.toml").write_text(text)
+
+
+def _fixtures(tmp: Path) -> None:
+    (tmp / "binary.toml").write_bytes(b'[robot]\nurdf = "\xff\xfe"\n')
+    (tmp / "syntax.toml").write_text('[robot]\nurdf = "a.urdf"\nend_frame "tip"\n')
+    seed = SEED.read_text().replace(
+        "../robots/two_link.urdf", str((SEED.parent / "../robots/two_link.urdf").resolve())
+    )
+    (tmp / "typo.toml").write_text(seed.replace("radius_m = 0.1", "radius = 0.1"))
+    urdf = URDF.read_text()
+    _urdf_study(tmp, "bad", "this is not a robot description")
+    world = (
+        '<link name="world"/><joint name="float" type="floating"><parent link="world"/><child link="base"/>'
+    )
+    _urdf_study(tmp, "float", urdf.replace('<link name="base">', world + '</joint>\n<link name="base">', 1))
+    loop = (
+        '<joint name="jloop" type="revolute"><parent link="link3"/><child link="link2"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+    )
+    _urdf_study(tmp, "loop", urdf.replace("</robot>", loop))
+
+
+def _argv(argv: list[str], tmp: Path) -> list[str]:
+    return [a.replace("{study}", str(SEED)).replace("{tmp}", str(tmp)) for a in argv]
+
+
+def _check_user_error(code: int, err: str, pattern: str) -> None:
+    assert code == 2, err
+    assert err.startswith("flexpin: error: "), err
+    assert 1 <= err.count("\n") <= 3 and err.endswith("\n"), err
+    assert "Traceback" not in err
+    assert re.search(pattern, err), err
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_user_error_exit_2_one_line_file_kept(name, tmp_path, capsys, monkeypatch):
+    stage, argv, pattern = CASES[name]
+    _fixtures(tmp_path)
+    if name == "unwritable output":
+        monkeypatch.setattr(os, "access", lambda *a, **k: False)
+    keep = tmp_path / "keep"
+    keep.mkdir()
+    kept = {keep / "r.json": b'{"old": 1}\n', keep / "r.csv": b"a,b\n1,2\n"}
+    for path, content in kept.items():
+        path.write_bytes(content)
+    args = _argv(argv, tmp_path)
+    if "--json" not in args:
+        args += ["--json", str(keep / "r.json")]
+    if args[0] == "sweep" and "--vary" not in args:
+        args += ["--vary", "section.area_m2=1e-4:2e-4:2"]
+    if args[0] == "sweep":
+        args += ["--csv", str(keep / "r.csv")]
+    code = main(args)
+    _check_user_error(code, capsys.readouterr().err, pattern)
+    for path, content in kept.items():
+        assert path.read_bytes() == content
+    assert sorted(p.name for p in keep.iterdir()) == ["r.csv", "r.json"]  # no temporary file left
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="the superuser reads any file")
+def test_unreadable_study(tmp_path, capsys):
+    study = tmp_path / "s.toml"
+    study.write_text(SEED.read_text())
+    study.chmod(0)
+    _check_user_error(main(["run", str(study)]), capsys.readouterr().err, r"cannot be read")
+
+
+def test_internal_error_exit_1_traceback_only_with_debug(monkeypatch, capsys):
+    import flexpin.cli
+
+    def broken(study, *args, **kwargs):
+        raise ValueError("a bug\nover two lines")
+
+    monkeypatch.setattr(flexpin.cli, "analyze", broken)
+    assert main(["run"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert "flexpin: internal error: ValueError: a bug over two lines" in err and "--debug" in err
+    assert main(["run", "--debug"]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" in err and "ValueError: a bug" in err
+
+
+def test_catalogue_documents_every_case():
+    doc = (ROOT / "docs" / "errors.md").read_text()
+    missing = [name for name in CASES if f"| {name} |" not in doc]
+    assert not missing, f"docs/errors.md lacks {missing}"
