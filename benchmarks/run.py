@@ -114,7 +114,7 @@ def _section_a_lines(rounds: list[dict[str, tuple[list[float], dict[str, float]]
         "",
         "After loading (study parsed, modules imported). *Cold*: every per-process cache emptied (URDF",
         "parsed, arm built, IK and RNEA run, as on a first analysis); *arm loaded*: the arm built once,",
-        "IK, RNEA, structure and solve run on every call (the figure the targets of issue #6 refer to:",
+        "IK, RNEA, structure and solve run on every call (the figure the speed targets refer to:",
         "the analysis of a loaded arm); *new section*: the area changes from the previous analysis (a",
         "sweep point: arm re-sectioned, IK and link kinematics reused, RNEA and everything after it run",
         "again); *repeat*: the same study again (arm, IK and RNEA reused).",

@@ -10,7 +10,8 @@ The deflection is invented: each link bends like a tip-loaded cantilever, w(s) =
 (xi = s / L), with a_2 = 0.4 mm sin(w t) and a_3 = 0.5 mm cos(w t); link 3 also rides on link 2's tip
 displacement and slope. The "stress" is E c w'' (c = half the side of a 500 mm^2 square).
 
-Run ``python examples/animate_synthetic.py OUT.html`` to write the page; ``main()`` returns numbers.
+Run ``python examples/animate_synthetic.py OUT.html`` to write the page (without OUT.html: the numbers
+only); ``main()`` returns the numbers.
 """
 
 from __future__ import annotations
@@ -103,4 +104,4 @@ def main(out: str | None = None, scale: float = 100.0, speed: float = 0.05) -> d
 
 
 if __name__ == "__main__":
-    print(main(sys.argv[1] if len(sys.argv) > 1 else "animation.html"))
+    print(main(sys.argv[1] if len(sys.argv) > 1 else None))

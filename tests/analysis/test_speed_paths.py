@@ -87,6 +87,7 @@ def test_process_pool_sweep_equals_the_serial_one():
     assert pooled == serial
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_sweep_equals_the_serial_one():
     pytest.importorskip("dask.distributed")
     executor, closer = make_executor(2, "local")
@@ -143,7 +144,11 @@ def test_resectioned_arm_is_the_rebuilt_arm_bit_for_bit(mass):
 
 @pytest.mark.parametrize(
     "case, method",
-    [("seed_circle", "periodic"), ("seed_circle", "transient"), ("panda_circle", "periodic")],
+    [
+        ("seed_circle", "periodic"),
+        ("seed_circle", "transient"),
+        pytest.param("panda_circle", "periodic", marks=pytest.mark.slow),
+    ],
 )
 def test_interpolating_between_output_samples_is_within_a_thousandth_of_every_step(case, method, monkeypatch):
     """Smooth motions are solved at every step from matrices interpolated between the output samples;

@@ -1,17 +1,15 @@
 """The command line on the real-arm examples: run, sweep and animate (meshes drawn) for UR5 and Panda."""
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from flexpin.cli import main
+from tests.contract import contract_errors
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
-CHECKER = ROOT.parent / "shared" / "contracts" / "check_result.py"
 QUICK = ["--set", "trajectory.samples=8", "--set", "analysis.method=quasistatic"]
 
 
@@ -23,9 +21,7 @@ def test_run_writes_a_contract_result(case, tmp_path, capsys):
     assert len(r["deflection_m"]) == 8 and len(r["deflection_m"][0]) == 3
     assert r["equilibrium_residual"] < 1e-10
     assert "deviation: max" in capsys.readouterr().out
-    if CHECKER.is_file():
-        done = subprocess.run([sys.executable, str(CHECKER), str(out)], capture_output=True, text=True)
-        assert done.stdout.strip() == "ok", done.stdout
+    assert contract_errors(json.loads(out.read_text())) == []
 
 
 def test_sweep_over_the_tube_wall(tmp_path):

@@ -73,6 +73,7 @@ def test_same_study_twice_gives_byte_identical_json(tmp_path, capsys):
     assert set(timing) >= {"robot", "kinematics", "solve"} and all(v >= 0 for v in timing.values())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_signal_during_a_run_leaves_no_file(tmp_path, sig, code):
     out = tmp_path / "r.json"

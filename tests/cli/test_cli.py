@@ -3,14 +3,12 @@
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
 from flexpin.cli import main
+from tests.contract import contract_errors
 from tests.helpers import EXAMPLES, ROOT
-
-CHECK = Path("/work/shared/contracts/check_result.py")
 
 
 def test_run_writes_a_contract_result(tmp_path, capsys):
@@ -26,9 +24,7 @@ def test_run_writes_a_contract_result(tmp_path, capsys):
     data = json.loads(out.read_text())
     assert data["study"]["section"]["area_m2"] == 1050e-6
     assert len(data["flexible_path_m"]) == len(data["time_s"])
-    if CHECK.exists():
-        proc = subprocess.run([sys.executable, str(CHECK), str(out)], capture_output=True, text=True)
-        assert proc.returncode == 0, proc.stdout
+    assert contract_errors(json.loads(out.read_text())) == []
 
 
 def test_module_entry_point(tmp_path):

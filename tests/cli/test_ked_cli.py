@@ -1,7 +1,6 @@
 """Command line of the flexible analysis: run --plots, sweep, modes, seed-study; and the examples."""
 
 import json
-import subprocess
 import sys
 from pathlib import Path
 
@@ -10,9 +9,9 @@ import pytest
 
 from flexpin.cli import main
 from flexpin.sweep import grid, parse_vary, sweep_csv
+from tests.contract import contract_errors
 
 ROOT = Path(__file__).resolve().parents[2]
-CHECKER = ROOT.parent / "shared" / "contracts" / "check_result.py"
 
 
 def test_run_writes_a_full_contract_result_and_figures(tmp_path, capsys):
@@ -26,9 +25,7 @@ def test_run_writes_a_full_contract_result_and_figures(tmp_path, capsys):
     for name in ("path.png", "deviation.png", "torques.png", "links.png"):
         png = tmp_path / "figs" / name
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
-    if CHECKER.is_file():
-        done = subprocess.run([sys.executable, str(CHECKER), str(out)], capture_output=True, text=True)
-        assert done.stdout.strip() == "ok", done.stdout
+    assert contract_errors(json.loads(out.read_text())) == []
 
 
 def test_parse_vary_and_grid():

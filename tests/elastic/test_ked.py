@@ -1,4 +1,4 @@
-"""The whole-arm kineto-elastodynamic analysis (issue 4): physics checks and convergence."""
+"""The whole-arm kineto-elastodynamic analysis: physics checks and convergence."""
 
 from functools import cache
 from pathlib import Path

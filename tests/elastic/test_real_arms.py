@@ -78,17 +78,23 @@ def test_planar_seed_through_the_spatial_model_equals_the_planar_result():
     assert spatial.equilibrium_residual < 1e-10
 
 
+class _Analyses(dict):
+    """The UR5 and Panda examples by (case, elements per link), analysed when first asked for."""
+
+    def __missing__(self, key):
+        case, n = key
+        study = flexpin.load_study(EXAMPLES / f"{case}.toml", {**FAST, "links.elements": n})
+        self[key] = flexpin.analyze(study)
+        return self[key]
+
+
 @pytest.fixture(scope="module")
 def converged():
     """The UR5 and Panda examples at 8 and 16 elements (periodic, coarse solver grid)."""
-    out = {}
-    for case in ("ur5_line", "panda_circle"):
-        for n in (8, 16):
-            study = flexpin.load_study(EXAMPLES / f"{case}.toml", {**FAST, "links.elements": n})
-            out[case, n] = flexpin.analyze(study)
-    return out
+    return _Analyses()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["ur5_line", "panda_circle"])
 def test_real_arms_converge_and_hold_equilibrium_with_gravity(converged, case):
     coarse, fine = converged[case, 8], converged[case, 16]

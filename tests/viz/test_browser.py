@@ -34,6 +34,7 @@ def _screenshot(page: Path, out: Path, profile: Path, budget_ms: int = 8000) -> 
     return matplotlib.image.imread(out)[..., :3]
 
 
+@pytest.mark.slow
 def test_the_arm_is_drawn_and_animated(tmp_path):
     data = synthetic_module().synthetic_data()
     page = write_html(data, tmp_path / "arm.html", scale=100.0, speed=0.05)  # one period in 2 s

@@ -34,8 +34,9 @@ from flexpin.elastic.links import link_frequency_hz, resonance_warnings
 from flexpin.elastic.response import elastic_response, resolves_in_time
 from flexpin.elastic.whole_arm import ArmStructure, build_structure
 from flexpin.errors import StudyError
-from flexpin.motion.dynamics import RigidMotion, link_kinematics, rigid_motion
+from flexpin.motion.dynamics import RigidMotion, rigid_motion
 from flexpin.motion.ik import JointMotion, solve_ik
+from flexpin.motion.links import link_kinematics
 from flexpin.motion.path import TaskPath, sample_path
 from flexpin.robot.arm import build_arm, kinematic_arm
 from flexpin.robot.beams import beam_specs, section_arm

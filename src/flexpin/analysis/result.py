@@ -30,7 +30,7 @@ _INTERNAL = ("arm", "path", "rigid", "structure", "elastic", "stride", "steps")
 
 @dataclass(frozen=True)
 class Result:
-    """The result of a study (design.md section 4); flexible fields are ``None`` until filled."""
+    """The result of a study: the fields of the result file contract (``docs/results.md``)."""
 
     study: dict[str, Any]
     time_s: NDArray[np.float64]

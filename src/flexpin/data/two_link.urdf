@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- The seed paper's planar two-link arm (design.md section 3).
+<!-- The seed paper's planar two-link arm.
      Joints rotate about z; the arm moves in the horizontal x-y plane (no gravity in the seed).
      link2: OA = 0.3 m, CoM at 0.15 m, 1.5 kg, Izz about CoM 0.01125 kg m^2 (= m l^2 / 12).
      link3: AB = 0.4 m, CoM at 0.20 m, 2.0 kg, Izz about CoM 0.02667 kg m^2 (= m l^2 / 12).

@@ -3,7 +3,7 @@
 The elastic displacement of the end frame is carried from the node it hangs on:
 ``deflection = u_node + theta_node x (p_end - p_node)`` (small rotations), the flexible path is
 ``FB = RB + deflection`` and the deviation is the signed component of the deflection along the path's
-in-plane normal ``n`` (design.md, "Deviation"): ``deviation = deflection . n``.
+in-plane normal ``n`` (``docs/conventions.md``): ``deviation = deflection . n``.
 """
 
 from __future__ import annotations

@@ -5,8 +5,9 @@
 motion) with the free-body check of every body.
 """
 
-from flexpin.motion.dynamics import LinkKinematics, RigidMotion, link_kinematics, rigid_motion
+from flexpin.motion.dynamics import RigidMotion, rigid_motion
 from flexpin.motion.ik import JointMotion, solve_ik
+from flexpin.motion.links import LinkKinematics, link_kinematics
 from flexpin.motion.path import TaskPath, payload_force, rpy_matrix, sample_path
 from flexpin.motion.task import posture_rows, reach
 

@@ -10,18 +10,14 @@ the whole Pinocchio body inertia of a link without beam).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 from numpy.typing import NDArray
 
 from flexpin.base.arrays import cross
+from flexpin.motion.links import LinkKinematics
 from flexpin.motion.path import TaskPath
 from flexpin.motion.rigidbody import dalembert_wrench, rotate_inertia
 from flexpin.robot.model import ArmModel, LinkBeam
-
-if TYPE_CHECKING:  # pragma: no cover
-    from flexpin.motion.dynamics import LinkKinematics
 
 __all__ = ["body_load_world", "free_body_residual"]
 

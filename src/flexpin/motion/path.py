@@ -55,7 +55,7 @@ class TaskPath:
         period_s: T [s].
         position_m, velocity_m_s, acceleration_m_s2: (N, 3) end-frame motion.
         payload_force_n, payload_moment_nm: (N, 3) payload at the end frame [N], [N m].
-        deviation_direction: (N, 3) unit in-plane normal of the path (design.md, "Deviation").
+        deviation_direction: (N, 3) unit in-plane normal of the path (``docs/conventions.md``).
         orientation: ``"free"`` (position only) or ``"fixed"`` (one orientation held all along).
         rotation_world: (3, 3) the held orientation (columns: end-frame axes in the world frame), or
             ``None`` (fixed: the end frame's orientation at the initial configuration).
