@@ -23,30 +23,25 @@ import numpy as np  # noqa: E402
 import scipy  # noqa: E402
 
 import flexpin  # noqa: E402
-from flexpin.analysis import _ARM_CACHE, _IK_CACHE, _KINEMATIC_ARM_CACHE, _LINK_CACHE, _RIGID_CACHE  # noqa: E402
 from flexpin.sweep import Vary, run_sweep  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def _cold(study):
-    """Analyse with every per-process cache emptied: arm, IK and RNEA built as on a first call."""
-    for cache in (_ARM_CACHE, _KINEMATIC_ARM_CACHE, _IK_CACHE, _LINK_CACHE, _RIGID_CACHE):
-        cache.items.clear()
+    """A plain analysis: nothing reused, the URDF parsed and every stage run, as on a first call."""
     return flexpin.analyze(study)
 
 
-def _arm_loaded(study):
-    """Analyse with the arm already built (URDF parsed, Pinocchio model made): IK, RNEA, structure and
-    solve all run, as for a study on an arm loaded once."""
-    for cache in (_IK_CACHE, _LINK_CACHE, _RIGID_CACHE):
-        cache.items.clear()
-    return flexpin.analyze(study)
+def _arm_given(study, arm):
+    """The arm already built (URDF parsed, Pinocchio model made): every other stage runs."""
+    return flexpin.analyze(study, arm=arm)
 
 
-def _new_section(studies):
-    """Analyse the next of ``studies`` (each a new area): what a point of an area sweep costs."""
-    return flexpin.analyze(next(studies))
+def _new_section(studies, cache):
+    """The next of ``studies`` (each a new area) with a sweep's cache: what a point of an area sweep costs
+    (the arm re-sectioned, the IK and the link kinematics reused, RNEA and everything after it run)."""
+    return flexpin.analyze(next(studies), cache=cache)
 
 
 def _median(fn, repeat):
@@ -79,7 +74,7 @@ def machine() -> list[str]:
 
 
 _METHODS = ("periodic", "quasistatic", "transient")
-_COLUMNS = ("cold", "arm loaded", "new section", "repeat")
+_COLUMNS = ("cold", "arm given", "new section", "repeat")
 
 
 def _section_a(rep: int) -> dict[str, tuple[list[float], dict[str, float]]]:
@@ -89,15 +84,18 @@ def _section_a(rep: int) -> dict[str, tuple[list[float], dict[str, float]]]:
         study = flexpin.load_study(None, {"analysis.method": method})
         flexpin.analyze(study)  # warm: imports
         t, r = _median(lambda s=study: _cold(s), rep)
-        t_arm, _ = _median(lambda s=study: _arm_loaded(s), 3 * rep)
+        arm = flexpin.build_arm(study)
+        t_arm, _ = _median(lambda s=study: _arm_given(s, arm), 3 * rep)
+        cache = flexpin.AnalysisCache()
+        flexpin.analyze(study, cache=cache)
         fresh = iter(
             [
                 flexpin.load_study(None, {"analysis.method": method, "section.area_m2": 5e-4 + k * 1e-6})
                 for k in range(3 * rep)
             ]
         )
-        t_sec, _ = _median(lambda c=fresh: _new_section(c), 3 * rep)
-        t_rep, _ = _median(lambda s=study: flexpin.analyze(s), 3 * rep)
+        t_sec, _ = _median(lambda c=fresh: _new_section(c, cache), 3 * rep)
+        t_rep, _ = _median(lambda s=study: flexpin.analyze(s, cache=cache), 3 * rep)
         out[method] = ([t, t_arm, t_sec, t_rep], r.timing_s)
         print(
             f"(a) {method}: cold {t * 1e3:.1f} ms, arm loaded {t_arm * 1e3:.1f} ms, "
@@ -112,12 +110,12 @@ def _section_a_lines(rounds: list[dict[str, tuple[list[float], dict[str, float]]
     lines = [
         "## (a) The seed circle in-process, per method",
         "",
-        "After loading (study parsed, modules imported). *Cold*: every per-process cache emptied (URDF",
-        "parsed, arm built, IK and RNEA run, as on a first analysis); *arm loaded*: the arm built once,",
-        "IK, RNEA, structure and solve run on every call (the figure the speed targets refer to:",
-        "the analysis of a loaded arm); *new section*: the area changes from the previous analysis (a",
-        "sweep point: arm re-sectioned, IK and link kinematics reused, RNEA and everything after it run",
-        "again); *repeat*: the same study again (arm, IK and RNEA reused).",
+        "After loading (study parsed, modules imported). *Cold*: `analyze(study)`, nothing reused (URDF",
+        "parsed, arm built, every stage run); *arm given*: `analyze(study, arm=arm)` on an arm built",
+        "once, every other stage run (the analysis of a loaded arm); *new section*: `analyze(study,",
+        "cache=cache)` with a sweep's `AnalysisCache` after an analysis of another area (a sweep point:",
+        "the arm re-sectioned, the IK, the link kinematics and the structure's topology reused, RNEA",
+        "and everything after it run again); *repeat*: the same study again with the cache.",
         "",
         f"{len(rounds)} rounds, spread over the run (before (b), before (c), after (c)), each the median",
         f"of {rep} runs (cold) or {3 * rep} runs (the others); the first figure is the lowest round median,",
@@ -178,7 +176,7 @@ def main(argv=None) -> int:
         "| --- | --- | --- | --- |",
     ]
     base_t = None
-    for n, el in [(32, 8), (256, 8), (4096, 8), (32768, 8), (32, 4), (32, 16), (32, 32)]:
+    for n, el in [(32, 8), (256, 8), (4096, 8), (32768, 8), (32, 4), (32, 16), (32, 32)]:  # cold
         study = flexpin.load_study(None, {"trajectory.samples": n, "links.elements": el})
         reps = rep if n <= 4096 else max(1, rep // 2)
         t, r = _median(lambda s=study: _cold(s), reps)

@@ -320,7 +320,7 @@ def _single_threaded_blas() -> Iterator[None]:
     """BLAS on one thread in this process and in the worker processes it starts.
 
     The analysis works on many small dense matrices: threaded BLAS only contends for the cores there
-    (measured: 2-3x slower on 2 cores); sweeps run in parallel over processes instead.
+    (``docs/performance.md``); sweeps run in parallel over processes instead.
     """
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")  # for spawned workers, before they load numpy

@@ -4,25 +4,22 @@ A plain :func:`flexpin.analyze` reuses nothing: it is a pure function of its arg
 caller that runs many related analyses) creates one :class:`AnalysisCache` and passes it to every
 ``analyze(study, cache=...)``: a stage whose inputs have the same content as before (the kinematic arm
 of the same robot spec and URDF bytes, the IK of the same kinematics, path and options, ...) returns the
-earlier result instead of running again. Keys are digests of the inputs' content
-(:func:`flexpin.base.digest.content_digest`), never paths or names, so an edited file or a changed key
-is a new key. Results are frozen (read-only arrays), so sharing them is safe.
+earlier result instead of running again. Keys are the inputs' content (:func:`content_key`, and the
+digests an arm carries of its model), never paths or names, so an edited file or a changed key is a
+new key. Results are frozen (read-only arrays), so sharing them is safe.
 """
 
 from __future__ import annotations
 
 import dataclasses
 from collections import OrderedDict
-from collections.abc import Callable, Hashable
+from collections.abc import Callable, Hashable, Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
 
-from flexpin.base.digest import content_digest
-from flexpin.fem.topology import Topology
-
-__all__ = ["AnalysisCache", "spec_digest"]
+__all__ = ["AnalysisCache", "content_key"]
 
 T = TypeVar("T")
 
@@ -42,7 +39,6 @@ class AnalysisCache:
             raise ValueError(f"AnalysisCache: size must be >= 1, got {size}")
         self.size = size
         self._stages: dict[str, OrderedDict[Hashable, Any]] = {}
-        self._topologies: dict[Topology, Topology] = {}
         self.hits: dict[str, int] = {}
         self.misses: dict[str, int] = {}
 
@@ -60,15 +56,6 @@ class AnalysisCache:
             store.popitem(last=False)
         return value
 
-    def shared(self, topology: Topology) -> Topology:
-        """An equal topology met before (with its dof map and assembly plans built), or this one."""
-        found = self._topologies.get(topology)
-        if found is None:
-            if len(self._topologies) >= 4 * self.size:
-                self._topologies.clear()
-            found = self._topologies[topology] = topology
-        return found
-
     def __repr__(self) -> str:
         stages = ", ".join(
             f"{s}: {self.hits.get(s, 0)}/{self.hits.get(s, 0) + self.misses.get(s, 0)}" for s in self._stages
@@ -76,29 +63,28 @@ class AnalysisCache:
         return f"AnalysisCache(size={self.size}, reused/asked: {stages or 'nothing yet'})"
 
 
-def spec_digest(spec: Any) -> str:
-    """The content of a frozen spec (dataclasses of numbers, strings, arrays and nested specs) as a digest."""
-    return content_digest(*_parts(spec))
+def content_key(value: Any) -> Hashable:
+    """A hashable image of ``value`` that is equal exactly when the content is (arrays by their bytes).
 
-
-def _parts(value: Any) -> list[Any]:
+    For the keys of an :class:`AnalysisCache` (which lives in one process, so Python's own hashing
+    serves): frozen specs (dataclasses of numbers, strings, arrays and nested specs), mappings,
+    sequences, paths and scalars.
+    """
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        out: list[Any] = [type(value).__name__]
-        for f in dataclasses.fields(value):
-            out += [f.name, *_parts(getattr(value, f.name))]
-        return out
+        return (
+            type(value).__name__,
+            *(content_key(getattr(value, f.name)) for f in dataclasses.fields(value)),
+        )
     if isinstance(value, np.ndarray):
-        return [value]
-    if isinstance(value, dict):
-        return [sorted(value)] + [p for k in sorted(value) for p in _parts(value[k])]
-    if isinstance(value, list | tuple):
-        return [len(value)] + [p for v in value for p in _parts(v)]
-    if isinstance(value, Path):
-        return [str(value)]
+        return (value.dtype.str, value.shape, np.ascontiguousarray(value).tobytes())
     if isinstance(value, np.generic):
-        return [value.item()]
+        return value.item()
+    if isinstance(value, Mapping):
+        return tuple((str(k), content_key(v)) for k, v in value.items())
+    if isinstance(value, list | tuple):
+        return tuple(content_key(v) for v in value)
+    if isinstance(value, Path):
+        return str(value)
     if value is None or isinstance(value, bool | int | float | str | bytes):
-        return [value]
-    if hasattr(value, "items"):  # a read-only mapping
-        return _parts(dict(value.items()))
-    raise TypeError(f"spec_digest: cannot digest a {type(value).__name__}")
+        return value
+    raise TypeError(f"content_key: cannot key a {type(value).__name__}")

@@ -15,19 +15,19 @@ content: the arm, the IK, the link kinematics, RNEA, the structure's topology.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
 
 from flexpin import fem
-from flexpin.analysis.cache import AnalysisCache, spec_digest
+from flexpin.analysis.cache import AnalysisCache, content_key
 from flexpin.analysis.limits import check_memory
 from flexpin.analysis.result import Result, resolved_study
 from flexpin.analysis.warnings import large_deflection_warnings, link_table
-from flexpin.base.digest import content_digest
 from flexpin.base.fourier import resample
 from flexpin.elastic.deflection import deviation
 from flexpin.elastic.links import link_frequency_hz, resonance_warnings
@@ -65,8 +65,18 @@ class _Run:
     cache: AnalysisCache | None
     timing: dict[str, float] = field(default_factory=dict)
 
-    def reuse(self, stage: str, key: str, make: Callable[[], T]) -> T:
+    def reuse(self, stage: str, key: Hashable, make: Callable[[], T]) -> T:
         return make() if self.cache is None else self.cache.get(stage, key, make)
+
+    @cached_property
+    def path_key(self) -> Hashable:
+        """The content of the path, the IK options and the initial configuration (what the IK reads)."""
+        s = self.study
+        return content_key((s.trajectory, s.ik, s.initial_q_rad))
+
+    @cached_property
+    def payload_key(self) -> Hashable:
+        return content_key(self.study.payload)
 
     def timed(self, stage: str, start: float) -> None:
         self.timing[stage] = self.timing.get(stage, 0.0) + time.perf_counter() - start
@@ -82,9 +92,7 @@ def arm_of(study: Study, cache: AnalysisCache | None = None) -> ArmModel:
         return build_arm(study)
     kin = cache.get("kinematic arm", study.robot.digest, lambda: kinematic_arm(study))
     specs = beam_specs(study, [s.name for s in kin.segments])
-    return cache.get(
-        "arm", content_digest(kin.digest, [repr(s) for s in specs]), lambda: section_arm(kin, specs)
-    )
+    return cache.get("arm", (kin.digest, specs), lambda: section_arm(kin, specs))
 
 
 def _start(study: Study, arm: ArmModel | None, cache: AnalysisCache | None) -> _Run:
@@ -94,12 +102,9 @@ def _start(study: Study, arm: ArmModel | None, cache: AnalysisCache | None) -> _
     return run
 
 
-def _ik_key(run: _Run, n: int) -> str:
+def _ik_key(run: _Run, n: int) -> Hashable:
     """The content of what the IK at n samples reads: kinematics, path, options, initial q."""
-    s = run.study
-    return content_digest(
-        run.arm.kinematic_digest, spec_digest(s.trajectory), spec_digest(s.ik), s.initial_q_rad, n
-    )
+    return (run.arm.kinematic_digest, run.path_key, n)
 
 
 def _joint_motion(run: _Run, path: TaskPath, n: int) -> JointMotion:
@@ -139,7 +144,7 @@ def _rigid_stage(run: _Run, n: int) -> tuple[TaskPath, RigidMotion]:
     run.timed("kinematics", t0)
     t0 = time.perf_counter()
     links = run.reuse("link kinematics", ik_key, lambda: link_kinematics(arm, joints))
-    rnea_key = content_digest(arm.digest, ik_key, spec_digest(study.payload))
+    rnea_key = (arm.digest, ik_key, run.payload_key)
     rigid = run.reuse("rnea", rnea_key, lambda: rigid_motion(arm, path, joints, links))
     run.timed("dynamics", t0)
     return path, rigid
@@ -154,7 +159,7 @@ def _structure(run: _Run, rigid: RigidMotion) -> ArmStructure:
         dict(run.study.joint_stiffness_nm_rad),
         a.timoshenko,
         a.spatial,
-        shared=None if run.cache is None else run.cache.shared,
+        reuse=None if run.cache is None else run.cache.get,
     )
     run.timed("structure", t0)
     return structure
@@ -182,9 +187,8 @@ def _internal_steps(run: _Run, structure: ArmStructure, arm_modes: _Modes | None
 
 
 def _smooth(run: _Run) -> bool:
-    study = run.study
-    key = content_digest(spec_digest(study.trajectory), spec_digest(study.payload))
-    return run.reuse("smooth loads", key, lambda: loads_are_smooth(study))
+    key = (run.path_key, run.payload_key)
+    return run.reuse("smooth loads", key, lambda: loads_are_smooth(run.study))
 
 
 def loads_are_smooth(study: Study, harmonics: int = 16, share: float = 1e-6) -> bool:
@@ -295,7 +299,9 @@ def _result(
     t0 = time.perf_counter()
     out = slice(None, None, stride)
     dev = deviation(rigid.end_position_m[out], response.end_deflection_m[out], path.deviation_direction[out])
-    links = link_table(structure, response)
+    alone = (run.arm.digest, run.study.analysis.timoshenko, structure.planar)
+    frequencies = run.reuse("link frequencies", alone, lambda: _link_frequencies(structure))
+    links = link_table(structure, response, frequencies)
     warnings = resonance_warnings(structure, path.period_s, response.arm_frequencies_hz)
     warnings += large_deflection_warnings(links)
     run.timed("recovery", t0)
@@ -328,6 +334,11 @@ def _result(
         stride=stride,
         steps=steps,
     )
+
+
+def _link_frequencies(structure: ArmStructure) -> list[float]:
+    """Each flexible link's first frequency alone, clamped at its root [Hz]."""
+    return [link_frequency_hz(structure, k) for k in range(len(structure.links))]
 
 
 def analyze_rigid(study: Study, arm: ArmModel | None = None, cache: AnalysisCache | None = None) -> Result:

@@ -6,10 +6,10 @@ stress and its largest elastic tip translation over the solver's steps.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import cast
 
 from flexpin import fem
-from flexpin.elastic.links import link_frequency_hz
 from flexpin.elastic.response import ElasticResponse
 from flexpin.elastic.whole_arm import ArmStructure
 
@@ -20,11 +20,13 @@ __all__ = ["link_table", "large_deflection_warnings", "LARGE_DEFLECTION_SHARE"]
 LARGE_DEFLECTION_SHARE = 0.1
 
 
-def link_table(structure: ArmStructure, response: ElasticResponse) -> dict[str, dict[str, float]]:
+def link_table(
+    structure: ArmStructure, response: ElasticResponse, frequencies_hz: Sequence[float]
+) -> dict[str, dict[str, float]]:
     """The result's table of the flexible links.
 
-    Per link: ``length_m``, ``mass_kg``, ``first_frequency_hz``, ``max_stress_pa`` and
-    ``max_tip_deflection_m``.
+    Per link: ``length_m``, ``mass_kg``, ``first_frequency_hz`` (given: the link alone,
+    :func:`flexpin.elastic.links.link_frequency_hz`), ``max_stress_pa`` and ``max_tip_deflection_m``.
     """
     out = {}
     props = cast(tuple[fem.BeamProperties, ...], structure.frame.properties)  # a tuple once built
@@ -33,7 +35,7 @@ def link_table(structure: ArmStructure, response: ElasticResponse) -> dict[str, 
         out[mesh.name] = {
             "length_m": mesh.length_m,
             "mass_kg": mu * mesh.length_m,
-            "first_frequency_hz": link_frequency_hz(structure, k),
+            "first_frequency_hz": float(frequencies_hz[k]),
             "max_stress_pa": float(response.peak_stress_pa[mesh.elements].max()),
             "max_tip_deflection_m": float(response.peak_translation_m[mesh.nodes[-1]]),
         }

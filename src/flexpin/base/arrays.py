@@ -13,7 +13,10 @@ __all__ = ["readonly", "cross"]
 def readonly(
     x: Any, shape: tuple[int | None, ...] | None = None, name: str = "array", dtype: Any = float
 ) -> NDArray[Any]:
-    """A read-only copy of ``x`` as ``dtype``, its shape checked when ``shape`` is given.
+    """``x`` as a read-only array of ``dtype``, its shape checked when ``shape`` is given.
+
+    An array that is already read-only and of that type is kept (frozen objects may share it);
+    anything else is copied first, so that no one else can change it.
 
     Args:
         x: Anything numpy turns into an array.
@@ -24,13 +27,15 @@ def readonly(
     Raises:
         ValueError: The shape differs (the message shows both); a programming error, not a user one.
     """
-    a = np.array(x, dtype=dtype)
+    keep = isinstance(x, np.ndarray) and x.dtype == dtype and not x.flags.writeable
+    a = x if keep else np.array(x, dtype=dtype)
     if shape is not None and (
         a.ndim != len(shape) or any(s is not None and s != n for s, n in zip(shape, a.shape, strict=True))
     ):
         want = "(" + ", ".join("*" if s is None else str(s) for s in shape) + ")"
         raise ValueError(f"{name}: expected shape {want}, got {a.shape}")
-    a.setflags(write=False)
+    if not keep:
+        a.setflags(write=False)
     return a
 
 

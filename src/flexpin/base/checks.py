@@ -8,8 +8,9 @@ property: ``ModelError``), so that a bad value never travels on as NaN, infinity
 from __future__ import annotations
 
 import math
-import numbers
 from typing import Any
+
+import numpy as np
 
 from flexpin.errors import FlexpinError, StudyError
 
@@ -18,7 +19,10 @@ __all__ = ["number", "is_number", "short_repr"]
 
 def is_number(value: Any) -> bool:
     """Whether ``value`` is a real number (Python or numpy int or float; ``bool`` is not)."""
-    return isinstance(value, numbers.Real) and not isinstance(value, bool) and type(value).__name__ != "bool_"
+    return isinstance(value, _REALS) and not isinstance(value, bool | np.bool_)
+
+
+_REALS = (int, float, np.integer, np.floating)
 
 
 def number(

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from flexpin.base.arrays import cross
+from flexpin.base.arrays import cross, readonly
 
 __all__ = ["Deviation", "end_deflection", "deviation"]
 
@@ -39,12 +39,9 @@ class Deviation:
     rms_deviation_m: float
 
     def __post_init__(self) -> None:
-        n = self.deviation_m.shape[0]
+        n = np.shape(self.deviation_m)[0]
         for name, want in [("flexible_path_m", (n, 3)), ("deflection_m", (n, 3)), ("deviation_m", (n,))]:
-            got = getattr(self, name).shape
-            if got != want:
-                raise ValueError(f"Deviation.{name} has shape {got}, expected {want}")
-            getattr(self, name).setflags(write=False)
+            object.__setattr__(self, name, readonly(getattr(self, name), want, f"Deviation.{name}"))
 
 
 def end_deflection(

@@ -96,28 +96,6 @@ def _to_frame(frame: FloatArray, P: FloatArray, v: FloatArray) -> FloatArray:
     return v @ (P.T @ frame)
 
 
-def _unit_load_maps(length_m: float, planar: bool) -> tuple[FloatArray, FloatArray]:
-    """Linear maps from end values of q (force/length) and m (moment/length) to element loads.
-
-    Returns:
-        ``(Bq, Bm)``: f_e = Bq @ [q_start, q_end] + Bm @ [m_start, m_end] (local components).
-    """
-    nq, nm = (2, 1) if planar else (3, 3)
-    cols_q, cols_m = [], []
-    for end in range(2):
-        for k in range(nq):
-            q = np.zeros((2, nq))
-            q[end, k] = 1.0
-            cols_q.append(fem.distributed_load_local(length_m, q[0], q[1], planar=planar))
-        for k in range(nm):
-            m = np.zeros((2, nm))
-            m[end, k] = 1.0
-            cols_m.append(
-                fem.distributed_load_local(length_m, np.zeros(nq), np.zeros(nq), m[0], m[1], planar=planar)
-            )
-    return np.array(cols_q).T, np.array(cols_m).T
-
-
 def beam_loads(
     rigid: RigidMotion,
     beam: LinkBeam,
@@ -126,7 +104,7 @@ def beam_loads(
     P: FloatArray,
     node_world: FloatArray,
     g_world: FloatArray,
-    planar: bool,
+    maps: tuple[FloatArray, FloatArray],
 ) -> FloatArray:
     """Consistent element loads of a link's d'Alembert loads (distributed inertia, gravity, torsion).
 
@@ -138,7 +116,7 @@ def beam_loads(
         P: (3, 3) world to FE rotation.
         node_world: (N, n_el + 1, 3) rigid positions of its nodes [m].
         g_world: Gravity [m/s^2].
-        planar: Whether the structure is planar.
+        maps: :func:`flexpin.fem.linear_load_maps` of the link's element length (planar or not).
 
     Returns:
         (N, n_el, 2 dpn) element loads in element frames [N, N m].
@@ -149,8 +127,9 @@ def beam_loads(
         rigid.acceleration_origin_world[:, i], rigid.omega_world[:, i], rigid.alpha_world[:, i], r
     )
     q_local = _to_frame(frame, P, prop.mu_kg_m * (g_world[None, None, :] - acc))
+    Bq, Bm = maps
+    planar = Bm.shape[1] == 2
     nq = 2 if planar else 3
-    Bq, Bm = _unit_load_maps(beam.length_m / beam.elements, planar)
     f_el = np.concatenate([q_local[:, :-1, :nq], q_local[:, 1:, :nq]], axis=2) @ Bq.T
     if not planar:  # torsional inertia: moment -(I_t alpha_e + omega_e x I_t omega) per length
         it = prop.polar_inertia_per_length_kg_m

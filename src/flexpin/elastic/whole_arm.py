@@ -19,9 +19,9 @@ attach its root, hang the rigid bodies, then assemble.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Hashable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,6 +39,7 @@ from flexpin.elastic.loads import (
 )
 from flexpin.errors import FrameNotFound, RobotError
 from flexpin.fem.constraints import RigidLinkMap
+from flexpin.fem.elements import linear_load_maps
 from flexpin.fem.topology import Topology
 from flexpin.motion.dynamics import RigidMotion
 from flexpin.motion.rigidbody import (
@@ -50,10 +51,13 @@ from flexpin.motion.rigidbody import (
 )
 from flexpin.robot.model import ArmModel, LinkBeam
 
-__all__ = ["LinkMesh", "ArmStructure", "build_structure"]
+__all__ = ["LinkMesh", "ArmStructure", "build_structure", "Reuse"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
+T = TypeVar("T")
+#: ``reuse(kind, key, make)``: an earlier ``make()`` of an equal content ``key``, or ``make()``.
+Reuse = Callable[[str, Hashable, Callable[[], Any]], Any]
 
 
 @dataclass(frozen=True)
@@ -157,6 +161,7 @@ class _Builder:
     P: FloatArray  # world to FE rotation
     planar: bool
     stiffness: dict[str, float]  # joints still to receive their spring
+    reuse: Reuse
     positions: list[FloatArray] = field(default_factory=list)  # (N, 3) world, one per node
     elements: list[tuple[int, int]] = field(default_factory=list)
     props: list[fem.BeamProperties] = field(default_factory=list)
@@ -189,7 +194,7 @@ def build_structure(
     joint_stiffness_nm_rad: Mapping[str, float] | None = None,
     timoshenko: bool = False,
     spatial: bool = False,
-    shared: Callable[[Topology], Topology] | None = None,
+    reuse: Reuse | None = None,
 ) -> ArmStructure:
     """Build the whole arm's structure, matrices and d'Alembert loads at every sample.
 
@@ -199,8 +204,9 @@ def build_structure(
         joint_stiffness_nm_rad: Joint name to torsional stiffness [N m/rad]; absent joints are rigid.
         timoshenko: Use Timoshenko elements.
         spatial: Use the spatial model (6 dof per node) even for a planar arm.
-        shared: Returns a topology equal to the one given that was met before (its dof map and assembly
-            plans already built), e.g. ``AnalysisCache.shared``; ``None``: the structure makes its own.
+        reuse: ``reuse(kind, key, make)`` returns an earlier ``make()`` for an equal content ``key``
+            (``AnalysisCache.get``): the FE model, its topology (with the dof map and the assembly
+            plans) and the load maps of an element length are then built once; ``None``: all built here.
 
     Returns:
         The :class:`ArmStructure`.
@@ -224,7 +230,7 @@ def build_structure(
             "gravity has a component normal to the planar arm's plane: that load needs the spatial "
             "analysis (set analysis.spatial = true)"
         )
-    b = _Builder(arm, rigid, P, planar, stiffness)
+    b = _Builder(arm, rigid, P, planar, stiffness, reuse or _make)
     end_node = -1
     for k, beam in enumerate(arm.beams):
         nodes_world = _link_nodes(rigid, beam)
@@ -235,7 +241,7 @@ def build_structure(
     _hang_end(b, end_node)
     if b.stiffness:
         raise RobotError(f"joint stiffness given for {sorted(b.stiffness)}, which join no two flexible links")
-    return _assemble(b, end_node, timoshenko, shared)
+    return _assemble(b, end_node, timoshenko)
 
 
 def _link_nodes(rigid: RigidMotion, beam: LinkBeam) -> FloatArray:
@@ -290,7 +296,9 @@ def _mesh_link(b: _Builder, k: int, beam: LinkBeam, nodes_world: FloatArray, roo
     axes_w = b.rigid.rotation_joint_to_world[:, beam.joint_id] @ beam.rotation_beam_in_joint
     frame, swap = element_frames(b.P, axes_w, b.planar)
     prop = beam_properties(beam, planar_swap=swap)
-    loads = beam_loads(rigid, beam, prop, frame, b.P, nodes_world, np.asarray(b.arm.gravity_m_s2), b.planar)
+    length = beam.length_m / n_el
+    maps = b.reuse("load maps", (length, b.planar), lambda: linear_load_maps(length, b.planar))
+    loads = beam_loads(rigid, beam, prop, frame, b.P, nodes_world, np.asarray(b.arm.gravity_m_s2), maps)
     first = len(b.elements)
     b.elements.extend(zip(nodes[:-1], nodes[1:], strict=True))
     b.props.extend([prop] * n_el)
@@ -347,9 +355,7 @@ def _hang_end(b: _Builder, end_node: int) -> None:
     b.hang(end_node, None, np.concatenate([F, moment], axis=1), owner)
 
 
-def _assemble(
-    b: _Builder, end_node: int, timoshenko: bool, shared: Callable[[Topology], Topology] | None
-) -> ArmStructure:
+def _assemble(b: _Builder, end_node: int, timoshenko: bool) -> ArmStructure:
     """The FE structure of what the steps collected, its K, M and F at every sample."""
     P, planar, N = b.P, b.planar, b.rigid.time_s.shape[0]
     dpn = 3 if planar else 6
@@ -374,23 +380,7 @@ def _assemble(
         nodal[:, node] += w_fe
         if node == b.meshes[owner].nodes[0]:
             cut_loads[:, owner] += w_fe
-    options = {
-        "nodes_m": node_fe[0],
-        "elements": np.array(b.elements),
-        "planar": planar,
-        "clamped": (0,),
-        "springs": tuple(b.springs),
-    }
-    topology = Topology.of(len(b.positions), planar, options["elements"], (0,), (), options["springs"])
-    frame = fem.FrameStructure(
-        **options,
-        properties=tuple(b.props),
-        element_axes=element_axes[0],
-        body_nodes=tuple(b.body_nodes),
-        body_masses=bodies[0],
-        timoshenko=timoshenko,
-        topology=topology if shared is None else shared(topology),
-    )
+    frame = _frame(b, node_fe[0], element_axes[0], bodies[0], timoshenko)
     K, M = fem.assemble_series(frame, element_axes, bodies)
     F = fem.element_loads_to_global(frame, element_loads, element_axes) + fem.nodal_loads(frame, nodal)
     links = tuple(fem.RigidLink(m, s) for m, s in b.rigid_links)
@@ -420,6 +410,40 @@ def _assemble(
         constraint=T,
         rigid_links=links,
     )
+
+
+def _frame(
+    b: _Builder, nodes_fe: FloatArray, axes: FloatArray, bodies: FloatArray, timoshenko: bool
+) -> fem.FrameStructure:
+    """The FE model at the first sample (its topology shared when met before; reused when all is)."""
+    elements = np.array(b.elements)
+    springs = tuple(b.springs)
+    topology = Topology.of(len(b.positions), b.planar, elements, (0,), (), springs)
+    shared = b.reuse("fe topology", topology, lambda: topology)
+    key = (topology, tuple(b.props), tuple(tuple(s.stiffness_nm_rad) for s in springs), timoshenko)
+    key += (tuple(b.body_nodes), nodes_fe.tobytes(), axes.tobytes(), bodies.tobytes())
+    return b.reuse(
+        "fe model",
+        key,
+        lambda: fem.FrameStructure(
+            nodes_m=nodes_fe,
+            elements=elements,
+            properties=tuple(b.props),
+            planar=b.planar,
+            element_axes=axes,
+            clamped=(0,),
+            springs=springs,
+            body_nodes=tuple(b.body_nodes),
+            body_masses=bodies,
+            timoshenko=timoshenko,
+            topology=shared,
+        ),
+    )
+
+
+def _make(kind: str, key: Hashable, make: Callable[[], T]) -> T:
+    """The reuse of nothing: ``make()``."""
+    return make()
 
 
 def _joint_axis_in_joint(model: Any, joint_id: int) -> FloatArray:

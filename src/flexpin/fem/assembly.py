@@ -68,12 +68,6 @@ def _to_global(structure: FrameStructure, local: Array, axes: Array) -> Array:
     return out
 
 
-def _einsum_path(spec: str, *shapes: tuple[int, ...]) -> list[str | tuple[int, ...]]:
-    """The contraction order ``optimize=True`` picks for operands of these shapes."""
-    operands = [np.broadcast_to(0.0, shape) for shape in shapes]
-    return np.einsum_path(spec, *operands, optimize=True)[0]
-
-
 def _body_plan(topology: Topology, body_nodes: tuple[int, ...]) -> ScatterPlan:
     """Plan of the rigid-body blocks (nb, dpn, dpn), about their nodes, onto the flattened free M."""
 
@@ -221,10 +215,14 @@ def _element_blocks(structure: FrameStructure, locals_: list[Array]) -> Array:
 
 
 def _blocks_first(r_shape: tuple[int, ...], local_shape: tuple[int, ...]) -> bool:
-    """Whether einsum's optimizer would contract R with the blocks first (R b) R^T, not R (x) R first."""
+    """Whether ``np.einsum(..., optimize=True)`` contracts R with the blocks first, (R b) R^T.
+
+    Its optimizer forms R (x) R first only for constant 12 x 12 (spatial) element matrices over more
+    than one sample (the order it picks for ``neip,eapbq,nejq->neaibj``, checked for 1 to 32768
+    samples and 1 to 64 elements); the same order here gives the same bits.
+    """
     per_sample = len(local_shape) == 6
-    spec = f"neip,{'neapbq' if per_sample else 'eapbq'},nejq->neaibj"
-    return tuple(_einsum_path(spec, r_shape, local_shape, r_shape)[1]) != (0, 2)
+    return per_sample or local_shape[-2] != 4 or r_shape[0] < 2
 
 
 def _rotated_blocks(

@@ -28,6 +28,7 @@ __all__ = [
     "geometric_stiffness_local",
     "distributed_load_local",
     "point_load_local",
+    "linear_load_maps",
     "shear_factor_rectangle",
     "dofs_per_node",
 ]
@@ -139,16 +140,27 @@ def _bar(value: float) -> Array:
     return value * np.array([[1.0, -1.0], [-1.0, 1.0]])
 
 
+#: Indices in the element vector of each field: axial, torsion, x-y and x-z bending (planar, spatial).
+_LAYOUTS = {
+    True: {"ax": [0, 3], "xy": [1, 2, 4, 5]},
+    False: {"ax": [0, 6], "tor": [3, 9], "xy": [1, 5, 7, 11], "xz": [2, 4, 8, 10]},
+}
+#: Flat positions, row-major in the element matrix, of the block of each field's rows and columns.
+_POSITIONS = {
+    (planar, tuple(idx)): (np.array(idx)[:, None] * (6 if planar else 12) + np.array(idx)[None, :]).ravel()
+    for planar, fields in _LAYOUTS.items()
+    for idx in fields.values()
+}
+
+
 def _layout(planar: bool) -> dict[str, list[int]]:
     """Indices in the element vector of each field: axial, torsion, x-y and x-z bending."""
-    if planar:
-        return {"ax": [0, 3], "xy": [1, 2, 4, 5]}
-    return {"ax": [0, 6], "tor": [3, 9], "xy": [1, 5, 7, 11], "xz": [2, 4, 8, 10]}
+    return _LAYOUTS[planar]
 
 
 def _place(out: Array, idx: list[int], block: Array) -> None:
-    """Add ``block`` to the rows and columns ``idx`` of ``out``."""
-    out[np.ix_(idx, idx)] += block
+    """Add ``block`` to the rows and columns ``idx`` of the element matrix ``out``."""
+    out.reshape(-1)[_POSITIONS[out.shape[0] == 6, tuple(idx)]] += block.ravel()
 
 
 def stiffness_local(props: BeamProperties, length_m: float, planar: bool, timoshenko: bool = False) -> Array:
@@ -292,16 +304,25 @@ _XI = 0.5 * (_GP + 1.0)
 _WXI = 0.5 * _GW
 
 
-def _shapes(xi: Array, L: float) -> tuple[Array, Array, Array]:
-    """Linear N (2, q), Hermite H (4, q) and dH/dx (4, q) at xi."""
+def _unit_shapes(xi: Array) -> tuple[Array, Array, Array]:
+    """The shape polynomials at xi before the length enters: linear (2, q), Hermite (4, q), dH/dxi (4, q)."""
     lin = np.array([1.0 - xi, xi])
-    h = np.array(
-        [1 - 3 * xi**2 + 2 * xi**3, L * (xi - 2 * xi**2 + xi**3), 3 * xi**2 - 2 * xi**3, L * (xi**3 - xi**2)]
-    )
-    dh = np.array(
-        [(-6 * xi + 6 * xi**2) / L, 1 - 4 * xi + 3 * xi**2, (6 * xi - 6 * xi**2) / L, 3 * xi**2 - 2 * xi]
-    )
+    h = np.array([1 - 3 * xi**2 + 2 * xi**3, xi - 2 * xi**2 + xi**3, 3 * xi**2 - 2 * xi**3, xi**3 - xi**2])
+    dh = np.array([-6 * xi + 6 * xi**2, 1 - 4 * xi + 3 * xi**2, 6 * xi - 6 * xi**2, 3 * xi**2 - 2 * xi])
     return lin, h, dh
+
+
+def _shapes(
+    xi: Array, L: float, unit: tuple[Array, Array, Array] | None = None
+) -> tuple[Array, Array, Array]:
+    """Linear N (2, q), Hermite H (4, q) and dH/dx (4, q) at xi (``unit``: :func:`_unit_shapes` of xi)."""
+    lin, h, dh = _unit_shapes(xi) if unit is None else unit
+    h = np.array([h[0], L * h[1], h[2], L * h[3]])  # the rotation dofs carry the length
+    dh = np.array([dh[0] / L, dh[1], dh[2] / L, dh[3]])
+    return lin, h, dh
+
+
+_GAUSS_SHAPES = _unit_shapes(_XI)  # at the quadrature points, computed once (constants of the rule)
 
 
 def _vec(value: ArrayLike | None, size: int, name: str) -> Array:
@@ -359,6 +380,39 @@ def distributed_load_local(
     q = np.outer(q0, 1.0 - _XI) + np.outer(q1, _XI)
     m = np.outer(m0, 1.0 - _XI) + np.outer(m1, _XI)
     return _loads_at(_XI, _WXI * L, L, q, m, planar)
+
+
+def linear_load_maps(length_m: float, planar: bool = False) -> tuple[Array, Array]:
+    """The consistent loads of linearly varying forces and moments per length, as two matrices.
+
+    ``f_e = Bq @ [q_start; q_end] + Bm @ [m_start; m_end]`` for the end values of the force q and the
+    moment m per length (element frame): the loads of :func:`distributed_load_local`, bit for bit (the
+    same quadrature, exact for cubic shapes times linear loads).
+
+    Args:
+        length_m: Element length L [m].
+        planar: Planar (6 loads from q (x, y) and m about z) or spatial (12 loads from q and m (3,)).
+
+    Returns:
+        ``(Bq, Bm)``: (2 dpn, 2 nq) and (2 dpn, 2 nm), nq = 2 or 3 and nm = 1 or 3 values per end.
+    """
+    L = _check_length(length_m)
+    lin, h, dh = _shapes(_XI, L, _GAUSS_SHAPES)
+    lay = _layout(planar)
+    nq, nm = (2, 1) if planar else (3, 3)
+    n = 2 * dofs_per_node(planar)
+    Bq, Bm = np.zeros((n, 2 * nq)), np.zeros((n, 2 * nm))
+    sign = np.array([1.0, -1.0, 1.0, -1.0])
+    for end in range(2):
+        w = _WXI * L * lin[end]  # the quadrature weights times this end's share of the load
+        Bq[lay["ax"], end * nq] = lin @ w
+        Bq[lay["xy"], end * nq + 1] = h @ w
+        Bm[lay["xy"], end * nm + nm - 1] = dh @ w
+        if not planar:
+            Bq[lay["xz"], end * nq + 2] = sign * (h @ w)
+            Bm[lay["xz"], end * nm + 1] = -sign * (dh @ w)
+            Bm[lay["tor"], end * nm] = lin @ w
+    return Bq, Bm
 
 
 def point_load_local(

@@ -293,11 +293,10 @@ def _cholesky_solves(Ks: Array, f: Array) -> tuple[Array, CholeskyFactors] | Non
     """u_k = K_k^-1 f_k by LAPACK posv or, for a narrow band, pbsv (factor and solve in one call).
 
     Returns u and the factors, or ``None`` when a K is not positive definite or a pivot is below
-    1e-11 of its largest diagonal. The loop only calls LAPACK: it is 3-5x faster than numpy's batched
-    ``cholesky`` + ``solve`` (which copy every matrix and solve by LU) from 32 x 48 to 4096 x 102
-    (benchmarked). A beam chain numbered along the arm has a lower bandwidth of one element's dofs
-    less one (5 planar, 11 spatial): its band factor costs nf kd^2 instead of nf^3 / 3 flops; with the
-    band found, 2.8x faster on the seed (48 dofs) and 2.2x on the spatial arms (96), 32 samples.
+    1e-11 of its largest diagonal. The loop only calls LAPACK (numpy's batched ``cholesky`` +
+    ``solve`` copies every matrix and solves by LU; ``docs/performance.md`` compares them). A beam
+    chain numbered along the arm has a lower bandwidth of one element's dofs less one (5 planar, 11
+    spatial): its band factor costs nf kd^2 instead of nf^3 / 3 flops.
     """
     single, nf = len(Ks) == 1, Ks.shape[-1]
     kd = lower_bandwidth(Ks)

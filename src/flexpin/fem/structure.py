@@ -66,18 +66,18 @@ class RotationalSpring:
     axis: Array | None = None
 
     def __post_init__(self) -> None:
-        k = np.atleast_1d(np.asarray(self.stiffness_nm_rad, dtype=float)).copy()
-        if k.shape not in ((1,), (3,)) or not np.all(np.isfinite(k)) or np.any(k < 0.0):
-            raise ModelError(f"RotationalSpring: stiffness_nm_rad must be 1 or 3 values >= 0, got {k}")
-        k.flags.writeable = False
+        k = readonly(np.atleast_1d(np.asarray(self.stiffness_nm_rad, dtype=float)))
+        if k.shape not in ((1,), (3,)):
+            raise ModelError(f"RotationalSpring: stiffness_nm_rad must be 1 or 3 values, got {k}")
+        for value in k:
+            number(value, "RotationalSpring: stiffness_nm_rad", strict=False, error=ModelError)
         object.__setattr__(self, "stiffness_nm_rad", k)
         if self.axis is not None:
-            a = np.asarray(self.axis, dtype=float).reshape(3).copy()
+            a = readonly(np.asarray(self.axis, dtype=float).reshape(3))
             if abs(np.linalg.norm(a) - 1.0) > 1e-9 or k.shape != (1,):
                 raise ModelError(
                     f"RotationalSpring: axis must be a unit vector with one stiffness, got {a}, {k}"
                 )
-            a.flags.writeable = False
             object.__setattr__(self, "axis", a)
         if self.node_a == self.node_b:
             raise ModelError(f"RotationalSpring: node_a and node_b must differ, got {self.node_a}")

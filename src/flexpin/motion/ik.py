@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from flexpin.base.arrays import readonly
 from flexpin.errors import IKNotConverged, Singular
 from flexpin.motion.limits import beyond_limits, check_limits
 from flexpin.motion.path import TaskPath
@@ -53,12 +54,14 @@ class JointMotion:
 
     def __post_init__(self) -> None:
         n = np.shape(self.time_s)[0]
-        for name in ("time_s", "q", "v", "a", "iterations"):
-            arr = np.array(getattr(self, name))
-            if arr.shape[0] != n or arr.ndim != (1 if name in ("time_s", "iterations") else 2):
-                raise ValueError(f"JointMotion.{name}: expected {n} samples, got shape {arr.shape}")
-            arr.setflags(write=False)
-            object.__setattr__(self, name, arr)
+        for name, shape, dtype in (
+            ("time_s", (n,), float),
+            ("q", (n, None), float),
+            ("v", (n, None), float),
+            ("a", (n, None), float),
+            ("iterations", (n,), np.int64),
+        ):
+            object.__setattr__(self, name, readonly(getattr(self, name), shape, f"JointMotion.{name}", dtype))
 
     def __repr__(self) -> str:
         n, nq, it = self.time_s.size, self.q.shape[1], self.iterations.max()

@@ -9,7 +9,6 @@ read once, here; :func:`with_overrides` re-validates a study with more overrides
 
 from __future__ import annotations
 
-import copy
 import math
 import tomllib
 from collections.abc import Mapping
@@ -135,12 +134,12 @@ def load_study(path: str | Path | None = None, overrides: Mapping[str, Any] | No
         raise StudyError(f"study file {str(file)!r} is not valid TOML: {exc}") from None
     except RecursionError:
         raise StudyError(f"study file {str(file)!r} nests its tables or arrays too deeply") from None
-    return parse_study(tables, file, overrides, {str(file): data})
+    return _validated(tables, file, dict(overrides or {}), {str(file): data})
 
 
 def with_overrides(study: Study, overrides: Mapping[str, Any]) -> Study:
     """The study with more overrides, validated again from its own tables and file bytes (no disk)."""
-    return parse_study(study.tables, study.path, {**study.overrides, **overrides}, study.files)
+    return _validated(study.tables, study.path, {**study.overrides, **overrides}, dict(study.files))
 
 
 def parse_study(
@@ -163,11 +162,27 @@ def parse_study(
     Raises:
         StudyError: An invalid key or value; the message says whether the file or an override gave it.
     """
+    return _validated(copy_tables(tables), path, dict(overrides or {}), dict(files or {}))
+
+
+def _validated(
+    tables: dict[str, Any], path: Path | None, overrides: dict[str, Any], files: dict[str, bytes]
+) -> Study:
+    """:func:`parse_study` of tables that are the study's own (kept, never changed)."""
     try:
-        return _parse(tables, path, dict(overrides or {}), dict(files or {}))
+        return _parse(tables, path, overrides, files)
     except StudyError as exc:
         place = _place(exc.key, path, overrides)
         raise StudyError(f"{exc} ({place})", key=exc.key) from None
+
+
+def copy_tables(node: Any) -> Any:
+    """A deep copy of parsed TOML (tables, arrays and immutable values): ``copy.deepcopy``, quicker."""
+    if isinstance(node, Mapping):
+        return {k: copy_tables(v) for k, v in node.items()}
+    if isinstance(node, list | tuple):
+        return [copy_tables(v) for v in node]
+    return node
 
 
 def _place(key: str | None, file: Path | None, overrides: Mapping[str, Any] | None) -> str:
@@ -179,9 +194,9 @@ def _place(key: str | None, file: Path | None, overrides: Mapping[str, Any] | No
 
 
 def _parse(
-    tables: Mapping[str, Any], path: Path | None, overrides: dict[str, Any], files: dict[str, bytes]
+    tables: dict[str, Any], path: Path | None, overrides: dict[str, Any], files: dict[str, bytes]
 ) -> Study:
-    t = copy.deepcopy(dict(tables))
+    t = copy_tables(tables)
     for key, value in overrides.items():
         apply_override(t, key, value)
     ck.check_keys(t, TABLES, "")
@@ -228,7 +243,7 @@ def _parse(
         payload=payload,
         ik=ik,
         analysis=analysis,
-        tables=copy.deepcopy(dict(tables)),
+        tables=tables,
         overrides=dict(overrides),
         files=files,
     )

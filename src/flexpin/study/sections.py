@@ -9,7 +9,7 @@ x-z plane) and ``Iz`` (about z, bending in the x-y plane), the torsion constant 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -137,67 +137,74 @@ def make_section(table: Mapping[str, Any], where: str = "section") -> Section:
             raise StudyError(
                 f"{where}.{key} is not a key of shape {shape!r} ({tip}keys: {valid})", key=f"{where}.{key}"
             )
-    if shape in ("square", "circle"):
-        size_key = "side_m" if shape == "square" else "diameter_m"
-        if ("area_m2" in table) == (size_key in table):
-            raise StudyError(f"{where}: give exactly one of area_m2 and {size_key}", key=f"{where}.area_m2")
-        if "area_m2" in table:
-            A = _positive(table, "area_m2", where)
-            s = math.sqrt(A) if shape == "square" else math.sqrt(4 * A / math.pi)
-        else:
-            s = _positive(table, size_key, where)
-        if shape == "square":
-            J, rt = _rect_torsion(s, s)
-            i = s**4 / 12
-            return Section(
-                "square", A if "area_m2" in table else s * s, i, i, J, 5 / 6, 5 / 6, s / 2, s / 2, rt
-            )
-        i = math.pi * s**4 / 64
-        return Section(
-            "circle",
-            A if "area_m2" in table else math.pi * s**2 / 4,
-            i,
-            i,
-            2 * i,
-            0.9,
-            0.9,
-            s / 2,
-            s / 2,
-            s / 2,
-        )
-    if shape == "rectangle":
-        b, h = _positive(table, "width_m", where), _positive(table, "height_m", where)
-        J, rt = _rect_torsion(b, h)
-        return Section("rectangle", b * h, b * h**3 / 12, h * b**3 / 12, J, 5 / 6, 5 / 6, b / 2, h / 2, rt)
-    if shape == "tube":
-        D, t = _positive(table, "outer_diameter_m", where), _positive(table, "wall_m", where)
-        if 2 * t > D:
-            raise StudyError(f"{where}.wall_m = {t} exceeds the radius {D / 2}", key=f"{where}.wall_m")
-        d = D - 2 * t
-        i = math.pi * (D**4 - d**4) / 64
-        return Section("tube", math.pi * (D**2 - d**2) / 4, i, i, 2 * i, 0.5, 0.5, D / 2, D / 2, D / 2)
-    if shape == "box":
-        b, h, t = (_positive(table, k, where) for k in ("width_m", "height_m", "wall_m"))
-        if 2 * t >= min(b, h):
-            raise StudyError(f"{where}.wall_m = {t} leaves no hollow in {b} x {h}", key=f"{where}.wall_m")
-        bi, hi = b - 2 * t, h - 2 * t
-        A = b * h - bi * hi
-        bm, hm = b - t, h - t
-        J = 2 * t * bm**2 * hm**2 / (bm + hm)  # Bredt: 4 A_m^2 t / perimeter
-        return Section(
-            "box",
-            A,
-            (b * h**3 - bi * hi**3) / 12,
-            (h * b**3 - hi * bi**3) / 12,
-            J,
-            min(1.0, 2 * t * b / A),
-            min(1.0, 2 * t * h / A),
-            b / 2,
-            h / 2,
-            J / (2 * bm * hm * t),
-        )
+    return _SHAPES[shape](table, where)
+
+
+def _size(table: Mapping[str, Any], where: str, size_key: str, from_area: Any) -> tuple[float | None, float]:
+    """(area given or ``None``, size [m]) of a square or a circle, from ``area_m2`` or ``size_key``."""
+    if ("area_m2" in table) == (size_key in table):
+        raise StudyError(f"{where}: give exactly one of area_m2 and {size_key}", key=f"{where}.area_m2")
+    if "area_m2" in table:
+        A = _positive(table, "area_m2", where)
+        return A, from_area(A)
+    return None, _positive(table, size_key, where)
+
+
+def _square(table: Mapping[str, Any], where: str) -> Section:
+    A, s = _size(table, where, "side_m", math.sqrt)
+    J, rt = _rect_torsion(s, s)
+    i = s**4 / 12
+    return Section("square", s * s if A is None else A, i, i, J, 5 / 6, 5 / 6, s / 2, s / 2, rt)
+
+
+def _circle(table: Mapping[str, Any], where: str) -> Section:
+    A, d = _size(table, where, "diameter_m", lambda area: math.sqrt(4 * area / math.pi))
+    i = math.pi * d**4 / 64
+    area = math.pi * d**2 / 4 if A is None else A
+    return Section("circle", area, i, i, 2 * i, 0.9, 0.9, d / 2, d / 2, d / 2)
+
+
+def _rectangle(table: Mapping[str, Any], where: str) -> Section:
+    b, h = _positive(table, "width_m", where), _positive(table, "height_m", where)
+    J, rt = _rect_torsion(b, h)
+    return Section("rectangle", b * h, b * h**3 / 12, h * b**3 / 12, J, 5 / 6, 5 / 6, b / 2, h / 2, rt)
+
+
+def _tube(table: Mapping[str, Any], where: str) -> Section:
+    D, t = _positive(table, "outer_diameter_m", where), _positive(table, "wall_m", where)
+    if 2 * t > D:
+        raise StudyError(f"{where}.wall_m = {t} exceeds the radius {D / 2}", key=f"{where}.wall_m")
+    d = D - 2 * t
+    i = math.pi * (D**4 - d**4) / 64
+    return Section("tube", math.pi * (D**2 - d**2) / 4, i, i, 2 * i, 0.5, 0.5, D / 2, D / 2, D / 2)
+
+
+def _box(table: Mapping[str, Any], where: str) -> Section:
+    b, h, t = (_positive(table, k, where) for k in ("width_m", "height_m", "wall_m"))
+    if 2 * t >= min(b, h):
+        raise StudyError(f"{where}.wall_m = {t} leaves no hollow in {b} x {h}", key=f"{where}.wall_m")
+    bi, hi = b - 2 * t, h - 2 * t
+    A = b * h - bi * hi
+    bm, hm = b - t, h - t
+    J = 2 * t * bm**2 * hm**2 / (bm + hm)  # Bredt: 4 A_m^2 t / perimeter
+    iy, iz = (b * h**3 - bi * hi**3) / 12, (h * b**3 - hi * bi**3) / 12
+    ky, kz = min(1.0, 2 * t * b / A), min(1.0, 2 * t * h / A)
+    return Section("box", A, iy, iz, J, ky, kz, b / 2, h / 2, J / (2 * bm * hm * t))
+
+
+def _custom(table: Mapping[str, Any], where: str) -> Section:
     A = _positive(table, "area_m2", where)
     iy, iz, j = (_positive(table, k, where) for k in ("iy_m4", "iz_m4", "j_m4"))
     cy = _positive(table, "extreme_y_m", where) if "extreme_y_m" in table else math.sqrt(A) / 2
     cz = _positive(table, "extreme_z_m", where) if "extreme_z_m" in table else math.sqrt(A) / 2
     return Section("custom", A, iy, iz, j, 5 / 6, 5 / 6, cy, cz, max(cy, cz))
+
+
+_SHAPES: dict[str, Callable[[Mapping[str, Any], str], Section]] = {
+    "square": _square,
+    "rectangle": _rectangle,
+    "circle": _circle,
+    "tube": _tube,
+    "box": _box,
+    "custom": _custom,
+}

@@ -8,9 +8,9 @@ of stage results across sweep points (``flexpin.analysis.AnalysisCache``).
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -63,9 +63,9 @@ class RobotSpec:
     length_ratio: float | None
     mass_mode: str
 
-    @property
+    @cached_property
     def digest(self) -> str:
-        """The content of this spec (the URDF's bytes included), as a hex digest."""
+        """The content of this spec (the URDF's bytes included), as a hex digest (computed once)."""
         fields = {
             k: dict(v) if isinstance(v, Mapping) else v for k, v in vars(self).items() if k != "urdf_bytes"
         }
@@ -189,7 +189,7 @@ class Study:
     overrides: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
     files: Mapping[str, bytes] = field(default_factory=dict, repr=False, compare=False)
 
-    @property
+    @cached_property
     def digest(self) -> str:
         """The study's content (resolved tables and the bytes of every file read), as a hex digest."""
         return content_digest(self.raw, *(x for name in sorted(self.files) for x in (name, self.files[name])))
@@ -221,7 +221,7 @@ class Study:
 
     def resolved(self) -> dict[str, Any]:
         """Return a deep copy of the resolved study tables."""
-        return copy.deepcopy(self.raw)
+        return _copy_plain(self.raw)
 
     def __repr__(self) -> str:
         return (
@@ -229,3 +229,12 @@ class Study:
             f"trajectory={self.trajectory.kind!r}, payload={self.payload.kind!r}, "
             f"mass={self.robot.mass_mode!r})"
         )
+
+
+def _copy_plain(node: Any) -> Any:
+    """A deep copy of JSON-like data (dicts, lists, immutable values)."""
+    if isinstance(node, dict):
+        return {k: _copy_plain(v) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_copy_plain(v) for v in node]
+    return node

@@ -88,42 +88,72 @@ def _setup_view(vis: Any, lo: NDArray[np.float64], hi: NDArray[np.float64]) -> N
 
 def draw(vis: Any, data: AnimationData, scale: float, speed: float, tube_radius_m: float | None) -> Any:
     """Draw ``data`` into ``vis``, send the animation, and return it (see the module docstring)."""
-    import meshcat.geometry as mg
     import meshcat.transformations as tf
-    from meshcat.animation import Animation
 
-    n = data.time_s.size
     drawn = [link.nodes_rigid_m + scale * link.displacement_m for link in data.links]
     fb_drawn = data.rigid_path_m + scale * (data.flexible_path_m - data.rigid_path_m)
     placements = _visual_placements(data)
-    objects = list(data.visual_model.geometryObjects)
+    lo, hi = _bounds(_drawn_points(data, drawn, fb_drawn, placements))
+    size = float(np.max(hi - lo))
+    radius = tube_radius_m if tube_radius_m is not None else 0.012 * size
+    vmax = max((float(np.max(np.abs(link.stress_pa))) for link in data.links), default=0.0) or 1.0
+    root = vis["flexpin"]
+    legend_lo, legend_hi = _draw_legend(root, data, lo, hi, vmax, scale, speed)
+    root.set_transform(
+        tf.translation_matrix(-_setup_view(vis, np.minimum(lo, legend_lo), np.maximum(hi, legend_hi)))
+    )
+    _draw_paths(root, data, fb_drawn, radius)
+    _draw_visuals(root, data, placements)
+    colors = [stress_colors(np.abs(link.stress_pa), vmax) for link in data.links]
+    _draw_links(root, data, drawn, colors, radius)
+    return _animate(vis, data, drawn, colors, placements, speed)
 
+
+def _drawn_points(
+    data: AnimationData,
+    drawn: list[NDArray[np.float64]],
+    fb_drawn: NDArray[np.float64],
+    placements: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Every point the scene draws (paths, nodes, a ball around each visual), for the bounds."""
     clouds = [data.rigid_path_m, fb_drawn] + [d.reshape(-1, 3) for d in drawn]
-    for i, g in enumerate(objects):
+    for i, g in enumerate(data.visual_model.geometryObjects):
         r = _visual_radius(g)
         origins = placements[:, i, :3, 3]
         clouds += [origins - r, origins + r]
-    lo, hi = _bounds(np.concatenate(clouds))
-    size = float(np.max(hi - lo))
-    radius = tube_radius_m if tube_radius_m is not None else 0.012 * size
+    return np.concatenate(clouds)
 
-    # legend beside the content, in the plane of the arm
-    vmax = max((float(np.max(np.abs(link.stress_pa))) for link in data.links), default=0.0) or 1.0
+
+def _draw_legend(
+    root: Any,
+    data: AnimationData,
+    lo: NDArray[np.float64],
+    hi: NDArray[np.float64],
+    vmax: float,
+    scale: float,
+    speed: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The colour bar beside the content, in the plane of the arm; returns its bounds."""
+    import meshcat.geometry as mg
+    import meshcat.transformations as tf
+
+    size = float(np.max(hi - lo))
     png, aspect = legend_png(vmax, scale, speed, data.title)
     leg_h = max(0.8 * float(hi[1] - lo[1]), 0.3 * size)
     leg_w = aspect * leg_h
     leg_c = np.array([hi[0] + 0.08 * size + 0.5 * leg_w, 0.5 * (lo[1] + hi[1]), hi[2] + 0.01])
-    lo_all = np.minimum(lo, leg_c - [0.5 * leg_w, 0.5 * leg_h, 0.0])
-    hi_all = np.maximum(hi, leg_c + [0.5 * leg_w, 0.5 * leg_h, 0.0])
-    c = _setup_view(vis, lo_all, hi_all)
-    root = vis["flexpin"]
-    root.set_transform(tf.translation_matrix(-c))
-
     texture = mg.ImageTexture(mg.PngImage(png))
     root["legend"].set_object(
         plane_geometry(leg_w, leg_h), mg.MeshBasicMaterial(map=texture, transparent=True)
     )
     root["legend"].set_transform(tf.translation_matrix(leg_c))
+    half = np.array([0.5 * leg_w, 0.5 * leg_h, 0.0])
+    return leg_c - half, leg_c + half
+
+
+def _draw_paths(root: Any, data: AnimationData, fb_drawn: NDArray[np.float64], radius: float) -> None:
+    """The RB path (grey) and the magnified FB path (magenta) as static tubes."""
+    import meshcat.geometry as mg
 
     for name, path, color in (
         ("rigid", data.rigid_path_m, RB_PATH_COLOR),
@@ -134,7 +164,12 @@ def draw(vis: Any, data: AnimationData, scale: float, speed: float, tube_radius_
             mg.TriangularMeshGeometry(vertices, faces), mg.MeshLambertMaterial(color=color)
         )
 
-    for i, g in enumerate(objects):
+
+def _draw_visuals(root: Any, data: AnimationData, placements: NDArray[np.float64]) -> None:
+    """The URDF visuals as translucent ghosts at their first pose."""
+    import meshcat.geometry as mg
+
+    for i, g in enumerate(data.visual_model.geometryObjects):
         shape, intrinsic = visual_shape(g)
         rgba = np.asarray(g.meshColor, float)
         node = root["visuals"][g.name]
@@ -143,7 +178,18 @@ def draw(vis: Any, data: AnimationData, scale: float, speed: float, tube_radius_
         node["shape"].set_transform(intrinsic)
         node.set_transform(placements[0, i])
 
-    colors = [stress_colors(np.abs(link.stress_pa), vmax) for link in data.links]
+
+def _draw_links(
+    root: Any,
+    data: AnimationData,
+    drawn: list[NDArray[np.float64]],
+    colors: list[NDArray[np.float64]],
+    radius: float,
+) -> None:
+    """Each link's centre line (one cylinder per element, coloured by stress) and its nodes."""
+    import meshcat.geometry as mg
+    import meshcat.transformations as tf
+
     for link, x, rgb in zip(data.links, drawn, colors, strict=True):
         for e in range(x.shape[1] - 1):
             T, length = segment_pose(x[0, e], x[0, e + 1])
@@ -156,10 +202,24 @@ def draw(vis: Any, data: AnimationData, scale: float, speed: float, tube_radius_
             )
             root["links"][link.name][f"n{j}"].set_transform(tf.translation_matrix(x[0, j]))
 
+
+def _animate(
+    vis: Any,
+    data: AnimationData,
+    drawn: list[NDArray[np.float64]],
+    colors: list[NDArray[np.float64]],
+    placements: NDArray[np.float64],
+    speed: float,
+) -> Any:
+    """One keyframe per sample (a periodic motion closes its loop), sent to ``vis``; the animation."""
+    import meshcat.transformations as tf
+    from meshcat.animation import Animation
+
     anim = Animation(default_framerate=speed / data.frame_step_s)
     keys = [(float(f), k) for k, f in enumerate(data.frames)]
     if data.period_s is not None:
-        keys.append((float(n), 0))  # close the loop: sample 0 again one period later
+        keys.append((float(data.time_s.size), 0))  # close the loop: sample 0 again one period later
+    objects = list(data.visual_model.geometryObjects)
     for frame, k in keys:
         with anim.at_frame(vis, frame) as at:
             for i, g in enumerate(objects):
