@@ -85,7 +85,7 @@ def _section_a(rep: int) -> dict[str, tuple[list[float], dict[str, float]]]:
         flexpin.analyze(study)  # warm: imports
         t, r = _median(lambda s=study: _cold(s), rep)
         arm = flexpin.build_arm(study)
-        t_arm, _ = _median(lambda s=study: _arm_given(s, arm), 3 * rep)
+        t_arm, _ = _median(lambda s=study, a=arm: _arm_given(s, a), 3 * rep)
         cache = flexpin.AnalysisCache()
         flexpin.analyze(study, cache=cache)
         fresh = iter(
@@ -94,11 +94,11 @@ def _section_a(rep: int) -> dict[str, tuple[list[float], dict[str, float]]]:
                 for k in range(3 * rep)
             ]
         )
-        t_sec, _ = _median(lambda c=fresh: _new_section(c, cache), 3 * rep)
-        t_rep, _ = _median(lambda s=study: flexpin.analyze(s, cache=cache), 3 * rep)
+        t_sec, _ = _median(lambda c=fresh, k=cache: _new_section(c, k), 3 * rep)
+        t_rep, _ = _median(lambda s=study, k=cache: flexpin.analyze(s, cache=k), 3 * rep)
         out[method] = ([t, t_arm, t_sec, t_rep], r.timing_s)
         print(
-            f"(a) {method}: cold {t * 1e3:.1f} ms, arm loaded {t_arm * 1e3:.1f} ms, "
+            f"(a) {method}: cold {t * 1e3:.1f} ms, arm given {t_arm * 1e3:.1f} ms, "
             f"new section {t_sec * 1e3:.1f} ms, repeat {t_rep * 1e3:.1f} ms",
             flush=True,
         )

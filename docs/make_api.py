@@ -62,7 +62,8 @@ def page() -> str:
                 kind = "class" if inspect.isclass(obj) else "function"
                 lines.append(f"- `{name}{_signature(obj)}` ({kind}): {_summary(obj)}")
             else:
-                lines.append(f"- `{name}` = `{obj!r}`" if isinstance(obj, str | int | float) else f"- `{name}`")
+                value = f" = `{obj!r}`" if isinstance(obj, str | int | float) else ""
+                lines.append(f"- `{name}`{value}")
         lines.append("")
     return "\n".join(lines).rstrip() + "\n"
 

@@ -195,11 +195,12 @@ def write_plots(result: Result, directory: str | os.PathLike[str], scale: float 
         The PNG files written: ``path.png``, ``deviation.png``, ``torques.png``, ``links.png``.
     """
     out = Path(directory)
-    worst = int(np.argmax(np.abs(result.deviation_m)))
-    diagrams = link_diagrams(result.structure, result.elastic, worst * result.stride)
+    flexible = result.flexible_parts("the figures")
+    worst = int(np.argmax(np.abs(flexible.deviation_m)))
+    diagrams = link_diagrams(flexible.structure, flexible.elastic, worst * result.stride)
     figures = {
-        "path.png": path_overlay(result.rigid_path_m, result.flexible_path_m, scale),
-        "deviation.png": deviation_plot(result.time_s, result.deviation_m),
+        "path.png": path_overlay(result.rigid_path_m, flexible.flexible_path_m, scale),
+        "deviation.png": deviation_plot(result.time_s, flexible.deviation_m),
         "torques.png": torque_plot(result.time_s, result.tau_nm, result.joint_names),
         "links.png": link_diagram_plot(diagrams, float(result.time_s[worst])),
     }

@@ -16,16 +16,29 @@ from numpy.typing import NDArray
 from flexpin.base.arrays import readonly
 from flexpin.elastic.response import ElasticResponse
 from flexpin.elastic.whole_arm import ArmStructure
+from flexpin.errors import UsageError
 from flexpin.motion.dynamics import RigidMotion
 from flexpin.motion.path import TaskPath
 from flexpin.robot.model import ArmModel
 from flexpin.study.spec import Study
 
-__all__ = ["Result", "SCHEMA", "resolved_study"]
+__all__ = ["FlexibleParts", "Result", "SCHEMA", "resolved_study"]
 
 SCHEMA = "flexpin.result/1"
 #: Fields kept on the Result for later stages but not written to the result file.
 _INTERNAL = ("arm", "path", "rigid", "structure", "elastic", "stride", "steps")
+
+
+@dataclass(frozen=True)
+class FlexibleParts:
+    """The parts of a :class:`Result` that figures and the animation need, all present."""
+
+    arm: ArmModel
+    path: TaskPath
+    structure: ArmStructure
+    elastic: ElasticResponse
+    flexible_path_m: NDArray[np.float64]
+    deviation_m: NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -76,6 +89,13 @@ class Result:
             object.__setattr__(self, name, arr)
         object.__setattr__(self, "time_s", readonly(self.time_s))
         object.__setattr__(self, "joint_wrench", {k: readonly(v) for k, v in self.joint_wrench.items()})
+
+    def flexible_parts(self, use: str) -> FlexibleParts:
+        """The flexible parts; :class:`flexpin.errors.UsageError` naming ``use`` for a rigid-only result."""
+        parts = (self.arm, self.path, self.structure, self.elastic, self.flexible_path_m, self.deviation_m)
+        if any(p is None for p in parts):
+            raise UsageError(f"{use}: the result is rigid-only (analyze_rigid); this needs its flexible part")
+        return FlexibleParts(*parts)  # type: ignore[arg-type]  # checked just above
 
     def to_json_dict(self) -> dict[str, Any]:
         """The result file's object: contract keys in a stable order, ``None`` fields left out."""

@@ -310,7 +310,12 @@ def _mesh_link(b: _Builder, k: int, beam: LinkBeam, nodes_world: FloatArray, roo
     s[-1] = beam.length_m
     b.meshes.append(
         LinkMesh(
-            beam.name, beam.joint_id, np.array(nodes), np.arange(first, first + n_el), s, float(beam.length_m)
+            beam.name,
+            beam.joint_id,
+            np.array(nodes),
+            np.arange(first, first + n_el),
+            s.astype(float),
+            float(beam.length_m),
         )
     )
     return nodes
@@ -420,8 +425,12 @@ def _frame(
     springs = tuple(b.springs)
     topology = Topology.of(len(b.positions), b.planar, elements, (0,), (), springs)
     shared = b.reuse("fe topology", topology, lambda: topology)
-    key = (topology, tuple(b.props), tuple(tuple(s.stiffness_nm_rad) for s in springs), timoshenko)
-    key += (tuple(b.body_nodes), nodes_fe.tobytes(), axes.tobytes(), bodies.tobytes())
+    key = (topology, tuple(b.props), tuple(tuple(s.stiffness_nm_rad) for s in springs), timoshenko) + (
+        tuple(b.body_nodes),
+        nodes_fe.tobytes(),
+        axes.tobytes(),
+        bodies.tobytes(),
+    )
     return b.reuse(
         "fe model",
         key,

@@ -140,7 +140,8 @@ class FrameStructure:
     timoshenko: bool = False
     lumped: bool = False
     rotary_inertia: bool = False
-    topology: Topology | None = field(default=None, repr=False)
+    # ``None`` given means "make it": __post_init__ always leaves a Topology here.
+    topology: Topology = field(default=None, repr=False)  # type: ignore[assignment]
     lengths_m: Array = field(init=False, repr=False)
     k_local: Array = field(init=False, repr=False)
     m_local: Array = field(init=False, repr=False)
@@ -230,12 +231,12 @@ class FrameStructure:
     @property
     def dof_map(self) -> sp.csr_matrix:
         """The dof map B (n_full, nf) from the free dofs to the nodal ones (and one-axis joint angles)."""
-        return self.topology.dof_map()  # type: ignore[union-attr]  # set in __post_init__
+        return self.topology.dof_map()
 
     @property
     def dof_names(self) -> tuple[str, ...]:
         """Names of the free dofs, e.g. ``"node 3 uy"``."""
-        return self.topology.dof_names()  # type: ignore[union-attr]
+        return self.topology.dof_names()
 
     @property
     def n_free(self) -> int:

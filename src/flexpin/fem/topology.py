@@ -71,7 +71,7 @@ class Topology:
         return cls(
             n_nodes=int(n_nodes),
             planar=bool(planar),
-            elements=tuple(map(tuple, np.asarray(elements, dtype=np.int64).reshape(-1, 2).tolist())),
+            elements=tuple((int(i), int(j)) for i, j in np.asarray(elements, dtype=np.int64).reshape(-1, 2)),
             clamped=tuple(int(c) for c in clamped),
             supports=tuple((int(node), int(dof)) for node, dof in supports),
             springs=tuple(

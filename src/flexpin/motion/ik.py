@@ -212,10 +212,10 @@ def _check_solutions(
     m = task.S.shape[0]
     A[:, :m] = task.S @ Js
     A[:, m:] = task.Z
-    finite = np.isfinite(Q).all(axis=1) & np.isfinite(A).all(axis=(1, 2))
+    finite = np.asarray(np.isfinite(Q).all(axis=1) & np.isfinite(A).all(axis=(1, 2)))
     ratio = _singular_value_ratios(np.where(finite[:, None, None], A, 0.0))
-    singular = ~finite | (ratio < SINGULAR_RATIO)
-    unconverged = ~(res_task <= 1e-9 * task.scale)
+    singular = np.logical_or(~finite, ratio < SINGULAR_RATIO)
+    unconverged = np.array(~(res_task <= 1e-9 * task.scale), dtype=bool)  # NaN is unconverged
     if gave_up is not None:
         unconverged[gave_up] = True
     beyond = beyond_limits(arm.model, np.where(finite[:, None], Q, 0.0))
@@ -248,7 +248,7 @@ def _rates(
 
     model, fid = arm.model, arm.end_frame_id
     n, m = len(Q), task.S.shape[0]
-    inv = np.linalg.inv(A)
+    inv = np.asarray(np.linalg.inv(A), dtype=np.float64)
     rhs = np.zeros((n, model.nv, 1))
     rhs[:, :m, 0] = path.velocity_m_s @ task.S[:, :3].T
     V = (inv @ rhs)[..., 0]

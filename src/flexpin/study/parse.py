@@ -10,6 +10,7 @@ read once, here; :func:`with_overrides` re-validates a study with more overrides
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from collections.abc import Mapping
 from importlib import resources
@@ -109,7 +110,9 @@ def _read(path: Path, what: str, key: str | None = None) -> bytes:
         raise StudyError(f"{what} {str(path)!r} cannot be read: {exc.strerror or exc}", key=key) from None
 
 
-def load_study(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> Study:
+def load_study(
+    path: str | os.PathLike[str] | None = None, overrides: Mapping[str, Any] | None = None
+) -> Study:
     """Read a TOML study file (``None``: the embedded seed circle study), apply overrides, validate.
 
     Args:
@@ -139,7 +142,7 @@ def load_study(path: str | Path | None = None, overrides: Mapping[str, Any] | No
 
 def with_overrides(study: Study, overrides: Mapping[str, Any]) -> Study:
     """The study with more overrides, validated again from its own tables and file bytes (no disk)."""
-    return _validated(study.tables, study.path, {**study.overrides, **overrides}, dict(study.files))
+    return _validated(dict(study.tables), study.path, {**study.overrides, **overrides}, dict(study.files))
 
 
 def parse_study(

@@ -159,7 +159,8 @@ def animation_data(result: Result, title: str = "") -> AnimationData:
         Nodes, displacements and stresses of every flexible link, the paths, the joint motion and
         the URDF visuals.
     """
-    arm, structure, elastic = result.arm, result.structure, result.elastic
+    flexible = result.flexible_parts("the animation")
+    arm, structure, elastic = flexible.arm, flexible.structure, flexible.elastic
     out = slice(None, None, result.stride)
     links = tuple(
         LinkDeformation(
@@ -186,8 +187,8 @@ def animation_data(result: Result, title: str = "") -> AnimationData:
         visual_model=visual,
         links=links,
         rigid_path_m=result.rigid_path_m,
-        flexible_path_m=result.flexible_path_m,
-        period_s=float(result.path.period_s),
+        flexible_path_m=flexible.flexible_path_m,
+        period_s=float(flexible.path.period_s),
         title=title,
     )
 
