@@ -63,6 +63,10 @@ class AnalysisCache:
         return f"AnalysisCache(size={self.size}, reused/asked: {stages or 'nothing yet'})"
 
 
+_SCALARS = (bool, int, float, str, bytes)
+_SEQUENCES = (list, tuple)
+
+
 def content_key(value: Any) -> Hashable:
     """A hashable image of ``value`` that is equal exactly when the content is (arrays by their bytes).
 
@@ -70,21 +74,21 @@ def content_key(value: Any) -> Hashable:
     serves): frozen specs (dataclasses of numbers, strings, arrays and nested specs), mappings,
     sequences, paths and scalars.
     """
+    if value is None or isinstance(value, _SCALARS):
+        return value
+    if isinstance(value, np.ndarray):
+        return (value.dtype.str, value.shape, np.ascontiguousarray(value).tobytes())
+    if isinstance(value, _SEQUENCES):
+        return tuple(content_key(v) for v in value)
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return (
             type(value).__name__,
             *(content_key(getattr(value, f.name)) for f in dataclasses.fields(value)),
         )
-    if isinstance(value, np.ndarray):
-        return (value.dtype.str, value.shape, np.ascontiguousarray(value).tobytes())
     if isinstance(value, np.generic):
         return value.item()
     if isinstance(value, Mapping):
         return tuple((str(k), content_key(v)) for k, v in value.items())
-    if isinstance(value, list | tuple):
-        return tuple(content_key(v) for v in value)
     if isinstance(value, Path):
         return str(value)
-    if value is None or isinstance(value, bool | int | float | str | bytes):
-        return value
     raise TypeError(f"content_key: cannot key a {type(value).__name__}")

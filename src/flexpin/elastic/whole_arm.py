@@ -164,7 +164,8 @@ class _Builder:
     reuse: Reuse
     positions: list[FloatArray] = field(default_factory=list)  # (N, 3) world, one per node
     elements: list[tuple[int, int]] = field(default_factory=list)
-    props: list[fem.BeamProperties] = field(default_factory=list)
+    props: list[fem.BeamProperties] = field(default_factory=list)  # one per element
+    link_props: list[tuple[fem.BeamProperties, int]] = field(default_factory=list)  # (props, elements)
     axes: list[FloatArray] = field(default_factory=list)  # (N, n_el, 3, 3) FE coordinates, per link
     omega: list[FloatArray] = field(default_factory=list)  # (N, n_el, 3) FE coordinates, per link
     loads: list[FloatArray] = field(default_factory=list)  # (N, n_el, 2 dpn), per link
@@ -302,6 +303,7 @@ def _mesh_link(b: _Builder, k: int, beam: LinkBeam, nodes_world: FloatArray, roo
     first = len(b.elements)
     b.elements.extend(zip(nodes[:-1], nodes[1:], strict=True))
     b.props.extend([prop] * n_el)
+    b.link_props.append((prop, n_el))
     b.axes.append(np.broadcast_to(frame[:, None], (N, n_el, 3, 3)))
     b.omega.append(np.broadcast_to((rigid.omega_world[:, beam.joint_id] @ b.P.T)[:, None], (N, n_el, 3)))
     b.loads.append(loads)
@@ -425,7 +427,7 @@ def _frame(
     springs = tuple(b.springs)
     topology = Topology.of(len(b.positions), b.planar, elements, (0,), (), springs)
     shared = b.reuse("fe topology", topology, lambda: topology)
-    key = (topology, tuple(b.props), tuple(tuple(s.stiffness_nm_rad) for s in springs), timoshenko) + (
+    key = (topology, tuple(b.link_props), tuple(tuple(s.stiffness_nm_rad) for s in springs), timoshenko) + (
         tuple(b.body_nodes),
         nodes_fe.tobytes(),
         axes.tobytes(),
