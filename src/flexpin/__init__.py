@@ -3,12 +3,15 @@
 Pipeline (one way): URDF -> model -> task path -> IK -> RNEA -> whole-arm structure -> FE -> deviation.
 The entry points are :func:`load_study` and :func:`analyze`; :func:`build_arm` builds the arm on a
 user's ``pin.Model``; an :class:`AnalysisCache` lets related analyses reuse their stages.
+
+``import flexpin`` is light: the public names (and the subpackages, ``flexpin.fem`` ...) are imported
+on first use (PEP 562), so the command line installs its signal handlers before numpy and Pinocchio load.
 """
 
-from flexpin.analysis import AnalysisCache, Result, analyze
-from flexpin.errors import FlexpinError
-from flexpin.robot import build_arm
-from flexpin.study import Study, load_study
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 __version__ = "0.1.0"
 __all__ = [
@@ -21,3 +24,34 @@ __all__ = [
     "load_study",
     "__version__",
 ]
+
+#: Where each public name lives.
+_HOMES = {
+    "AnalysisCache": "flexpin.analysis",
+    "FlexpinError": "flexpin.errors",
+    "Result": "flexpin.analysis",
+    "Study": "flexpin.study",
+    "analyze": "flexpin.analysis",
+    "build_arm": "flexpin.robot",
+    "load_study": "flexpin.study",
+}
+
+#: Subpackages and modules reachable as attributes (``flexpin.fem.modes``).
+_SUBMODULES = frozenset(
+    {"analysis", "base", "cli", "elastic", "errors", "fem", "io", "motion", "plots", "robot", "seed_study"}
+    | {"study", "sweep", "viz"}
+)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _HOMES:
+        value = getattr(importlib.import_module(_HOMES[name]), name)
+        globals()[name] = value
+        return value
+    if name in _SUBMODULES:
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module 'flexpin' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__) | _SUBMODULES)
