@@ -1,8 +1,10 @@
-"""Figures of an analysis: paths, deviation, torques, internal forces and stresses along the links.
+r"""Figures of an analysis: paths, deviation, torques, internal forces and stresses along the links.
 
 matplotlib is imported inside the functions (``matplotlib.figure.Figure``, no pyplot, no display), so
 ``import flexpin`` stays light. Every figure is returned; :func:`write_plots` saves them as PNG files,
-each written atomically.
+all or none (:class:`flexpin.io.OutputSet`). Text that comes from the user's data (joint, link and key
+names, titles) is drawn as plain text: a ``$`` is escaped (:func:`plain_text`), so a name never turns
+on matplotlib's mathtext (``$\alpha$`` stays those characters, ``$\sqrt{$`` is no error).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from numpy.typing import NDArray
 
 from flexpin.analysis.result import Result
 from flexpin.elastic.links import link_diagrams
-from flexpin.io import atomic_write
+from flexpin.io import OutputSet, atomic_write
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -29,11 +31,27 @@ __all__ = [
     "torque_plot",
     "link_diagram_plot",
     "sweep_plot",
+    "plain_text",
+    "PLOT_NAMES",
+    "result_figures",
     "save_figure",
+    "stage_figure",
     "write_plots",
 ]
 
+#: The files :func:`write_plots` writes, in order.
+PLOT_NAMES = ("path.png", "deviation.png", "torques.png", "links.png")
+
 FloatArray = NDArray[np.float64]
+
+
+def plain_text(text: str) -> str:
+    """``text`` as matplotlib draws it literally: every ``$`` escaped, so mathtext never starts.
+
+    A label starting with ``_`` would be hidden from a legend; it gets a leading space.
+    """
+    out = str(text).replace("$", r"\$")
+    return " " + out if out.startswith("_") else out
 
 
 def _figure(width_in: float = 6.4, height_in: float = 4.8) -> Figure:
@@ -93,7 +111,7 @@ def draw_path_overlay(
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best")
-    ax.set_title(title)
+    ax.set_title(plain_text(title))
 
 
 def deviation_plot(time_s: FloatArray, deviation_m: FloatArray, title: str = "") -> Figure:
@@ -105,7 +123,7 @@ def deviation_plot(time_s: FloatArray, deviation_m: FloatArray, title: str = "")
     ax.set_xlabel("time [ms]")
     ax.set_ylabel("deviation [mm]")
     ax.grid(True, alpha=0.3)
-    ax.set_title(title or "Deviation from the rigid-body path")
+    ax.set_title(plain_text(title) if title else "Deviation from the rigid-body path")
     return fig
 
 
@@ -114,7 +132,7 @@ def torque_plot(time_s: FloatArray, tau_nm: FloatArray, joint_names: Sequence[st
     fig = _figure(6.4, 3.6)
     ax = fig.add_subplot()
     for k, name in enumerate(joint_names):
-        ax.plot(time_s * 1e3, tau_nm[:, k], lw=1.5, label=name)
+        ax.plot(time_s * 1e3, tau_nm[:, k], lw=1.5, label=plain_text(name))
     ax.set_xlabel("time [ms]")
     ax.set_ylabel("torque [N m]")
     ax.grid(True, alpha=0.3)
@@ -146,7 +164,7 @@ def link_diagram_plot(diagrams: Mapping[str, Mapping[str, FloatArray]], time_s: 
     for name, d in diagrams.items():
         s = np.asarray(d["s_m"]) + offset
         for ax, (key, label, factor) in zip(axes, panels, strict=True):
-            ax.plot(s * 1e3, np.asarray(d[key]) * factor, lw=1.5, label=name)
+            ax.plot(s * 1e3, np.asarray(d[key]) * factor, lw=1.5, label=plain_text(name))
             ax.set_ylabel(label)
             ax.grid(True, alpha=0.3)
         offset = float(s[-1])
@@ -163,10 +181,14 @@ def sweep_plot(values: FloatArray, metrics: Mapping[str, FloatArray], key: str) 
     for ax, (name, series) in zip(axes, metrics.items(), strict=True):
         factor, label = (1e3, name[:-2] + " [mm]") if name.endswith("_m") else (1.0, name)
         ax.plot(values, np.asarray(series, dtype=float) * factor, "o-", ms=4)
-        ax.set_ylabel(label, fontsize=8)
+        ax.set_ylabel(plain_text(label), fontsize=8)
         ax.grid(True, alpha=0.3)
-    axes[-1].set_xlabel(key)
+    axes[-1].set_xlabel(plain_text(key))
     return fig
+
+
+def _png(fig: Figure, dpi: int) -> Any:
+    return lambda stream: fig.savefig(stream, format="png", dpi=dpi)
 
 
 def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 120) -> Path:
@@ -180,21 +202,24 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 120) -> Pa
     Returns:
         The path written.
     """
-    return atomic_write(path, lambda stream: fig.savefig(stream, format="png", dpi=dpi))
+    return atomic_write(path, _png(fig, dpi))
 
 
-def write_plots(result: Result, directory: str | os.PathLike[str], scale: float = 100.0) -> list[Path]:
-    """Write the standard figures of a result into ``directory``.
+def stage_figure(outputs: OutputSet, fig: Figure, path: str | os.PathLike[str], dpi: int = 120) -> None:
+    """Render a figure as PNG into the temporary file of ``path`` in ``outputs`` (committed later)."""
+    outputs.stage(path, _png(fig, dpi))
+
+
+def result_figures(result: Result, scale: float = 100.0) -> dict[str, Figure]:
+    """The standard figures of a result, by file name (:data:`PLOT_NAMES`).
 
     Args:
         result: A :class:`flexpin.Result` with its flexible part.
-        directory: Existing output directory.
         scale: Magnification of the deflection in the path figure.
 
     Returns:
-        The PNG files written: ``path.png``, ``deviation.png``, ``torques.png``, ``links.png``.
+        ``{"path.png": ..., "deviation.png": ..., "torques.png": ..., "links.png": ...}``.
     """
-    out = Path(directory)
     flexible = result.flexible_parts("the figures")
     worst = int(np.argmax(np.abs(flexible.deviation_m)))
     diagrams = link_diagrams(flexible.structure, flexible.elastic, worst * result.stride)
@@ -204,4 +229,26 @@ def write_plots(result: Result, directory: str | os.PathLike[str], scale: float 
         "torques.png": torque_plot(result.time_s, result.tau_nm, result.joint_names),
         "links.png": link_diagram_plot(diagrams, float(result.time_s[worst])),
     }
-    return [save_figure(fig, out / name) for name, fig in figures.items()]
+    assert tuple(figures) == PLOT_NAMES
+    return figures
+
+
+def write_plots(result: Result, directory: str | os.PathLike[str], scale: float = 100.0) -> list[Path]:
+    """Write the standard figures of a result into ``directory``, all of them or none.
+
+    Args:
+        result: A :class:`flexpin.Result` with its flexible part.
+        directory: Output directory (created if missing, in an existing parent).
+        scale: Magnification of the deflection in the path figure.
+
+    Returns:
+        The PNG files written: ``path.png``, ``deviation.png``, ``torques.png``, ``links.png``.
+
+    Raises:
+        OutputError: A file cannot be written; then no file was replaced.
+    """
+    with OutputSet() as outputs:
+        out = outputs.folder(directory, "plots", PLOT_NAMES)
+        for name, fig in result_figures(result, scale).items():
+            stage_figure(outputs, fig, out / name)
+        return outputs.commit()
