@@ -2,8 +2,11 @@
 
 Exit codes: 0 success; 2 user error (one line ``flexpin: error: ...`` on stderr, nothing written);
 1 internal error (a traceback only with ``--debug``); 130 interrupted (SIGINT), 143 terminated
-(SIGTERM): both unwind through the writers' cleanup, so no partial or temporary file is left.
-Subcommands live in ``COMMANDS``; the error catalogue is docs/errors.md.
+(SIGTERM): whatever the phase, nothing new is written (:mod:`flexpin.base.interrupt`); 141 standard
+output closed early (``flexpin run | head -1``), quietly. Every command declares and checks all its
+outputs before the work (:class:`flexpin.io.OutputSet`), renders them to temporary files, prints its
+summary and commits them all at once at the end. Subcommands live in ``COMMANDS``; the error catalogue
+is docs/errors.md.
 """
 
 from __future__ import annotations
@@ -14,25 +17,28 @@ import os
 import signal
 import sys
 import traceback
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import IO, Any, TextIO
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 
 from flexpin.analysis.pipeline import analyze, natural_frequencies
+from flexpin.base import interrupt
 from flexpin.base.heap import retain_freed_memory
-from flexpin.errors import FlexpinError, OutputError
-from flexpin.io import check_output_path, write_json, write_text
-from flexpin.plots import save_figure, sweep_plot, write_plots
-from flexpin.seed_study import seed_study
+from flexpin.base.interrupt import Terminated
+from flexpin.errors import FlexpinError, UsageError
+from flexpin.io import OutputSet, json_text
+from flexpin.plots import PLOT_NAMES, result_figures, stage_figure, sweep_plot
+from flexpin.seed_study import SEED_FILES, seed_study
 from flexpin.study.parse import load_study, parse_assignment
-from flexpin.sweep import SCALAR_METRICS, make_executor, parse_vary, run_sweep, sweep_csv
+from flexpin.sweep import SCALAR_METRICS, parse_vary, run_sweep, sweep_csv
 from flexpin.viz.animation import serve, write_html
 from flexpin.viz.data import animation_data, check_playback
 
-__all__ = ["main", "build_parser", "COMMANDS"]
+__all__ = ["main", "build_parser", "COMMANDS", "Terminated"]
 
 
 def _overrides(items: Sequence[str]) -> dict[str, Any]:
@@ -40,176 +46,236 @@ def _overrides(items: Sequence[str]) -> dict[str, Any]:
     return dict(parse_assignment(item) for item in items)
 
 
-def _print_summary(study: Any, result: Any) -> None:
-    print(
+class _Console:
+    """Where the human summary goes: stdout, or stderr when an output is standard output.
+
+    A closed standard output (the reader of a pipe has gone) is noted, not raised: the rest of the
+    command (its files) still completes, and the exit code becomes 141 (128 + SIGPIPE).
+    """
+
+    broken = False
+
+    def __init__(self, to_stderr: bool = False) -> None:
+        self.stream: TextIO = sys.stderr if to_stderr else sys.stdout
+
+    def __call__(self, text: str = "") -> None:
+        if self.stream is sys.stdout and _Console.broken:
+            return
+        try:
+            print(text, file=self.stream)
+        except BrokenPipeError:
+            _stdout_closed()
+
+    def flush(self) -> None:
+        try:
+            self.stream.flush()
+        except BrokenPipeError:
+            _stdout_closed()
+
+
+def _stdout_closed() -> None:
+    """Standard output's reader has gone: point fd 1 at /dev/null so no later flush fails."""
+    _Console.broken = True
+    with contextlib.suppress(OSError, ValueError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+
+
+def _print_summary(say: _Console, study: Any, result: Any) -> None:
+    say(
         f"flexpin run: {study.path}  ({result.time_s.size} samples, period {result.path.period_s:g} s, "
         f"method {study.analysis.method})"
     )
     if result.max_abs_deviation_m is not None:
-        print(
+        say(
             f"  deviation: max {result.max_abs_deviation_m * 1e3:.4g} mm, "
             f"rms {result.rms_deviation_m * 1e3:.4g} mm"
         )
         freqs = ", ".join(f"{f:.4g}" for f in result.arm_frequencies_hz[:3])
-        print(f"  arm frequencies: {freqs} Hz")
+        say(f"  arm frequencies: {freqs} Hz")
         for name, link in (result.links or {}).items():
-            print(
+            say(
                 f"  link {name:>8}: alone {link['first_frequency_hz']:8.4g} Hz, max stress "
                 f"{link['max_stress_pa'] / 1e6:8.4g} MPa, max tip deflection "
                 f"{link['max_tip_deflection_m'] * 1e3:.4g} mm"
             )
     rigid = getattr(result.arm, "rigid_links", ())
     if rigid:
-        print(f"  rigid links (not analysed as beams): {', '.join(rigid)}")
+        say(f"  rigid links (not analysed as beams): {', '.join(rigid)}")
     for i, name in enumerate(result.joint_names):
         w = result.joint_wrench[name]
-        print(
+        say(
             f"  joint {name:>8}: peak |tau| = {np.abs(result.tau_nm[:, i]).max():10.4g} N m   "
             f"peak joint force = {np.linalg.norm(w[:, :3], axis=1).max():10.4g} N"
         )
-    print(f"  equilibrium residual: {result.equilibrium_residual:.3g}")
+    say(f"  equilibrium residual: {result.equilibrium_residual:.3g}")
     for text in result.warnings:
-        print(f"  warning: {text}")
-    print("  timing_s: " + ", ".join(f"{k} {v:.3f}" for k, v in result.timing_s.items()))
+        say(f"  warning: {text}")
+    say("  timing_s: " + ", ".join(f"{k} {v:.3f}" for k, v in result.timing_s.items()))
 
 
-def _output_dir(path: str) -> Path:
+def _commit(outputs: OutputSet, say: _Console) -> list[Path]:
+    """The command's last act: print what is pending, then rename every output at once."""
+    say.flush()
+    interrupt.arm_finish()
+    return outputs.commit()
 
-    folder = Path(path)
-    if folder.exists() and not folder.is_dir():
-        raise OutputError(f"output directory {path!r} is a file")
-    if not folder.parent.is_dir():
-        raise OutputError(f"output directory {str(folder.parent)!r} does not exist")
-    if not os.access(folder if folder.exists() else folder.parent, os.W_OK):
-        raise OutputError(f"output directory {path!r} is not writable")
-    return folder
+
+def _workers(args: argparse.Namespace) -> int:
+    """The ``--workers`` count (default: all cores), refused below 1 before any work."""
+    if args.workers is None:
+        return os.cpu_count() or 1
+    if args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}", key="workers")
+    return int(args.workers)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     """Run one study and print its summary; ``--json`` writes the result file, ``--plots`` figures."""
     study = load_study(args.study, _overrides(args.set))
-    if args.json:
-        check_output_path(args.json)
-    plots = _output_dir(args.plots) if args.plots else None
-    result = analyze(study)
-    if args.json:
-        data = result.to_json_dict()
-        if not args.timing:
-            data["timing_s"] = {}  # measured seconds vary run to run: the file stays reproducible
-        write_json(args.json, data)
+    with OutputSet(study.files) as outputs:
+        json_out = outputs.file(args.json, "--json", stdout=True) if args.json else None
+        plots = outputs.folder(args.plots, "--plots", PLOT_NAMES) if args.plots else None
+        result = analyze(study)
+        if args.json:
+            data = result.to_json_dict()
+            if not args.timing:
+                data["timing_s"] = {}  # measured seconds vary run to run: the file stays reproducible
+            outputs.stage(json_out, json_text(data))
+        if plots is not None:
+            for name, fig in result_figures(result).items():
+                stage_figure(outputs, fig, plots / name)
+        say = _Console(to_stderr=outputs.stdout_flag is not None)
+        _print_summary(say, study, result)
+        _commit(outputs, say)
+    if json_out is not None:
+        say(f"  wrote {args.json}")
     if plots is not None:
-        plots.mkdir(exist_ok=True)
-        written = write_plots(result, plots)
-    _print_summary(study, result)
-    if args.json:
-        print(f"  wrote {args.json}")
-    if plots is not None:
-        print(f"  wrote {len(written)} figures to {plots}")
+        say(f"  wrote {len(PLOT_NAMES)} figures to {plots}")
     return 0
 
 
-def cmd_sweep(args: argparse.Namespace) -> int:
-    """Run a study over a grid of values; write the sweep file, a CSV and a plot."""
-    varies = [parse_vary(v) for v in args.vary]
-    for out in (args.json, args.csv, args.plot):
-        if out:
-            check_output_path(out)
-    progress = None
-    if not args.quiet:
-        from tqdm import tqdm
-
-        def progress(it: Any, n: int) -> Any:
-            return tqdm(it, total=n, desc="sweep", unit="run", file=sys.stderr)
-
-    executor, closer = make_executor(args.workers, args.scheduler)
-    try:
-        sweep = run_sweep(
-            args.study,
-            varies,
-            _overrides(args.set),
-            workers=args.workers or 1,
-            executor=executor,
-            progress=progress,
-        )
-    finally:
-        if closer is not None:
-            (closer.shutdown if hasattr(closer, "shutdown") else closer.close)()
-    if args.json:
-        write_json(args.json, sweep)
-    if args.csv:
-        write_text(args.csv, sweep_csv(sweep))
-    if args.plot:
-        key = varies[0].key
-        ok = [r for r in sweep["runs"] if r["status"] == "ok"]
-        metrics = {m: np.array([r[m] for r in ok]) for m in SCALAR_METRICS}
-        save_figure(sweep_plot(np.array([r[key] for r in ok]), metrics, key), args.plot)
+def _sweep_lines(sweep: dict[str, Any]) -> list[str]:
     failed = [r for r in sweep["runs"] if r["status"] != "ok"]
-    print(f"flexpin sweep: {len(sweep['runs'])} runs over {', '.join(sweep['varied'])}, {len(failed)} failed")
+    lines = [
+        f"flexpin sweep: {len(sweep['runs'])} runs over {', '.join(sweep['varied'])}, {len(failed)} failed"
+    ]
     for row in sweep["runs"]:
         point = ", ".join(f"{k}={row[k]:g}" for k in sweep["varied"])
         if row["status"] == "ok":
-            print(f"  {point}: max deviation {row['max_abs_deviation_m'] * 1e3:.4g} mm")
+            lines.append(f"  {point}: max deviation {row['max_abs_deviation_m'] * 1e3:.4g} mm")
         else:
-            print(f"  {point}: {row['status']}")
+            lines.append(f"  {point}: {row['status']}")
+    return lines
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Run a study over a grid of values; write the sweep file, a CSV and a plot (all or none)."""
+    varies = [parse_vary(v) for v in args.vary]
+    study = load_study(args.study, _overrides(args.set))
+    with OutputSet(study.files) as outputs:
+        json_out = outputs.file(args.json, "--json", stdout=True) if args.json else None
+        csv_out = outputs.file(args.csv, "--csv", stdout=True) if args.csv else None
+        plot_out = outputs.file(args.plot, "--plot") if args.plot else None
+        progress = None
+        if not args.quiet:
+            from tqdm import tqdm
+
+            def progress(it: Any, n: int) -> Any:
+                return tqdm(it, total=n, desc="sweep", unit="run", file=sys.stderr)
+
+        sweep = run_sweep(study, varies, workers=_workers(args), progress=progress, scheduler=args.scheduler)
+        sweep["overrides"] = _overrides(args.set)
+        ok = [r for r in sweep["runs"] if r["status"] == "ok"]
+        if not ok:
+            first = sweep["runs"][0]
+            raise UsageError(
+                f"every one of the {len(sweep['runs'])} points failed, nothing was written; the first "
+                f"({', '.join(f'{k}={first[k]:g}' for k in sweep['varied'])}): {first['status']}",
+                key=sweep["varied"][0],
+            )
+        if args.json:
+            outputs.stage(json_out, json_text(sweep))
+        if args.csv:
+            outputs.stage(csv_out, sweep_csv(sweep))
+        if plot_out is not None:
+            key = sweep["varied"][0]
+            metrics = {m: np.array([r[m] for r in ok]) for m in SCALAR_METRICS}
+            stage_figure(outputs, sweep_plot(np.array([r[key] for r in ok]), metrics, key), plot_out)
+        say = _Console(to_stderr=outputs.stdout_flag is not None)
+        for line in _sweep_lines(sweep):
+            say(line)
+        _commit(outputs, say)
     return 0
 
 
 def cmd_modes(args: argparse.Namespace) -> int:
     """Print the natural frequencies of the whole arm and of each link alone."""
     study = load_study(args.study, _overrides(args.set))
-    if args.json:
-        check_output_path(args.json)
-    modes = natural_frequencies(study)
-    if args.json:
-        write_json(args.json, modes)
-    print("flexpin modes: the arm frozen at the first sample, base clamped")
-    for k, f in enumerate(modes["arm_frequencies_hz"]):
-        print(f"  arm mode {k + 1}: {f:10.4g} Hz")
-    for name, link in modes["links"].items():
-        print(f"  link {name} alone (clamped at its root): {link['first_frequency_hz']:10.4g} Hz")
+    with OutputSet(study.files) as outputs:
+        json_out = outputs.file(args.json, "--json", stdout=True) if args.json else None
+        modes = natural_frequencies(study)
+        if args.json:
+            outputs.stage(json_out, json_text(modes))
+        say = _Console(to_stderr=outputs.stdout_flag is not None)
+        say("flexpin modes: the arm frozen at the first sample, base clamped")
+        for k, f in enumerate(modes["arm_frequencies_hz"]):
+            say(f"  arm mode {k + 1}: {f:10.4g} Hz")
+        for name, link in modes["links"].items():
+            say(f"  link {name} alone (clamped at its root): {link['first_frequency_hz']:10.4g} Hz")
+        _commit(outputs, say)
     return 0
 
 
 def cmd_animate(args: argparse.Namespace) -> int:
-    """Animate the bending arm: a self-contained HTML page, or a live meshcat server."""
+    """Animate the bending arm: a self-contained HTML page, or a live meshcat server.
+
+    The live server runs until Ctrl-C (exit 130) or SIGTERM (143), like every interrupted command.
+    """
     check_playback(args.scale, args.speed)
     study = load_study(args.study, _overrides(args.set))
     if args.html:
-        check_output_path(args.html)
+        OutputSet(study.files).file(args.html, "--html")  # checked before the analysis
     result = analyze(study)
     data = animation_data(result, title=f"{Path(str(study.path)).name}")
+    say = _Console()
     if args.html:
+        say.flush()
+        interrupt.arm_finish()
         write_html(data, args.html, args.scale, args.speed)
-        print(f"flexpin animate: wrote {args.html} (deflection x{args.scale:g}, speed x{args.speed:g})")
+        say(f"flexpin animate: wrote {args.html} (deflection x{args.scale:g}, speed x{args.speed:g})")
         if args.open:
             import webbrowser
 
             webbrowser.open(Path(args.html).resolve().as_uri())
         return 0
-    try:
-        serve(data, args.scale, args.speed, port=args.port, open_browser=args.open)
-    except KeyboardInterrupt:
-        print("flexpin animate: stopped")
+    serve(data, args.scale, args.speed, port=args.port, open_browser=args.open)
     return 0
 
 
 def cmd_seed_study(args: argparse.Namespace) -> int:
-    """Re-create the seed paper's Figures 2, 3 and 4 (PNG) with their numbers (CSV)."""
-    folder = _output_dir(args.out)
-    progress = None
-    if not args.quiet:
-        from tqdm import tqdm
+    """Re-create the seed paper's Figures 2, 3 and 4 (PNG) with their numbers (CSV), all or none."""
+    workers = _workers(args)
+    with OutputSet() as outputs:
+        folder = outputs.folder(args.out, "--out", SEED_FILES)
+        progress = None
+        if not args.quiet:
+            from tqdm import tqdm
 
-        def progress(it: Any, n: int) -> Any:
-            return tqdm(it, total=n, desc="seed study", unit="run", file=sys.stderr)
+            def progress(it: Any, n: int) -> Any:
+                return tqdm(it, total=n, desc="seed study", unit="run", file=sys.stderr)
 
-    out = seed_study(folder, workers=args.workers, progress=progress)
-    print(f"flexpin seed-study: wrote figures and CSV files to {folder}")
-    for key, sweep in out.items():
-        if key == "figure2":
-            continue
-        best = [r["max_abs_deviation_m"] for r in sweep["runs"] if r["status"] == "ok"]
-        print(f"  {key}: max deviation {min(best) * 1e3:.4g} to {max(best) * 1e3:.4g} mm")
+        out = seed_study(folder, workers=workers, progress=progress, outputs=outputs)
+        say = _Console()
+        say(f"flexpin seed-study: figures and CSV files in {folder}")
+        for key, sweep in out.items():
+            if key == "figure2":
+                continue
+            best = [r["max_abs_deviation_m"] for r in sweep["runs"] if r["status"] == "ok"]
+            if best:
+                say(f"  {key}: max deviation {min(best) * 1e3:.4g} to {max(best) * 1e3:.4g} mm")
+        _commit(outputs, say)
     return 0
 
 
@@ -292,29 +358,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-class Terminated(SystemExit):
-    """Raised by the SIGTERM handler so that ``finally`` blocks and the writers' cleanup run."""
-
-
-def _on_sigterm(signum: int, frame: Any) -> None:
-    raise Terminated(128 + signum)
-
-
-def _install_signals() -> Any:
-    """SIGINT raises KeyboardInterrupt (Python's default), SIGTERM raises :class:`Terminated`.
-
-    Returns:
-        The previous handlers, to restore (``None`` outside the main thread, where nothing is installed).
-    """
-    try:
-        return (
-            signal.signal(signal.SIGINT, signal.default_int_handler),
-            signal.signal(signal.SIGTERM, _on_sigterm),
-        )
-    except ValueError:  # not the main thread (e.g. called from a worker thread)
-        return None
-
-
 @contextlib.contextmanager
 def _single_threaded_blas() -> Iterator[None]:
     """BLAS on one thread in this process and in the worker processes it starts.
@@ -333,27 +376,58 @@ def _one_line(text: str, limit: int = 400) -> str:
     return line if len(line) <= limit else line[: limit - 3] + "..."
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``flexpin`` command; returns the exit code."""
-    parser = build_parser()
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: IO[str] | None = None,
+    line: str | None = None,
+) -> None:
+    """Python warnings as one line ``flexpin: warning: ...`` on stderr (no source line)."""
+    with contextlib.suppress(OSError, ValueError):
+        print(f"flexpin: warning: {_one_line(str(message))}", file=sys.stderr)
+
+
+def _interrupted(signum: int) -> int:
+    name = "interrupted (SIGINT)" if signum == signal.SIGINT else "terminated (SIGTERM)"
+    print(f"flexpin: {name}; nothing was written", file=sys.stderr)
+    return 128 + signum
+
+
+def _run(argv: Sequence[str] | None) -> int:
+    """Parse the command line and run the command; every exception becomes an exit code."""
+    args: Any = None
     try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:
-        return int(exc.code) if isinstance(exc.code, int) else 2
-    previous = _install_signals()
-    retain_freed_memory()  # this process runs flexpin only: keep freed memory for the next analysis
-    try:
+        interrupt.check()  # a signal that landed while flexpin was imported
+        parser = build_parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:
+            if isinstance(exc, Terminated):
+                raise
+            return int(exc.code) if isinstance(exc.code, int) else 2
+        retain_freed_memory()  # this process runs flexpin only: keep freed memory for the next analysis
         with _single_threaded_blas():
             return COMMANDS[args.command](args)
     except FlexpinError as exc:
         print(f"flexpin: error: {_one_line(str(exc))}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("flexpin: interrupted; no partial file was left", file=sys.stderr)
-        return 130
-    except Terminated as exc:
-        print("flexpin: terminated; no partial file was left", file=sys.stderr)
-        return int(exc.code) if isinstance(exc.code, int) else 143
+    except (KeyboardInterrupt, Terminated) as exc:
+        if interrupt.finished():
+            return 0  # the outputs were all committed before the signal came
+        signum = signal.SIGINT if isinstance(exc, KeyboardInterrupt) else signal.SIGTERM
+        return _interrupted(interrupt.received() or signum)
+    except BrokenPipeError:
+        _stdout_closed()
+        return 141
+    except MemoryError:
+        print(
+            "flexpin: error: the machine ran out of memory; reduce trajectory.samples, links.elements, "
+            "analysis.cycles or --workers",
+            file=sys.stderr,
+        )
+        return 2
     except Exception as exc:  # an internal error: a bug
         if getattr(args, "debug", False):
             traceback.print_exc()
@@ -364,7 +438,33 @@ def main(argv: Sequence[str] | None = None) -> int:
                 file=sys.stderr,
             )
         return 1
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``flexpin`` command; returns the exit code.
+
+    SIGINT and SIGTERM are handled from the first line (:mod:`flexpin.base.interrupt`); a signal that
+    arrived before the outputs were committed gives 130 or 143 even when a library swallowed its
+    exception, and nothing new is written.
+    """
+    previous = interrupt.install()
+    shown = warnings.showwarning
+    warnings.showwarning = _show_warning
+    _Console.broken = False
+    try:
+        code = _run(argv)
+        late = interrupt.exit_code()
+        if late is not None and code != late:
+            code = _interrupted(late)  # a library swallowed the signal's exception
+        if _Console.broken and code == 0:
+            code = 141
+        with contextlib.suppress(BrokenPipeError):
+            sys.stdout.flush()
+        return code
+    except BrokenPipeError:
+        _stdout_closed()
+        return 141
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGINT, previous[0])
-            signal.signal(signal.SIGTERM, previous[1])
+        warnings.showwarning = shown
+        interrupt.reset()
+        interrupt.restore(previous)
