@@ -180,6 +180,10 @@ def _whole(vary: Vary) -> Vary:
     )
 
 
+#: Words of a study error about the key itself (not about its value).
+_KEY_WORDS = ("unknown study key", "cannot set", "is not a key", "did you mean")
+
+
 def check_varies(study: Study, varies: Sequence[Vary]) -> list[Vary]:
     """Check each varied key against the study before any point runs; integer keys get int values.
 
@@ -195,13 +199,13 @@ def check_varies(study: Study, varies: Sequence[Vary]) -> list[Vary]:
     """
     out = []
     for vary in varies:
-        try:
-            with_overrides(study, {vary.key: vary.values[0]})
-        except StudyError as exc:
-            text = str(exc)
-            if text.startswith(("unknown study key", "cannot set")):
-                text = re.sub(r" \(from --set [^()]*\)$", "", text)
-                raise UsageError(f"--vary {vary.key}: {text}", key=vary.key) from None
+        if _value_of(study, vary.key) is None:  # not a key with a value: an optional one, or a typo
+            try:
+                with_overrides(study, {vary.key: vary.values[0]})
+            except StudyError as exc:
+                text = re.sub(r" \(from --set [^()]*\)$", "", str(exc))
+                if any(word in text for word in _KEY_WORDS):
+                    raise UsageError(f"--vary {vary.key}: {text}", key=vary.key) from None
         current = _value_of(study, vary.key)
         is_int = isinstance(current, int) and not isinstance(current, bool)
         out.append(_whole(vary) if is_int else vary)
