@@ -142,6 +142,55 @@ CASES: dict[str, tuple[str, list[str], str]] = {
     "output is a folder": ("output", [*RUN, "--json", "{tmp}"], r"is a directory; give a file name"),
     "plots folder missing": ("output", [*RUN, "--plots", "{tmp}/no/figs"], r"does not exist"),
     "unwritable output": ("output", [*RUN, "--json", "{tmp}/r.json"], r"is not writable"),
+    "output is a FIFO": (
+        "output",
+        [*RUN, "--json", "{tmp}/fifo"],
+        r"is a FIFO \(named pipe\), not a regular",
+    ),
+    "output is a symbolic link": (
+        "output",
+        [*RUN, "--json", "{tmp}/link.json"],
+        r"is a symbolic link, not a",
+    ),
+    "output is a device": ("output", [*RUN, "--json", "/dev/null"], r"'/dev/null' is a character device"),
+    "output is the study": ("output", [*RUN, "--json", "{study}"], r"is one of the command's input files"),
+    "output is the URDF": (
+        "output",
+        [*RUN, "--json", str(ROOT / "robots" / "two_link.urdf")],
+        r"is one of the command's input files",
+    ),
+    "output name too long": (
+        "output",
+        [*RUN, "--json", "{tmp}/" + "n" * 300],
+        r"has 300 bytes, more than the file system's limit of 255",
+    ),
+    "plot name is a folder": ("output", [*RUN, "--plots", "{tmp}/figs"], r"figs/links.png' is a directory"),
+    "misspelt --vary key": (
+        "sweep",
+        [*SWEEP, "--vary", "section.aera_m2=1e-4:2e-4:2"],
+        r"--vary section.aera_m2: .*did you mean 'area_m2'",
+    ),
+    "non-whole integer step": (
+        "sweep",
+        [*SWEEP, "--vary", "trajectory.samples=16:24:4"],
+        r"--vary trajectory.samples: the key takes integers",
+    ),
+    "grid too large": (
+        "sweep",
+        [*SWEEP, "--vary", "section.area_m2=1e-4:2e-4:1000", "--vary", "material.density_kg_m3=1:2:10000"],
+        r"has 10000000 points, more than the 1000000",
+    ),
+    "every point failed": (
+        "sweep",
+        [*SWEEP, "--workers", "1", "--vary", "section.area_m2=-2:-1:2"],
+        r"every one of the 2 points failed, nothing was written",
+    ),
+    "bad scheduler": (
+        "sweep",
+        [*SWEEP, "--scheduler", "localhost"],
+        r"--scheduler 'localhost': give 'local'",
+    ),
+    "no workers": ("sweep", [*SWEEP, "--workers", "0"], r"--workers must be >= 1"),
 }
 
 
@@ -169,6 +218,10 @@ def _fixtures(tmp: Path) -> None:
         '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
     )
     _urdf_study(tmp, "loop", urdf.replace("</robot>", loop))
+    os.mkfifo(tmp / "fifo")
+    (tmp / "target.json").write_text("{}")
+    (tmp / "link.json").symlink_to(tmp / "target.json")
+    (tmp / "figs" / "links.png").mkdir(parents=True)
 
 
 def _argv(argv: list[str], tmp: Path) -> list[str]:
