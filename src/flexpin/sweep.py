@@ -226,8 +226,19 @@ def _metrics(result: Result) -> dict[str, float]:
 
 
 def _one_line(text: str, limit: int = 300) -> str:
-    line = " ".join(str(text).split())
-    return line if len(line) <= limit else line[: limit - 3] + "..."
+    """``text`` folded to one line of at most ``limit`` characters, its start and its end kept.
+
+    The end usually names the place (``(from --set KEY)``); a huge message (a bad string of gigabytes
+    quoted in it) is cut before it is folded, so the cost stays bounded.
+    """
+    text = str(text)
+    if len(text) > 8 * limit:
+        text = text[: 4 * limit] + " ... " + text[-4 * limit :]
+    line = " ".join(text.split())
+    if len(line) <= limit:
+        return line
+    tail = limit // 3
+    return line[: limit - tail - 3] + "..." + line[-tail:]
 
 
 def _failed(point: dict[str, Any], status: str) -> dict[str, Any]:
