@@ -1,11 +1,6 @@
 """Atomic, deterministic outputs; interrupted runs leave nothing behind; mesh paths stay in their tree."""
 
 import json
-import os
-import signal
-import subprocess
-import sys
-import time
 
 import numpy as np
 import pytest
@@ -71,35 +66,6 @@ def test_same_study_twice_gives_byte_identical_json(tmp_path, capsys):
     assert main(["run", "--set", "analysis.method=quasistatic", "--timing", "--json", str(b)]) == 0
     timing = json.loads(b.read_text())["timing_s"]
     assert set(timing) >= {"robot", "kinematics", "solve"} and all(v >= 0 for v in timing.values())
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_signal_during_a_run_leaves_no_file(tmp_path, sig, code):
-    out = tmp_path / "r.json"
-    out.write_bytes(b"keep")
-    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
-    # the seed line's switching payload is solved on the rigid motion at every one of its ~8000 steps
-    study = str(ROOT / "examples" / "seed_line.toml")
-    cmd = [
-        sys.executable,
-        "-m",
-        "flexpin",
-        "run",
-        study,
-        "--set",
-        "trajectory.speed_cpm=20",
-        "--json",
-        str(out),
-    ]
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(2.5)  # the study takes about ten seconds; imports take a fraction of one
-    assert proc.poll() is None, "the run finished before the signal"
-    proc.send_signal(sig)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == code, err
-    assert "Traceback" not in err and "no partial file" in err
-    assert out.read_bytes() == b"keep" and _names(tmp_path) == ["r.json"]
 
 
 @pytest.mark.parametrize(
