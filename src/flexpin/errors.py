@@ -22,8 +22,15 @@ __all__ = [
     "ModelError",
     "OutputError",
     "UsageError",
+    "ResourceError",
     "nearest",
+    "short_text",
+    "digits",
+    "NEAREST_MAX_CHARS",
 ]
+
+#: Names longer than this get no "did you mean" suggestion (difflib is quadratic in the length).
+NEAREST_MAX_CHARS = 200
 
 
 class FlexpinError(Exception):
@@ -62,10 +69,10 @@ class FrameNotFound(RobotError):
         hint = nearest(name, self.valid)
         tip = f" (did you mean {hint!r}?)" if hint else ""
         where = f"{key}: " if key else ""
-        listed = ", ".join(self.valid[:40]) + (
+        listed = ", ".join(short_text(v, 80) for v in self.valid[:40]) + (
             f", ... ({len(self.valid)} in all)" if len(self.valid) > 40 else ""
         )
-        super().__init__(f"{where}unknown {what} {name!r}{tip}; the model has: {listed}", key=key)
+        super().__init__(f"{where}unknown {what} {short_text(name)}{tip}; the model has: {listed}", key=key)
 
 
 class Unreachable(FlexpinError):
@@ -114,6 +121,24 @@ class OutputError(FlexpinError):
     """An output file cannot be written (missing or unwritable directory)."""
 
 
+class ResourceError(StudyError):
+    """The study would need more memory than the machine has available (the estimate is refused).
+
+    Attributes:
+        key: The study key that drives the estimate (the one to change).
+        need_bytes: The estimate [bytes].
+        limit_bytes: The memory available to the analysis [bytes], or ``None`` (the estimate was not
+            refused but the allocation failed).
+    """
+
+    def __init__(
+        self, message: str, key: str | None = None, need_bytes: int = 0, limit_bytes: int | None = None
+    ) -> None:
+        super().__init__(message, key=key)
+        self.need_bytes = need_bytes
+        self.limit_bytes = limit_bytes
+
+
 def nearest(name: str, valid: Iterable[str]) -> str | None:
     """Return the valid name closest to ``name``, or ``None`` if nothing is close.
 
@@ -122,7 +147,34 @@ def nearest(name: str, valid: Iterable[str]) -> str | None:
         valid: The candidates.
 
     Returns:
-        The closest candidate by :func:`difflib.get_close_matches`, or ``None``.
+        The closest candidate by :func:`difflib.get_close_matches`, or ``None`` (also for a name, or
+        candidates, longer than ``NEAREST_MAX_CHARS``: a suggestion for a huge string costs
+        quadratic time and helps nobody).
     """
-    found = difflib.get_close_matches(name, list(valid), n=1, cutoff=0.5)
+    if not isinstance(name, str) or len(name) > NEAREST_MAX_CHARS:
+        return None
+    options = [v for v in valid if isinstance(v, str) and len(v) <= NEAREST_MAX_CHARS]
+    found = difflib.get_close_matches(name, options, n=1, cutoff=0.5)
     return found[0] if found else None
+
+
+def short_text(value: object, limit: int = 60) -> str:
+    """``repr(value)`` cut to ``limit`` characters (a bad value may be a string of megabytes)."""
+    if isinstance(value, str) and len(value) > 10 * limit:
+        value = value[: 2 * limit]
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
+        text = f"an integer of {digits(value)} digits"
+    else:
+        text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def digits(value: int) -> int:
+    """The number of decimal digits of an integer, without ``str`` (refused past 4300 digits)."""
+    n = abs(int(value))
+    count = max(1, int(n.bit_length() * 0.30102999566398120))  # log10(2)
+    while count > 1 and n < 10 ** (count - 1):
+        count -= 1
+    while n >= 10**count:
+        count += 1
+    return count

@@ -38,8 +38,8 @@ def test_fourier_resampling_is_exact_for_the_circle():
 
 def test_a_malformed_line_names_file_and_line(tmp_path):
     bad = tmp_path / "bad.INP"
-    bad.write_text("2, 2\n1, T=0\n3, 0.4, 0, 0\n1, x\n")
+    bad.write_text("4, 2\n1, T=0\n3, 0.4, 0, 0\n1, x\n" + "2, T=1\n3, 0, 0, 0\n1, 0\n" * 3)
     with pytest.raises(StudyError, match=r"bad.INP:4"):
         read_seed_inp(bad)
-    with pytest.raises(StudyError, match="cannot read"):
+    with pytest.raises(StudyError, match="missing.INP. does not exist"):
         read_seed_inp(tmp_path / "missing.INP")

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from flexpin.errors import FlexpinError, StudyError
+from flexpin.errors import FlexpinError, StudyError, digits, short_text
 
 __all__ = ["number", "is_number", "short_repr"]
 
@@ -60,7 +60,7 @@ def number(
     try:
         x = float(value)
     except OverflowError:
-        raise error(f"{where} must be finite, got an integer of {len(str(value))} digits", key=key) from None
+        raise error(f"{where} must be finite, got an integer of {digits(value)} digits", key=key) from None
     if not math.isfinite(x):
         raise error(f"{where} must be finite, got {value!r}", key=key)
     if low is not None and (x <= low if strict else x < low):
@@ -72,6 +72,5 @@ def number(
 
 
 def short_repr(value: Any, limit: int = 60) -> str:
-    """``repr(value)`` cut to ``limit`` characters (a bad value may be a huge string)."""
-    text = repr(value) if not isinstance(value, str) or len(value) <= 10 * limit else repr(value[: 2 * limit])
-    return text if len(text) <= limit else text[: limit - 3] + "..."
+    """``repr(value)`` cut to ``limit`` characters (a bad value may be a huge string or integer)."""
+    return short_text(value, limit)

@@ -17,9 +17,11 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from flexpin.errors import RobotError, StudyError
+from flexpin.errors import RobotError, StudyError, UsageError, short_text
 from flexpin.study import checks as ck
+from flexpin.study import ranges as rg
 from flexpin.study import registry
+from flexpin.study.files import MAX_FILE_BYTES, read_file
 from flexpin.study.sections import make_material, make_section
 from flexpin.study.spec import RobotSpec, Study
 from flexpin.study.tables import (
@@ -40,6 +42,7 @@ __all__ = [
     "default_study_path",
     "TABLES",
     "SEED_STEEL",
+    "MAX_FILE_BYTES",
 ]
 
 TABLES = (
@@ -63,16 +66,29 @@ def parse_assignment(text: str) -> tuple[str, Any]:
     """Split ``KEY=VALUE``; VALUE is read as a TOML value, else kept as a bare string.
 
     Raises:
-        StudyError: No ``=`` or an empty key.
+        StudyError: No ``=`` or an empty key; a value TOML refuses to read (an integer of more than
+            4300 digits, arrays nested hundreds deep).
+        UsageError: ``text`` is not a string.
     """
+    if not isinstance(text, str):
+        raise UsageError(f"parse_assignment: expected a 'KEY=VALUE' string, got {short_text(text)}")
     key, sep, value = text.partition("=")
     key = key.strip()
     if not sep or not key or any(not part for part in key.split(".")):
-        raise StudyError(f"--set expects KEY=VALUE with a dotted KEY, got {text!r}", key=key or None)
+        raise StudyError(
+            f"--set expects KEY=VALUE with a dotted KEY, got {short_text(text)}", key=key or None
+        )
+    if len(key) > rg.MAX_STRING:
+        raise StudyError(f"--set: the key is {len(key)} characters long; at most {rg.MAX_STRING}")
+    where = f"--set {short_text(key)[1:-1]}"
     try:
         return key, tomllib.loads(f"v = {value.strip()}")["v"]
     except tomllib.TOMLDecodeError:
         return key, value.strip()
+    except RecursionError:
+        raise StudyError(f"{where}: the value nests its arrays or tables too deeply", key=key) from None
+    except ValueError as exc:  # e.g. an integer beyond Python's 4300-digit conversion limit
+        raise StudyError(f"{where}: the value cannot be read: {short_text(str(exc), 120)}", key=key) from None
 
 
 def apply_override(tables: dict[str, Any], key: str, value: Any) -> None:
@@ -98,16 +114,32 @@ def default_study_path() -> Path:
     return Path(str(resources.files("flexpin") / "data" / "seed_circle.toml"))
 
 
-def _read(path: Path, what: str, key: str | None = None) -> bytes:
-    """The bytes of a file the study needs, or a :class:`StudyError` saying why not."""
-    if path.is_dir():
-        raise StudyError(f"{what} {str(path)!r} is a directory, not a file", key=key)
-    try:
-        return path.read_bytes()
-    except FileNotFoundError:
-        raise StudyError(f"{what} {str(path)!r} does not exist", key=key) from None
-    except OSError as exc:
-        raise StudyError(f"{what} {str(path)!r} cannot be read: {exc.strerror or exc}", key=key) from None
+def _path_argument(path: Any, what: str) -> Path:
+    """A path argument of the Python API as a :class:`Path` (a ``UsageError`` for anything else)."""
+    if isinstance(path, bytes) or not isinstance(path, str | os.PathLike):
+        raise UsageError(f"{what} must be a str or os.PathLike path, got {type(path).__name__}")
+    text = os.fspath(path)
+    if not isinstance(text, str):
+        raise UsageError(f"{what} must be a text path, got bytes")
+    if "\0" in text or not text:
+        raise UsageError(f"{what} must be a non-empty path without NUL characters, got {short_text(text)}")
+    return Path(text)
+
+
+def _overrides_argument(overrides: Any) -> dict[str, Any]:
+    """The ``overrides`` of the Python API as a dict of dotted string keys."""
+    if overrides is None:
+        return {}
+    if not isinstance(overrides, Mapping):
+        raise UsageError(
+            f"overrides must be a mapping of dotted keys to values, got {type(overrides).__name__}"
+        )
+    for k in overrides:
+        if not isinstance(k, str) or not k or any(not part for part in k.split(".")):
+            raise UsageError(
+                f"overrides: a key must be a dotted string such as 'section.area_m2', got {short_text(k)}"
+            )
+    return dict(overrides)
 
 
 def load_study(
@@ -124,25 +156,44 @@ def load_study(
 
     Raises:
         StudyError: Missing or unreadable file, TOML syntax error, invalid key or value.
+        UsageError: ``path`` or ``overrides`` of the wrong type.
     """
-    file = (Path(path) if path is not None else default_study_path()).resolve()
-    data = _read(file, "study file")
+    given = _path_argument(path, "load_study: path") if path is not None else default_study_path()
+    extra = _overrides_argument(overrides)
     try:
-        tables = tomllib.loads(data.decode("utf-8"))
+        file = given.resolve()
+    except (OSError, RuntimeError) as exc:  # a symlink loop, a name too long
+        raise StudyError(f"study file {short_text(str(given), 300)} cannot be read: {exc}") from None
+    data = read_file(file, "study file")
+    name = short_text(str(file), 300)
+    try:
+        tables = tomllib.loads(data.decode("utf-8-sig"))
     except UnicodeDecodeError as exc:
-        raise StudyError(
-            f"study file {str(file)!r} is not UTF-8 text: {exc.reason} at byte {exc.start}"
-        ) from None
+        raise StudyError(f"study file {name} is not UTF-8 text: {exc.reason} at byte {exc.start}") from None
     except tomllib.TOMLDecodeError as exc:
-        raise StudyError(f"study file {str(file)!r} is not valid TOML: {exc}") from None
+        raise StudyError(f"study file {name} is not valid TOML: {exc}") from None
     except RecursionError:
-        raise StudyError(f"study file {str(file)!r} nests its tables or arrays too deeply") from None
-    return _validated(tables, file, dict(overrides or {}), {str(file): data})
+        raise StudyError(f"study file {name} nests its tables or arrays too deeply") from None
+    except ValueError as exc:  # an integer beyond Python's 4300-digit limit
+        raise StudyError(
+            f"study file {name} holds a value that cannot be read: {short_text(str(exc), 120)}"
+        ) from None
+    return _validated(tables, file, extra, {str(file): data})
 
 
 def with_overrides(study: Study, overrides: Mapping[str, Any]) -> Study:
-    """The study with more overrides, validated again from its own tables and file bytes (no disk)."""
-    return _validated(dict(study.tables), study.path, {**study.overrides, **overrides}, dict(study.files))
+    """The study with more overrides, validated again from its own tables and file bytes (no disk).
+
+    Raises:
+        StudyError: An invalid key or value.
+        UsageError: ``study`` is not a :class:`Study` or ``overrides`` not a mapping of dotted keys.
+    """
+    if not isinstance(study, Study):
+        raise UsageError(
+            f"with_overrides: study must be a flexpin Study (load_study), got {type(study).__name__}"
+        )
+    extra = _overrides_argument(overrides)
+    return _validated(dict(study.tables), study.path, {**study.overrides, **extra}, dict(study.files))
 
 
 def parse_study(
@@ -164,8 +215,21 @@ def parse_study(
 
     Raises:
         StudyError: An invalid key or value; the message says whether the file or an override gave it.
+        UsageError: An argument of the wrong type.
     """
-    return _validated(copy_tables(tables), path, dict(overrides or {}), dict(files or {}))
+    if not isinstance(tables, Mapping):
+        raise UsageError(f"parse_study: tables must be a mapping (parsed TOML), got {type(tables).__name__}")
+    file = _path_argument(path, "parse_study: path") if path is not None else None
+    if files is not None and not (
+        isinstance(files, Mapping)
+        and all(isinstance(k, str) and isinstance(v, bytes) for k, v in files.items())
+    ):
+        raise UsageError("parse_study: files must map resolved paths (str) to their bytes")
+    try:
+        copied = copy_tables(tables)
+    except RecursionError:
+        raise StudyError("the study tables nest too deeply") from None
+    return _validated(copied, file, _overrides_argument(overrides), dict(files or {}))
 
 
 def _validated(
@@ -174,6 +238,10 @@ def _validated(
     """:func:`parse_study` of tables that are the study's own (kept, never changed)."""
     try:
         return _parse(tables, path, overrides, files)
+    except RecursionError:
+        raise StudyError(
+            f"the study nests its tables or arrays too deeply ({_place(None, path, {})})"
+        ) from None
     except StudyError as exc:
         place = _place(exc.key, path, overrides)
         raise StudyError(f"{exc} ({place})", key=exc.key) from None
@@ -193,7 +261,7 @@ def _place(key: str | None, file: Path | None, overrides: Mapping[str, Any] | No
     for k in overrides or {}:
         if key is not None and (key == k or key.startswith(k + ".") or k.startswith(key + ".")):
             return f"from --set {k}"
-    return f"in study file {str(file)!r}" if file is not None else "in the study tables"
+    return f"in study file {short_text(str(file), 300)}" if file is not None else "in the study tables"
 
 
 def _parse(
@@ -206,9 +274,9 @@ def _parse(
     base = path.parent if path is not None else Path.cwd()
 
     def read(file: Path, key: str) -> bytes:
-        name = str(file.resolve())
+        name = str(_resolved(file, key))
         if name not in files:
-            files[name] = _read(file, f"{key}: file", key)
+            files[name] = read_file(file, f"{key}: file", key)
         return files[name]
 
     raw: dict[str, Any] = {}
@@ -277,10 +345,16 @@ def _geometry(g: dict[str, Any]) -> tuple[tuple[dict[str, float], float | None],
             "geometry: give link_lengths_m or length_ratio, not both", key="geometry.length_ratio"
         )
     lengths = {
-        ck.string(k, "geometry.link_lengths_m"): ck.number(v, f"geometry.link_lengths_m.{k}")
+        ck.string(k, "geometry.link_lengths_m"): ck.bounded(
+            v, f"geometry.link_lengths_m.{k}", rg.LINK_LENGTH_M
+        )
         for k, v in ck.table(g.get("link_lengths_m", {}), "geometry.link_lengths_m").items()
     }
-    ratio = ck.number(g["length_ratio"], "geometry.length_ratio") if "length_ratio" in g else None
+    ratio = (
+        ck.bounded(g["length_ratio"], "geometry.length_ratio", rg.LENGTH_RATIO)
+        if "length_ratio" in g
+        else None
+    )
     return (lengths, ratio), ({"link_lengths_m": lengths} if ratio is None else {"length_ratio": ratio})
 
 
@@ -288,7 +362,9 @@ def _joints(j: dict[str, Any]) -> tuple[Mapping[str, float], dict[str, Any]]:
     """[joints]: the torsional stiffness of compliant joints."""
     ck.check_keys(j, ("stiffness_nm_rad",), "joints")
     stiff = {
-        k: ck.number(v, f"joints.stiffness_nm_rad.{k}")
+        ck.string(k, "joints.stiffness_nm_rad"): ck.bounded(
+            v, f"joints.stiffness_nm_rad.{k}", rg.JOINT_STIFFNESS
+        )
         for k, v in ck.table(j.get("stiffness_nm_rad", {}), "joints.stiffness_nm_rad").items()
     }
     return stiff, {"stiffness_nm_rad": stiff}
@@ -309,17 +385,17 @@ def _robot(
             "or example-robot-data:NAME)",
             key="robot.urdf",
         )
-    urdf = ck.string(r["urdf"], "robot.urdf")
+    urdf = ck.path_string(r["urdf"], "robot.urdf")
     urdf_path, package_dirs = _urdf_location(urdf, base)
-    given_dirs = r.get("package_dirs", [])
-    if not isinstance(given_dirs, list):
-        raise StudyError(
-            f"robot.package_dirs must be a list of paths, got {given_dirs!r}", "robot.package_dirs"
-        )
-    extra = [ck.string(d, "robot.package_dirs") for d in given_dirs]
+    given_dirs = ck.sequence(r.get("package_dirs", []), "robot.package_dirs", "a list of paths")
+    extra = [ck.path_string(d, "robot.package_dirs") for d in given_dirs]
     end_frame = ck.string(r.get("end_frame", "tip"), "robot.end_frame")
-    gravity = ck.vector(r.get("gravity_m_s2", [0.0, 0.0, 0.0]), "robot.gravity_m_s2")
-    q0 = ck.vector(r["initial_q_rad"], "robot.initial_q_rad", None) if "initial_q_rad" in r else None
+    gravity = ck.vector(r.get("gravity_m_s2", [0.0, 0.0, 0.0]), "robot.gravity_m_s2", rng=rg.GRAVITY_M_S2)
+    q0 = (
+        ck.vector(r["initial_q_rad"], "robot.initial_q_rad", None, rng=rg.JOINT_Q)
+        if "initial_q_rad" in r
+        else None
+    )
     raw: dict[str, Any] = {"urdf": urdf, "end_frame": end_frame, "gravity_m_s2": gravity}
     if extra:
         raw["package_dirs"] = extra
@@ -351,7 +427,15 @@ def _urdf_location(urdf: str, base: Path) -> tuple[Path, tuple[Path, ...]]:
         except RobotError as exc:
             raise StudyError(str(exc), key="robot.urdf") from None
         return path, (share,)
-    return (base / urdf).resolve(), ()
+    return _resolved(base / urdf, "robot.urdf"), ()
+
+
+def _resolved(path: Path, key: str) -> Path:
+    """``path.resolve()``, or a :class:`StudyError` naming ``key`` (a symlink loop, a name too long)."""
+    try:
+        return path.resolve()
+    except (OSError, RuntimeError, ValueError) as exc:
+        raise StudyError(f"{key}: file {short_text(str(path), 300)} cannot be read: {exc}", key=key) from None
 
 
 def _check_finite(node: Any, where: str) -> None:

@@ -13,8 +13,17 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from flexpin.errors import StudyError, nearest
-from flexpin.study.checks import number
+from flexpin.errors import StudyError, nearest, short_text
+from flexpin.study.checks import bounded
+from flexpin.study.ranges import (
+    AREA_M2,
+    DENSITY_KG_M3,
+    MODULUS_PA,
+    POISSON,
+    SECOND_MOMENT_M4,
+    SECTION_SIZE_M,
+    Range,
+)
 
 __all__ = ["Material", "Section", "SECTION_KEYS", "make_material", "make_section"]
 
@@ -75,10 +84,23 @@ class Section:
     torsion_radius_m: float
 
 
+#: The range of each material and section key (docs/study.md).
+_RANGES: dict[str, Range] = {
+    "youngs_modulus_pa": MODULUS_PA,
+    "shear_modulus_pa": MODULUS_PA,
+    "density_kg_m3": DENSITY_KG_M3,
+    "area_m2": AREA_M2,
+    "iy_m4": SECOND_MOMENT_M4,
+    "iz_m4": SECOND_MOMENT_M4,
+    "j_m4": SECOND_MOMENT_M4,
+}
+
+
 def _positive(table: Mapping[str, Any], key: str, where: str) -> float:
+    """The value of ``key``, within its range (``SECTION_SIZE_M`` for a length)."""
     if key not in table:
         raise StudyError(f"{where}: missing key {key!r}", key=f"{where}.{key}")
-    return number(table[key], f"{where}.{key}")
+    return bounded(table[key], f"{where}.{key}", _RANGES.get(key, SECTION_SIZE_M))
 
 
 def make_material(table: Mapping[str, Any], where: str = "material") -> Material:
@@ -97,7 +119,7 @@ def make_material(table: Mapping[str, Any], where: str = "material") -> Material
     """
     E = _positive(table, "youngs_modulus_pa", where)
     rho = _positive(table, "density_kg_m3", where)
-    nu = number(table.get("poisson_ratio", 0.3), f"{where}.poisson_ratio", low=-1.0, high=0.5)
+    nu = bounded(table.get("poisson_ratio", 0.3), f"{where}.poisson_ratio", POISSON)
     G = _positive(table, "shear_modulus_pa", where) if "shear_modulus_pa" in table else E / (2 * (1 + nu))
     return Material(E, rho, nu, G)
 
@@ -127,16 +149,16 @@ def make_section(table: Mapping[str, Any], where: str = "section") -> Section:
     shape = table.get("shape", "square")
     if not isinstance(shape, str) or shape not in SECTION_KEYS:
         raise StudyError(
-            f"{where}.shape must be one of {', '.join(SECTION_KEYS)}, got {shape!r}", key=f"{where}.shape"
+            f"{where}.shape must be one of {', '.join(SECTION_KEYS)}, got {short_text(shape)}",
+            key=f"{where}.shape",
         )
     for key in table:
         if key != "shape" and key not in SECTION_KEYS[shape]:
-            hint = nearest(str(key), SECTION_KEYS[shape])
+            hint = nearest(key, SECTION_KEYS[shape]) if isinstance(key, str) else None
             tip = f"did you mean {hint!r}? " if hint else ""
             valid = ", ".join(SECTION_KEYS[shape])
-            raise StudyError(
-                f"{where}.{key} is not a key of shape {shape!r} ({tip}keys: {valid})", key=f"{where}.{key}"
-            )
+            name = short_text(f"{where}.{key}")[1:-1]
+            raise StudyError(f"{name} is not a key of shape {shape!r} ({tip}keys: {valid})", key=name)
     return _SHAPES[shape](table, where)
 
 

@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from flexpin.base.arrays import readonly
 from flexpin.errors import StudyError
 from flexpin.study import checks as ck
+from flexpin.study import ranges as rg
 from flexpin.study.sections import make_material, make_section
 from flexpin.study.seed_inp import parse_seed_inp
 from flexpin.study.spec import AnalysisOptions, IKOptions, LinkOverride, PayloadSpec, TrajectorySpec
@@ -45,13 +46,10 @@ def resolve_links(
     raw: dict[str, Any] = {}
     flexible = None
     if "flexible" in t:
-        if not isinstance(t["flexible"], list):
-            raise StudyError(
-                f"links.flexible must be a list of link names, got {t['flexible']!r}", "links.flexible"
-            )
-        flexible = tuple(ck.string(x, "links.flexible") for x in t["flexible"])
+        names = ck.sequence(t["flexible"], "links.flexible", "a list of link names")
+        flexible = tuple(ck.string(x, "links.flexible") for x in names)
         raw["flexible"] = list(flexible)
-    elements = ck.integer(t.get("elements", 8), "links.elements", 1)
+    elements = ck.integer(t.get("elements", 8), "links.elements", rg.ELEMENTS)
     mass = ck.choice(t.get("mass", "section"), "links.mass", ("section", "urdf"))
     raw.update(elements=elements, mass=mass)
     per_link: dict[str, LinkOverride] = {}
@@ -61,6 +59,7 @@ def resolve_links(
             continue
         if not isinstance(sub, dict):
             ck.check_keys({name: 0}, ("flexible", "elements", "mass"), "links")
+        ck.string(name, "links")
         where = f"links.{name}"
         ck.check_keys(sub, LINK_KEYS, where)
         entry: dict[str, Any] = {}
@@ -78,7 +77,7 @@ def resolve_links(
                 base["shear_modulus_pa"] = material_given["shear_modulus_pa"]
             mat = make_material({**base, **given}, f"{where}.material")
             entry["material"] = {**base, **given, "shear_modulus_pa": mat.shear_modulus_pa}
-        n = ck.integer(sub["elements"], f"{where}.elements", 1) if "elements" in sub else None
+        n = ck.integer(sub["elements"], f"{where}.elements", rg.ELEMENTS) if "elements" in sub else None
         if n is not None:
             entry["elements"] = n
         ends = {k: ck.string(sub[k], f"{where}.{k}") for k in ("from_frame", "to_frame") if k in sub}
@@ -101,6 +100,11 @@ def _unit(v: list[float]) -> NDArray[np.float64]:
     return a / np.linalg.norm(a)
 
 
+def _direction(value: Any, key: str) -> list[float]:
+    """A direction: 3 numbers within ``DIRECTION``, of length >= 1e-6 (normalised by the caller)."""
+    return ck.vector(value, key, nonzero=True, rng=rg.DIRECTION)
+
+
 #: Reads a file of the study: (path, the study key that names it) -> its bytes.
 Reader = Callable[[Path, str], bytes]
 
@@ -110,11 +114,11 @@ def _resolve_seed_inp(t: dict[str, Any], base: Path, read: Reader) -> tuple[Traj
     ck.check_keys(t, ("kind", "samples", "orientation") + KIND_KEYS["seed_inp"], "trajectory")
     if "file" not in t:
         raise StudyError("trajectory.file is required for kind 'seed_inp'", key="trajectory.file")
-    name = ck.string(t["file"], "trajectory.file")
+    name = ck.path_string(t["file"], "trajectory.file")
     inp = parse_seed_inp(read(base / name, "trajectory.file"), base / name)
-    samples = ck.integer(t.get("samples", len(inp.time_s)), "trajectory.samples", 4)
+    samples = ck.integer(t.get("samples", len(inp.time_s)), "trajectory.samples", rg.SAMPLES)
     orientation = ck.choice(t.get("orientation", "free"), "trajectory.orientation", ("free",))
-    normal = ck.vector(t.get("normal", [0.0, 0.0, 1.0]), "trajectory.normal", nonzero=True)
+    normal = _direction(t.get("normal", [0.0, 0.0, 1.0]), "trajectory.normal")
     raw = {
         "kind": "seed_inp",
         "file": name,
@@ -145,9 +149,9 @@ def _circle(
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """The circle's keys: resolved (raw) and for the spec."""
     _required(t, ("center_m", "radius_m"), "circle")
-    center = ck.vector(t["center_m"], "trajectory.center_m")
-    radius = ck.number(t["radius_m"], "trajectory.radius_m")
-    start = ck.vector(t.get("start_direction", [1.0, 0.0, 0.0]), "trajectory.start_direction", nonzero=True)
+    center = ck.vector(t["center_m"], "trajectory.center_m", rng=rg.POSITION_M)
+    radius = ck.bounded(t["radius_m"], "trajectory.radius_m", rg.RADIUS_M)
+    start = _direction(t.get("start_direction", [1.0, 0.0, 0.0]), "trajectory.start_direction")
     s = np.asarray(start) - np.dot(start, n) * n
     if np.linalg.norm(s) < 1e-9 * np.linalg.norm(start):
         raise StudyError(
@@ -168,7 +172,8 @@ def _line(
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """The line's keys: resolved (raw) and for the spec."""
     _required(t, ("start_m", "end_m"), "line")
-    a, b = ck.vector(t["start_m"], "trajectory.start_m"), ck.vector(t["end_m"], "trajectory.end_m")
+    a = ck.vector(t["start_m"], "trajectory.start_m", rng=rg.POSITION_M)
+    b = ck.vector(t["end_m"], "trajectory.end_m", rng=rg.POSITION_M)
     d = np.subtract(b, a)
     if np.linalg.norm(d) == 0.0:
         raise StudyError("trajectory.end_m must differ from trajectory.start_m", key="trajectory.end_m")
@@ -181,11 +186,19 @@ def _waypoints(
     t: dict[str, Any], normal: list[float], n: NDArray[np.float64]
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """The waypoints' keys: resolved (raw) and for the spec."""
-    if "points_m" not in t or not isinstance(t["points_m"], list) or len(t["points_m"]) < 3:
+    given = t.get("points_m")
+    if isinstance(given, np.ndarray) and given.ndim == 2:
+        given = [list(p) for p in given]
+    if not isinstance(given, list | tuple) or len(given) < 3:
         raise StudyError(
             "trajectory.points_m must hold at least 3 points [x, y, z]", key="trajectory.points_m"
         )
-    pts = [ck.vector(p, "trajectory.points_m") for p in t["points_m"]]
+    if len(given) > rg.MAX_WAYPOINTS:
+        raise StudyError(
+            f"trajectory.points_m holds {len(given)} points; at most {rg.MAX_WAYPOINTS} are accepted",
+            key="trajectory.points_m",
+        )
+    pts = [ck.vector(p, "trajectory.points_m", rng=rg.POSITION_M) for p in given]
     arr = np.asarray(pts)
     if np.any(np.linalg.norm(np.diff(np.vstack([arr, arr[:1]]), axis=0), axis=1) == 0.0):
         raise StudyError("trajectory.points_m has two equal consecutive points", key="trajectory.points_m")
@@ -205,8 +218,8 @@ def resolve_trajectory(t: dict[str, Any], base: Path, read: Reader) -> tuple[Tra
     if kind == "seed_inp":
         return _resolve_seed_inp(t, base, read)
     ck.check_keys(t, COMMON_TRAJ + KIND_KEYS[kind], "trajectory")
-    speed = ck.number(t.get("speed_cpm", 600.0), "trajectory.speed_cpm")
-    samples = ck.integer(t.get("samples", 32), "trajectory.samples", 4)
+    speed = ck.bounded(t.get("speed_cpm", 600.0), "trajectory.speed_cpm", rg.SPEED_CPM)
+    samples = ck.integer(t.get("samples", 32), "trajectory.samples", rg.SAMPLES)
     orientation = ck.choice(t.get("orientation", "free"), "trajectory.orientation", ("free", "fixed"))
     raw: dict[str, Any] = {"kind": kind, "speed_cpm": speed, "samples": samples, "orientation": orientation}
     rpy = None
@@ -216,9 +229,9 @@ def resolve_trajectory(t: dict[str, Any], base: Path, read: Reader) -> tuple[Tra
                 "trajectory.orientation_rpy_rad needs trajectory.orientation = 'fixed'",
                 key="trajectory.orientation_rpy_rad",
             )
-        rpy = ck.vector(t["orientation_rpy_rad"], "trajectory.orientation_rpy_rad")
+        rpy = ck.vector(t["orientation_rpy_rad"], "trajectory.orientation_rpy_rad", rng=rg.ANGLE_RAD)
         raw["orientation_rpy_rad"] = rpy
-    normal = ck.vector(t.get("normal", [0.0, 0.0, 1.0]), "trajectory.normal", nonzero=True)
+    normal = _direction(t.get("normal", [0.0, 0.0, 1.0]), "trajectory.normal")
     n = _unit(normal)
     shape_raw, shape_spec = _SHAPES[kind](t, normal, n)
     raw.update(shape_raw)
@@ -242,9 +255,9 @@ def resolve_payload(t: dict[str, Any]) -> tuple[PayloadSpec, dict[str, Any]]:
     ck.check_keys(
         t, ("kind", "magnitude_n") + (("force_n", "moment_nm") if kind == "constant" else ()), "payload"
     )
-    mag = ck.number(t.get("magnitude_n", 50.0), "payload.magnitude_n", strict=False)
-    force = ck.vector(t.get("force_n", [0.0, 0.0, 0.0]), "payload.force_n")
-    moment = ck.vector(t.get("moment_nm", [0.0, 0.0, 0.0]), "payload.moment_nm")
+    mag = ck.bounded(t.get("magnitude_n", 50.0), "payload.magnitude_n", rg.MAGNITUDE_N)
+    force = ck.vector(t.get("force_n", [0.0, 0.0, 0.0]), "payload.force_n", rng=rg.FORCE_N)
+    moment = ck.vector(t.get("moment_nm", [0.0, 0.0, 0.0]), "payload.moment_nm", rng=rg.MOMENT_NM)
     raw: dict[str, Any] = {"kind": kind}
     if kind in ("tangential", "seed_line"):
         raw["magnitude_n"] = mag
@@ -256,9 +269,9 @@ def resolve_payload(t: dict[str, Any]) -> tuple[PayloadSpec, dict[str, Any]]:
 def resolve_ik(t: dict[str, Any]) -> tuple[IKOptions, dict[str, Any]]:
     """Validate [ik]."""
     ck.check_keys(t, ("tolerance_rad", "min_iterations", "max_iterations"), "ik")
-    tol = ck.number(t.get("tolerance_rad", 0.001), "ik.tolerance_rad")
-    lo = ck.integer(t.get("min_iterations", 5), "ik.min_iterations", 0)
-    hi = ck.integer(t.get("max_iterations", 20), "ik.max_iterations", 1)
+    tol = ck.bounded(t.get("tolerance_rad", 0.001), "ik.tolerance_rad", rg.TOLERANCE_RAD)
+    lo = ck.integer(t.get("min_iterations", 5), "ik.min_iterations", rg.MIN_ITERATIONS)
+    hi = ck.integer(t.get("max_iterations", 20), "ik.max_iterations", rg.MAX_ITERATIONS)
     if hi < lo:
         raise StudyError(
             f"ik.max_iterations ({hi}) must be >= ik.min_iterations ({lo})", key="ik.max_iterations"
@@ -282,12 +295,14 @@ def resolve_analysis(t: dict[str, Any]) -> tuple[AnalysisOptions, dict[str, Any]
     method = ck.choice(
         t.get("method", "periodic"), "analysis.method", ("periodic", "quasistatic", "transient")
     )
-    zeta = ck.number(t.get("damping_ratio", 0.02), "analysis.damping_ratio", strict=False, high=1.0)
+    zeta = ck.bounded(t.get("damping_ratio", 0.02), "analysis.damping_ratio", rg.DAMPING_RATIO)
     steps = (
-        ck.integer(t["steps_per_period"], "analysis.steps_per_period", 4) if "steps_per_period" in t else None
+        ck.integer(t["steps_per_period"], "analysis.steps_per_period", rg.STEPS)
+        if "steps_per_period" in t
+        else None
     )
-    cycles = ck.integer(t.get("cycles", 20), "analysis.cycles", 1)
-    modes = ck.integer(t.get("modes", 6), "analysis.modes", 3)
+    cycles = ck.integer(t.get("cycles", 20), "analysis.cycles", rg.CYCLES)
+    modes = ck.integer(t.get("modes", 6), "analysis.modes", rg.MODES)
     timo = ck.boolean(t.get("timoshenko", False), "analysis.timoshenko")
     geo = ck.boolean(t.get("geometric_stiffness", False), "analysis.geometric_stiffness")
     spatial = ck.boolean(t.get("spatial", False), "analysis.spatial")
