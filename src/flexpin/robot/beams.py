@@ -72,7 +72,11 @@ def section_arm(arm: KinematicArm, specs: Sequence[BeamSpec]) -> ArmModel:
         else:
             mass = arm.link_masses_kg[k] if arm.link_masses_kg is not None else 0.0
             if mass <= 0.0:
-                raise StudyError(f"links.mass = 'urdf' but link {seg.name!r} has no mass", "links.mass")
+                raise StudyError(
+                    f"links.mass = 'urdf' but link {seg.name!r} has no mass in {str(arm.urdf_path)!r} "
+                    "(give it an <inertial>, or use links.mass = 'section')",
+                    "links.mass",
+                )
             mu = mass / L
         beams.append(_link_beam(model, seg, spec, mu))
     return ArmModel(

@@ -42,11 +42,15 @@ def kinematic_arm_from_urdf(spec: RobotSpec) -> KinematicArm:
     check_topology(urdf, where)
     check_flexible_on_chain(urdf, spec.end_frame, spec.flexible or ())
     frozen = ue.freeze_off_chain(urdf, spec.end_frame)
+    ue.check_chain(urdf, where, spec.end_frame)
     model = ue.build_model(ue.to_xml(urdf), where)
     check_serial(model, where)
     _check_link_names(spec, [li.name for li in urdf.robot.links])
     segments = link_segments(model, end_frame_id(model, spec.end_frame), spec.frames)
     flexible, rigid = select_flexible(spec.flexible, spec.end_frame, segments)
+    replaced = set(flexible) if spec.mass_mode == "section" else set()  # their beams replace them
+    used = [li.name for li in urdf.robot.links if li.name not in replaced]
+    ue.check_inertias(urdf, where, used, spec.mass_mode)
     for name, length in _target_lengths(spec, segments, flexible).items():
         _set_length(urdf, spec, segments[name], length)
     if spec.mass_mode == "section":

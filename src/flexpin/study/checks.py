@@ -54,7 +54,7 @@ def bounded(value: Any, key: str, rng: Range) -> float:
 def integer(value: Any, key: str, low: int | IntRange, high: int | None = None) -> int:
     """Return ``value`` as an int in ``[low, high]`` (Python or numpy integer; a bool is refused)."""
     if isinstance(low, IntRange):
-        low, high = low.low, low.high
+        low, high = low.low, low.high  # type: ignore[attr-defined]
     if not checks.is_number(value) or isinstance(value, float | np.floating):
         raise StudyError(f"{key} must be an integer, got {short_text(value)}", key=key)
     n = int(value)

@@ -118,7 +118,8 @@ ANGLE_RAD = Range(0.0, 1e3, "rad", symmetric=True)
 FORCE_N = Range(0.0, 1e8, "N", symmetric=True)
 MOMENT_NM = Range(0.0, 1e8, "N m", symmetric=True)
 MAGNITUDE_N = Range(0.0, 1e8, "N")
-TOLERANCE_RAD = Range(1e-12, 10.0, "rad")
+#: Any positive tolerance (a tiny one is never met: Newton then runs to ``ik.max_iterations``).
+TOLERANCE_RAD = Range(0.0, 10.0, "rad", low_open=True)
 DAMPING_RATIO = Range(0.0, 1.0, "", high_open=True)
 
 SAMPLES = IntRange(4, 10**8)

@@ -14,6 +14,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -109,7 +110,10 @@ def parse_seed_inp(data: bytes, src: Path) -> SeedInput:
     need = 1 + steps * (inputs + 1)
     if len(rows) < need:
         raise _fail(src, rows[-1][0], f"file ends early: {steps} steps of {inputs} inputs need {need} lines")
-    times, kinematic, forces, step_lines = [], [], [], []
+    times: list[float] = []
+    kinematic: list[Any] = []
+    forces: list[Any] = []
+    step_lines: list[int] = []
     pos = 1
     for step in range(steps):
         lineno, text = rows[pos]
