@@ -40,23 +40,42 @@ def link_frequency_hz(structure: ArmStructure, link: int) -> float:
 
 
 def resonance_warnings(structure: ArmStructure, period_s: float, arm_frequencies_hz: FloatArray) -> list[str]:
-    """Harmonics of the load carrying > 1 % of the largest harmonic amplitude within 20 % of an arm mode."""
+    """One warning per arm mode that harmonics of the load lie near.
+
+    A harmonic counts when it carries > 1 % of the largest harmonic amplitude and lies within 20 % of
+    the mode; the warning names the range of such harmonics and the strongest of them (a near-singular
+    path rings many harmonics at once: one line per mode, not one per harmonic).
+    """
     spectrum = np.fft.rfft(structure.F, axis=0)
     amplitude = np.linalg.norm(spectrum, axis=1)[1:]
-    if amplitude.size == 0 or amplitude.max() == 0.0:
+    if amplitude.size == 0 or not amplitude.max() > 0.0:
         return []
+    strong = np.flatnonzero(amplitude > 0.01 * amplitude.max())
     out = []
-    for k in np.flatnonzero(amplitude > 0.01 * amplitude.max()):
+    for m, f_m in enumerate(arm_frequencies_hz):
+        near = [int(k) for k in strong if abs((k + 1) / period_s - f_m) <= 0.2 * f_m]
+        if not near:
+            continue
+        k = max(near, key=lambda i: _amplified(amplitude[i], (i + 1) / period_s / f_m))
         f_k = (k + 1) / period_s
         share = amplitude[k] / amplitude.max()
-        for m, f_m in enumerate(arm_frequencies_hz):
-            if abs(f_k - f_m) <= 0.2 * f_m:
-                out.append(
-                    f"resonance: harmonic {k + 1} of the motion ({f_k:.1f} Hz, {share:.0%} of the largest "
-                    f"load harmonic) lies within {abs(f_k - f_m) / f_m:.0%} of arm mode {m + 1} "
-                    f"({f_m:.1f} Hz); the response depends strongly on the damping"
-                )
+        text = (
+            f"harmonic {k + 1} of the motion ({f_k:.1f} Hz, {share:.0%} of the largest load harmonic) "
+            f"lies within {abs(f_k - f_m) / f_m:.0%} of arm mode {m + 1} ({f_m:.1f} Hz)"
+        )
+        if len(near) > 1:
+            text = (
+                f"harmonics {near[0] + 1} to {near[-1] + 1} of the motion ({len(near)} of them) lie within "
+                f"20% of arm mode {m + 1} ({f_m:.1f} Hz); the worst, harmonic {k + 1} ({f_k:.1f} Hz, "
+                f"{share:.0%} of the largest load harmonic), within {abs(f_k - f_m) / f_m:.0%}"
+            )
+        out.append(f"resonance: {text}; the response depends strongly on the damping")
     return out
+
+
+def _amplified(amplitude: float, ratio: float, zeta: float = 0.02) -> float:
+    """A harmonic's amplitude times the mode's amplification 1 / |1 - r^2| (capped at 1 / 2 zeta)."""
+    return float(amplitude) / max(abs(1.0 - ratio * ratio), 2.0 * zeta)
 
 
 def link_diagrams(

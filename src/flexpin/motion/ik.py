@@ -29,12 +29,23 @@ from flexpin.motion.task import NewtonRows, Task, format_point, make_task, unrea
 from flexpin.robot.model import ArmModel
 from flexpin.study.spec import IKOptions
 
-__all__ = ["JointMotion", "solve_ik", "RESIDUAL_M", "SINGULAR_RATIO"]
+__all__ = [
+    "JointMotion",
+    "solve_ik",
+    "conditioning_warning",
+    "RESIDUAL_M",
+    "SINGULAR_RATIO",
+    "CONDITIONING_WARNING_RATIO",
+]
 
 #: Newton stops only when the position residual is below this [m] (times max(1, reach)).
 RESIDUAL_M = 1e-12
 #: A Jacobian with sigma_min / sigma_max below this is singular.
 SINGULAR_RATIO = 1e-6
+#: A path whose Jacobian has sigma_min / sigma_max below this at some sample is flagged: near a
+#: singularity the joint rates grow like 1 / sigma_min (at 1e-2, 1.7e-3 of the seed arm's full
+#: stretch, its torques grow tens of times and its loads ring arm modes that a smooth path leaves alone).
+CONDITIONING_WARNING_RATIO = 1e-2
 #: Extra Newton steps allowed past ``max_iterations`` to polish the residual once the step is small.
 POLISH_STEPS = 30
 #: Newton in path order hands a sample on to the batched steps once it converges quadratically there:
@@ -44,13 +55,18 @@ HANDOFF_RAD = 0.05
 
 @dataclass(frozen=True)
 class JointMotion:
-    """Joint motion at the N samples: ``q`` (N, nq) [rad], ``v``, ``a`` (N, nv), Newton iterations (N,)."""
+    """Joint motion at the N samples: ``q`` (N, nq) [rad], ``v``, ``a`` (N, nv), Newton iterations (N,).
+
+    ``conditioning`` (N,): sigma_min / sigma_max of the augmented Jacobian at each sample (``None`` when
+    not computed).
+    """
 
     time_s: NDArray[np.float64]
     q: NDArray[np.float64]
     v: NDArray[np.float64]
     a: NDArray[np.float64]
     iterations: NDArray[np.int64]
+    conditioning: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         n = np.shape(self.time_s)[0]
@@ -62,6 +78,10 @@ class JointMotion:
             ("iterations", (n,), np.int64),
         ):
             object.__setattr__(self, name, readonly(getattr(self, name), shape, f"JointMotion.{name}", dtype))
+        if self.conditioning is not None:
+            object.__setattr__(
+                self, "conditioning", readonly(self.conditioning, (n,), "JointMotion.conditioning", float)
+            )
 
     def __repr__(self) -> str:
         n, nq, it = self.time_s.size, self.q.shape[1], self.iterations.max()
@@ -202,8 +222,10 @@ def _check_solutions(
     res_task: NDArray[np.float64],
     iters: NDArray[np.int64],
     gave_up: int | None = None,
-) -> NDArray[np.float64]:
-    """Raise at the first singular, unconverged or out-of-limit sample; else the matrices ``A = [S J; Z]``.
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Raise at the first singular, unconverged or out-of-limit sample; else ``A = [S J; Z]``, ratios.
+
+    The ratios are sigma_min / sigma_max of ``A`` at every sample.
 
     ``gave_up``: the sample at which Newton in path order gave up (unconverged, whatever its residual).
     """
@@ -237,7 +259,7 @@ def _check_solutions(
                 k,
             )
         check_limits(arm.model, Q[k], k, x)
-    return A
+    return A, ratio
 
 
 def _rates(
@@ -313,8 +335,35 @@ def solve_ik(
         )
     else:
         Q, Js, res, iters = _newton_batched(rows, path.position_m, options, guesses)
-    A = _check_solutions(arm, path, task, Q, Js, res, iters, gave_up)
+    A, ratio = _check_solutions(arm, path, task, Q, Js, res, iters, gave_up)
     if off is not None:
         raise off
     V, Acc = _rates(arm, path, task, Q, A, data)
-    return JointMotion(path.time_s, Q, V, Acc, iters)
+    return JointMotion(path.time_s, Q, V, Acc, iters, ratio)
+
+
+def conditioning_warning(
+    joints: JointMotion, points_m: NDArray[np.float64], threshold: float = CONDITIONING_WARNING_RATIO
+) -> str | None:
+    """A warning when the path comes near a singularity: sigma_min / sigma_max below ``threshold``.
+
+    Args:
+        joints: The IK's solution (with its ``conditioning``).
+        points_m: (N, 3) the path's points at the same samples [m].
+        threshold: The ratio below which the path is flagged.
+
+    Returns:
+        One line naming the worst sample, its point and ratio, and how many samples are below the
+        threshold; ``None`` when the path stays well conditioned (or the ratios are not known).
+    """
+    ratio = joints.conditioning
+    if ratio is None or ratio.size == 0 or float(ratio.min()) >= threshold:
+        return None
+    k = int(np.argmin(ratio))
+    count = int(np.count_nonzero(ratio < threshold))
+    return (
+        f"near-singular path: at sample {k}, point ({format_point(points_m[k])}) m, the arm's Jacobian "
+        f"has sigma_min / sigma_max = {ratio[k]:.2g} (below {threshold:g} at {count} of {ratio.size} "
+        "samples); joint rates and torques grow like 1 / sigma_min there and any resonance warning may "
+        "come from that: move the path away from the arm's full stretch or fold"
+    )
