@@ -66,7 +66,7 @@ CASES: dict[str, tuple[str, list[str], str]] = {
     "too much memory": (
         "study file",
         [*RUN, "--set", "trajectory.samples=10000000"],
-        r"would need about .* GiB .* reduce trajectory.samples, analysis.steps_per_period",
+        r"would need about .* GiB .* reduce trajectory.samples \(10000000\) or links.elements",
     ),
     "too many elements": ("study file", [*RUN, "--set", "links.elements=4000"], r"would need about .* GiB"),
     "missing URDF": (

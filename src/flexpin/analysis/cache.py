@@ -19,6 +19,8 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from flexpin.errors import UsageError, short_text
+
 __all__ = ["AnalysisCache", "content_key"]
 
 T = TypeVar("T")
@@ -28,16 +30,19 @@ class AnalysisCache:
     """Stage results by content key, a few per stage (least recently used dropped first).
 
     Args:
-        size: How many results each stage keeps.
+        size: How many results each stage keeps (1..1000000).
+
+    Raises:
+        UsageError: ``size`` is not such an integer.
 
     Attributes:
         hits, misses: Per stage, how often a result was reused or made.
     """
 
     def __init__(self, size: int = 8) -> None:
-        if size < 1:
-            raise ValueError(f"AnalysisCache: size must be >= 1, got {size}")
-        self.size = size
+        if not isinstance(size, int | np.integer) or isinstance(size, bool) or not 1 <= size <= 10**6:
+            raise UsageError(f"AnalysisCache: size must be an integer in 1..1000000, got {short_text(size)}")
+        self.size = int(size)
         self._stages: dict[str, OrderedDict[Hashable, Any]] = {}
         self.hits: dict[str, int] = {}
         self.misses: dict[str, int] = {}

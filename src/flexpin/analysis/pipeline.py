@@ -14,8 +14,9 @@ content: the arm, the IK, the link kinematics, RNEA, the structure's topology.
 
 from __future__ import annotations
 
+import contextlib
 import time
-from collections.abc import Callable, Hashable
+from collections.abc import Callable, Hashable, Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any, TypeVar
@@ -33,9 +34,9 @@ from flexpin.elastic.deflection import deviation
 from flexpin.elastic.links import link_frequency_hz, resonance_warnings
 from flexpin.elastic.response import elastic_response, resolves_in_time
 from flexpin.elastic.whole_arm import ArmStructure, build_structure
-from flexpin.errors import StudyError
+from flexpin.errors import ModelError, ResourceError, StudyError, UsageError
 from flexpin.motion.dynamics import RigidMotion, rigid_motion
-from flexpin.motion.ik import JointMotion, solve_ik
+from flexpin.motion.ik import JointMotion, conditioning_warning, solve_ik
 from flexpin.motion.links import link_kinematics
 from flexpin.motion.path import TaskPath, sample_path
 from flexpin.robot.arm import build_arm, kinematic_arm
@@ -64,6 +65,7 @@ class _Run:
     arm: ArmModel
     cache: AnalysisCache | None
     timing: dict[str, float] = field(default_factory=dict)
+    joints: JointMotion | None = None  # the IK at the output samples (its conditioning is reported)
 
     def reuse(self, stage: str, key: Hashable, make: Callable[[], T]) -> T:
         return make() if self.cache is None else self.cache.get(stage, key, make)
@@ -93,6 +95,49 @@ def arm_of(study: Study, cache: AnalysisCache | None = None) -> ArmModel:
     kin = cache.get("kinematic arm", study.robot.digest, lambda: kinematic_arm(study))
     specs = beam_specs(study, [s.name for s in kin.segments])
     return cache.get("arm", (kin.digest, specs), lambda: section_arm(kin, specs))
+
+
+def _check_arguments(what: str, study: Any, arm: Any = None, cache: Any = None) -> None:
+    """Refuse arguments of the wrong type with a :class:`UsageError` that says what is expected."""
+    if not isinstance(study, Study):
+        hint = (
+            " (load it first: flexpin.load_study(path))"
+            if isinstance(study, str | bytes) or hasattr(study, "__fspath__")
+            else ""
+        )
+        raise UsageError(f"{what}: study must be a flexpin Study{hint}, got {type(study).__name__}")
+    if arm is not None and not isinstance(arm, ArmModel):
+        raise UsageError(
+            f"{what}: arm must be a flexpin ArmModel (flexpin.build_arm(study, model=...)) or None, "
+            f"got {type(arm).__name__}"
+        )
+    if cache is not None and not isinstance(cache, AnalysisCache):
+        raise UsageError(f"{what}: cache must be a flexpin AnalysisCache or None, got {type(cache).__name__}")
+
+
+@contextlib.contextmanager
+def _numerics() -> Iterator[None]:
+    """Floating-point trouble of the analysis as a refusal naming its cause, never as printed warnings.
+
+    Inside, numpy raises on overflow, division by zero and invalid operations (underflow to zero is
+    harmless): with the study's numbers range-checked they do not occur, and where they still would
+    (an extreme combination of in-range values) the analysis is refused with the operation named. A
+    ``MemoryError`` (an allocation the estimate did not foresee) is refused the same way.
+    """
+    try:
+        with np.errstate(over="raise", divide="raise", invalid="raise", under="ignore"):
+            yield
+    except FloatingPointError as exc:
+        raise ModelError(
+            f"the analysis left the range of float64 ({exc}): the study's values combine to numbers "
+            "too large or too small (material, section, speed, payload; docs/study.md gives the ranges)"
+        ) from None
+    except MemoryError:
+        raise ResourceError(
+            "the analysis ran out of memory: reduce trajectory.samples, links.elements or "
+            "analysis.cycles (or raise the memory limit)",
+            key="trajectory.samples",
+        ) from None
 
 
 def _start(study: Study, arm: ArmModel | None, cache: AnalysisCache | None) -> _Run:
@@ -141,6 +186,8 @@ def _rigid_stage(run: _Run, n: int) -> tuple[TaskPath, RigidMotion]:
     t0 = time.perf_counter()
     ik_key = _ik_key(run, n)
     joints = run.reuse("ik", ik_key, lambda: _joint_motion(run, path, n))
+    if n == study.trajectory.samples:
+        run.joints = joints
     run.timed("kinematics", t0)
     t0 = time.perf_counter()
     links = run.reuse("link kinematics", ik_key, lambda: link_kinematics(arm, joints))
@@ -177,13 +224,42 @@ def _arm_modes(study: Study, structure: ArmStructure) -> _Modes | None:
     return fem.modes(K0, M0, min(study.analysis.modes, K0.shape[0]))
 
 
-def _internal_steps(run: _Run, structure: ArmStructure, arm_modes: _Modes | None) -> int:
-    """The solver resolution; the automatic one follows the first arm mode at the first sample."""
+def _internal_steps(run: _Run, structure: ArmStructure, arm_modes: _Modes | None) -> tuple[int, float]:
+    """The solver resolution and the first arm frequency [Hz] it follows (0 when given or quasi-static).
+
+    The automatic resolution follows the first arm mode at the first sample.
+
+    Raises:
+        ModelError: The arm has no positive, finite first frequency (its masses and stiffnesses are
+            out of proportion).
+    """
     a = run.study.analysis
     if a.steps_per_period is not None or a.method == "quasistatic":
-        return steps_per_period(run.study, 0.0)
+        return steps_per_period(run.study, 0.0), 0.0
     freqs = (arm_modes or fem.modes(structure.K[0], structure.M[0], 1))[0]
-    return steps_per_period(run.study, float(freqs[0]), lambda: _smooth(run))
+    first = float(freqs[0]) if len(freqs) else float("nan")
+    if not np.isfinite(first) or first <= 0.0:
+        raise ModelError(
+            f"the arm's first natural frequency is {first:g} Hz: its masses and stiffnesses are out of "
+            "proportion (material, section, the URDF's masses); a dynamic analysis needs a positive one"
+        )
+    return steps_per_period(run.study, first, lambda: _smooth(run)), first
+
+
+def _steps_cause(study: Study, steps: int, first_hz: float) -> tuple[str, str]:
+    """What sets the solver's steps per period, for a memory refusal: (the advice, the key)."""
+    if study.analysis.steps_per_period is not None or first_hz <= 0.0:
+        return f"reduce analysis.steps_per_period ({steps})", "analysis.steps_per_period"
+    period = study.trajectory.period_s
+    if study.trajectory.kind == "seed_inp":
+        key, raise_it = "trajectory.file", "shorten the period of trajectory.file"
+    else:
+        key, raise_it = "trajectory.speed_cpm", f"raise trajectory.speed_cpm ({60.0 / period:g})"
+    return (
+        f"the automatic {steps} solver steps per period resolve the first arm mode ({first_hz:.4g} Hz) "
+        f"over the period of {period:g} s: set analysis.method = 'quasistatic' or {raise_it}",
+        key,
+    )
 
 
 def _smooth(run: _Run) -> bool:
@@ -249,19 +325,48 @@ def analyze(study: Study, arm: ArmModel | None = None, cache: AnalysisCache | No
 
     Returns:
         The result with every field of the result contract.
+
+    Raises:
+        FlexpinError: The study cannot be analysed (the message says why); ``UsageError`` for
+            arguments of the wrong type; ``ResourceError`` when it would not fit in memory.
     """
+    _check_arguments("analyze", study, arm, cache)
+    with _numerics():
+        result = _analyze(study, arm, cache)
+    _check_finite_result(result)
+    return result
+
+
+def _check_finite_result(result: Result) -> None:
+    """Refuse a result with a non-finite deviation or stress (a guard behind the range checks)."""
+    fields = {"deviation": result.deviation_m, "deflection": result.deflection_m, "torques": result.tau_nm}
+    for name, values in fields.items():
+        if values is not None and not np.all(np.isfinite(values)):
+            raise ModelError(
+                f"the analysis gave a non-finite {name}: the study's values combine to numbers outside "
+                "float64 (material, section, speed, payload; docs/study.md gives the ranges)"
+            )
+
+
+def _analyze(study: Study, arm: ArmModel | None, cache: AnalysisCache | None) -> Result:
     run = _start(study, arm, cache)
     a, n_out = study.analysis, study.trajectory.samples
-    check_memory(run.arm, n_out, spatial=a.spatial)
+    cycles = a.cycles if a.method == "transient" else 0
+    check_memory(run.arm, n_out, spatial=a.spatial, cycles=cycles)
     path, rigid = _rigid_stage(run, n_out)
     structure = _structure(run, rigid)
     t0 = time.perf_counter()
     arm_modes = _arm_modes(study, structure)
-    n_int = _internal_steps(run, structure, arm_modes)
+    n_int, first_hz = _internal_steps(run, structure, arm_modes)
     run.timed("solve", t0)
     if n_int != n_out:
-        check_memory(run.arm, n_int, "analysis.steps_per_period", spatial=a.spatial)
-        if not resolves_in_time(structure):
+        smooth = resolves_in_time(structure)
+        cause, key = _steps_cause(study, n_int, first_hz)
+        samples, what = (n_out, "trajectory.samples") if smooth else (n_int, key)
+        check_memory(
+            run.arm, samples, what, a.spatial, steps=n_int, cycles=cycles, steps_cause=cause, steps_key=key
+        )
+        if not smooth:
             # abrupt loads: the rigid motion and the structure at every solver step; smooth ones are
             # interpolated between the output samples by the solver
             path, rigid = _rigid_stage(run, n_int)
@@ -302,7 +407,8 @@ def _result(
     alone = (run.arm.digest, run.study.analysis.timoshenko, structure.planar)
     frequencies = run.reuse("link frequencies", alone, lambda: _link_frequencies(structure))
     links = link_table(structure, response, frequencies)
-    warnings = resonance_warnings(structure, path.period_s, response.arm_frequencies_hz)
+    warnings = _ik_warnings(run, path)
+    warnings += resonance_warnings(structure, path.period_s, response.arm_frequencies_hz)
     warnings += large_deflection_warnings(links)
     run.timed("recovery", t0)
     names = run.arm.joint_names
@@ -336,6 +442,15 @@ def _result(
     )
 
 
+def _ik_warnings(run: _Run, path: TaskPath) -> list[str]:
+    """The IK's warning of a poorly conditioned path (near a singularity), if any."""
+    if run.joints is None:
+        return []
+    stride = max(1, path.time_s.size // run.joints.time_s.size)
+    text = conditioning_warning(run.joints, path.position_m[::stride])
+    return [text] if text else []
+
+
 def _link_frequencies(structure: ArmStructure) -> list[float]:
     """Each flexible link's first frequency alone, clamped at its root [Hz]."""
     return [link_frequency_hz(structure, k) for k in range(len(structure.links))]
@@ -351,7 +466,16 @@ def analyze_rigid(study: Study, arm: ArmModel | None = None, cache: AnalysisCach
 
     Returns:
         A result with the rigid fields of the contract.
+
+    Raises:
+        FlexpinError: The study cannot be analysed; ``UsageError`` for arguments of the wrong type.
     """
+    _check_arguments("analyze_rigid", study, arm, cache)
+    with _numerics():
+        return _analyze_rigid(study, arm, cache)
+
+
+def _analyze_rigid(study: Study, arm: ArmModel | None, cache: AnalysisCache | None) -> Result:
     run = _start(study, arm, cache)
     path, rigid = _rigid_stage(run, study.trajectory.samples)
     names = run.arm.joint_names
@@ -367,6 +491,7 @@ def analyze_rigid(study: Study, arm: ArmModel | None = None, cache: AnalysisCach
         rigid_path_m=rigid.end_position_m,
         equilibrium_residual=rigid.equilibrium_residual,
         timing_s=run.timing,
+        warnings=tuple(_ik_warnings(run, path)),
         arm=run.arm,
         path=path,
         rigid=rigid,
@@ -383,7 +508,16 @@ def natural_frequencies(study: Study, arm: ArmModel | None = None) -> dict[str, 
     Returns:
         ``{"schema": "flexpin.modes/1", "arm_frequencies_hz": [...], "links": {name:
         {"first_frequency_hz": f}}}`` (ascending).
+
+    Raises:
+        FlexpinError: The study cannot be analysed; ``UsageError`` for arguments of the wrong type.
     """
+    _check_arguments("natural_frequencies", study, arm)
+    with _numerics():
+        return _natural_frequencies(study, arm)
+
+
+def _natural_frequencies(study: Study, arm: ArmModel | None) -> dict[str, Any]:
     run = _start(study, arm, None)
     check_memory(run.arm, study.trajectory.samples, spatial=study.analysis.spatial)
     _, rigid = _rigid_stage(run, study.trajectory.samples)

@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import lapack
 
 from flexpin.base.fourier import resample
-from flexpin.errors import ModelError
+from flexpin.errors import ModelError, SingularStiffness
 from flexpin.fem.solvers import _PIVOT_TOL, SeriesResult, _singular, check_regular, cholesky_pivots_ok, static
 
 __all__ = [
@@ -277,15 +277,26 @@ def _check_restrained(K0: Array) -> None:
 
     A symmetric K must be positive definite. A non-symmetric one (K + G with a co-rotational damping
     term G) need not be: G's symmetric part scales with the axial stiffness and may exceed the
-    bending stiffness without any instability, so only singularity (an LU pivot below 1e-11 of the
-    largest diagonal) counts there.
+    bending stiffness without any instability, so only singularity (an LU pivot below 1e-11) counts
+    there. Both tests run on the Jacobi-scaled ``D K D`` (``D = diag(K)^-1/2``, unit diagonal): a
+    reduced system on an M-orthonormal basis has a diagonal of omega^2 spanning twelve decades or more
+    on a fine mesh (1e5 to 6e16 at 150 elements a link), and a pivot bound relative to the largest
+    diagonal would call its lowest, well-determined mode a mechanism.
     """
     scale = float(np.abs(K0).max(initial=0.0))
+    diagonal = np.abs(np.diagonal(K0))
+    if not np.all(diagonal > 0.0) or not np.all(np.isfinite(K0)):
+        raise _singular(0.5 * (K0 + K0.T), None, "periodic_series")  # names the dofs it moves
+    d = 1.0 / np.sqrt(diagonal)
+    scaled = K0 * d[:, None] * d[None, :]
     if float(np.abs(K0 - K0.T).max(initial=0.0)) <= 1e-12 * scale:
-        check_regular(0.5 * (K0 + K0.T), where="periodic_series")
+        try:
+            check_regular(0.5 * (scaled + scaled.T), where="periodic_series")
+        except SingularStiffness:
+            raise _singular(0.5 * (K0 + K0.T), None, "periodic_series") from None
         return
-    lu, _ = sla.lu_factor(K0, check_finite=True)
-    if np.abs(np.diagonal(lu)).min() <= _PIVOT_TOL * np.abs(np.diagonal(K0)).max():
+    lu, _ = sla.lu_factor(scaled, check_finite=True)
+    if np.abs(np.diagonal(lu)).min() <= _PIVOT_TOL:
         raise _singular(0.5 * (K0 + K0.T), None, "periodic_series")  # names the dofs it moves
 
 
