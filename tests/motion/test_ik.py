@@ -127,3 +127,29 @@ def test_damped_steps_give_nan_for_an_exactly_singular_system():
     assert np.isnan(dq[0]).all()
     A, r = M[1, :, :2], M[1, :, 2]
     assert np.allclose(dq[1], np.linalg.solve(A.T @ A + (r @ r) * np.eye(2), A.T @ r), rtol=1e-14)
+
+
+def test_a_near_singular_path_is_warned_naming_sample_point_and_ratio():
+    """The seed circle moved out to 0.99999 of full reach: one warning names the worst sample."""
+    from flexpin.analysis import analyze as analyze_full
+    from flexpin.motion.ik import CONDITIONING_WARNING_RATIO
+
+    study = load_study(
+        EXAMPLES / "seed_circle.toml",
+        {"trajectory.center_m": [0.599993, 0.0, 0.0], "robot.initial_q_rad": [0.0, 0.3]},
+    )
+    res = analyze_full(study)
+    near = [w for w in res.warnings if w.startswith("near-singular path")]
+    assert len(near) == 1
+    assert "at sample 0, point (0.699993, 0, 0) m" in near[0]
+    ratio = float(near[0].split("sigma_min / sigma_max = ")[1].split(" ")[0])
+    assert 0 < ratio < CONDITIONING_WARNING_RATIO
+    resonances = [w for w in res.warnings if w.startswith("resonance")]
+    modes = [w.split("arm mode ")[1].split(" ")[0] for w in resonances]
+    assert len(modes) == len(set(modes)) <= len(res.arm_frequencies_hz)  # one warning per mode at most
+    assert any("harmonics " in w and " to " in w for w in resonances)
+
+
+def test_a_well_conditioned_path_has_no_conditioning_warning():
+    res = analyze(load_study(EXAMPLES / "seed_circle.toml"))
+    assert not [w for w in res.warnings if "near-singular" in w]
