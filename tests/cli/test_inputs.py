@@ -286,11 +286,17 @@ def test_memory_refusal_names_elements_when_they_drive_it(capsys):
     _refused(capsys, ["run", SEED, "--set", "links.elements=4000"], r"reduce .*links.elements \(link2: 4000")
 
 
-@pytest.mark.parametrize("elements", [150, 300])
-def test_fine_mesh_is_not_a_false_mechanism(capsys, elements):
-    code, err = _run(
-        capsys, ["run", SEED, "--set", f"links.elements={elements}", "--set", "trajectory.samples=32"]
-    )
+@pytest.mark.parametrize(
+    "assignment",
+    [
+        "links.elements=150",
+        pytest.param("links.elements=300", marks=pytest.mark.slow),
+        "joints.stiffness_nm_rad.j3=1e15",
+        "joints.stiffness_nm_rad.j3=0.001",
+    ],
+)
+def test_fine_mesh_or_stiff_joint_is_not_a_false_mechanism(capsys, assignment):
+    code, err = _run(capsys, ["run", SEED, "--set", assignment, "--set", "trajectory.samples=32"])
     assert code == 0, err
     assert "singular" not in err
 

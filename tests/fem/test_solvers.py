@@ -309,8 +309,9 @@ def test_band_factors_of_a_chain_match_the_full_solve():
 def test_cholesky_pivot_bound_per_matrix_of_a_stack():
     from flexpin.fem.solvers import cholesky_pivots_ok
 
-    K = np.array([np.diag([4.0, 1.0]), np.diag([4.0, 1e-12])])  # regular; near-singular
+    # regular; a soft spring beside a stiff one (scale-free: regular too); near-singular coupling
+    K = np.array([np.diag([4.0, 1.0]), np.diag([4.0, 1e-12]), [[1.0, 1.0], [1.0, 1.0 + 1e-13]]])
     L = np.linalg.cholesky(K)
     ok = cholesky_pivots_ok(np.diagonal(L, axis1=1, axis2=2), K)
-    assert ok.tolist() == [True, False]
+    assert ok.tolist() == [True, True, False]
     assert cholesky_pivots_ok(np.diag(L[0]), K[0]) is True

@@ -127,10 +127,16 @@ def _singular(K: Array, names: Sequence[str] | None, where: str) -> SingularStif
 def cholesky_pivots_ok(factor_diagonal: ArrayLike, K: ArrayLike) -> NDArray[np.bool_] | bool:
     """Whether the Cholesky factor's diagonal (..., nf) shows K (..., nf, nf) regular.
 
-    The bound every regularity check here uses: min_i L_ii^2 > 1e-11 max_i |K_ii| (per matrix of a stack).
+    The bound every regularity check here uses: min_i L_ii^2 / K_ii > 1e-11 (per matrix of a stack), the
+    pivot bound of the Jacobi-scaled ``D K D`` (``D = diag(K)^-1/2``): it does not depend on the units
+    of the dofs, so a very stiff joint next to a slender beam, or a very thin section, is no false
+    mechanism; a dof that nothing restrains still has a pivot of round-off size.
     """
     d, k = np.asarray(factor_diagonal), np.asarray(K)
-    ok = (d**2).min(axis=-1) > _PIVOT_TOL * np.abs(np.diagonal(k, axis1=-2, axis2=-1)).max(axis=-1)
+    diagonal = np.abs(np.diagonal(k, axis1=-2, axis2=-1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        relative = np.where(diagonal > 0.0, d**2 / np.where(diagonal > 0.0, diagonal, 1.0), 0.0)
+    ok = relative.min(axis=-1) > _PIVOT_TOL
     return bool(ok) if ok.ndim == 0 else ok
 
 
