@@ -172,7 +172,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
 
 def cmd_animate(args: argparse.Namespace) -> int:
     """Animate the bending arm: a self-contained HTML page, or a live meshcat server."""
-    check_playback(args.scale, args.speed)
+    check_playback(args.scale, args.speed, args.port)
     study = load_study(args.study, _overrides(args.set))
     if args.html:
         check_output_path(args.html)

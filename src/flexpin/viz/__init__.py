@@ -6,11 +6,12 @@
 
 from flexpin.viz.animation import DEFAULT_PORT, build_animation, serve, write_html
 from flexpin.viz.data import AnimationData, LinkDeformation, animation_data, check_playback
-from flexpin.viz.visuals import MissingMeshWarning, load_visual_model
+from flexpin.viz.visuals import DroppedReferenceWarning, MissingMeshWarning, load_visual_model
 
 __all__ = [
     "DEFAULT_PORT",
     "AnimationData",
+    "DroppedReferenceWarning",
     "LinkDeformation",
     "MissingMeshWarning",
     "animation_data",

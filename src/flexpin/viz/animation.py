@@ -19,17 +19,23 @@ import os
 from pathlib import Path
 from typing import Any
 
+from flexpin.base.checks import number
 from flexpin.errors import OutputError, UsageError
 from flexpin.io import atomic_write
-from flexpin.viz.data import AnimationData, check_playback
+from flexpin.viz.data import AnimationData, check_playback, check_port
 from flexpin.viz.draw import draw
 from flexpin.viz.scene import SceneRecorder, import_meshcat, static_html
-from flexpin.viz.server import start_bridge
+from flexpin.viz.server import start_bridge, stop_bridge
 
 __all__ = ["build_animation", "write_html", "serve", "DEFAULT_PORT"]
 
 DEFAULT_PORT = 7000
 """First web port tried by :func:`serve` (meshcat's own default)."""
+
+
+def _check_data(data: Any) -> None:
+    if not isinstance(data, AnimationData):
+        raise UsageError(f"animation: data must be a flexpin.viz.AnimationData, got {type(data).__name__}")
 
 
 def build_animation(
@@ -53,9 +59,12 @@ def build_animation(
         (the visualizer, the ``meshcat.animation.Animation`` that was sent to it).
 
     Raises:
-        UsageError: Bad scale or speed.
+        UsageError: Bad data, scale, speed or tube radius.
     """
+    _check_data(data)
     scale, speed = check_playback(scale, speed)
+    if tube_radius_m is not None:
+        tube_radius_m = number(tube_radius_m, "animation: tube_radius_m", error=UsageError)
     meshcat = import_meshcat()
     if vis is None:
         vis = meshcat.Visualizer(window=SceneRecorder())
@@ -80,9 +89,12 @@ def write_html(
         The path written.
 
     Raises:
-        UsageError: Bad scale or speed.
+        UsageError: Bad data, path, scale or speed.
         OutputError: The file cannot be written (missing or read-only directory, a directory in the way).
     """
+    _check_data(data)
+    if not isinstance(path, str | os.PathLike):
+        raise UsageError(f"animation: the page path must be a file name, got {type(path).__name__}")
     scale, speed = check_playback(scale, speed)
     out = Path(path)
     if out.is_dir():
@@ -128,12 +140,14 @@ def serve(
         The page URL.
 
     Raises:
-        UsageError: Bad scale, speed or port.
+        UsageError: Bad data, scale, speed, port or host.
         OutputError: No free port near the one asked for.
     """
+    _check_data(data)
     scale, speed = check_playback(scale, speed)
-    if port is not None and not (isinstance(port, int) and 0 < port < 65536):
-        raise UsageError(f"animation: --port must be an integer in 1..65535, got {port!r}", key="port")
+    port = check_port(port)
+    if not isinstance(host, str) or not host:
+        raise UsageError(f"animation: host must be an interface name or address, got {host!r}", key="host")
     vis, _ = build_animation(data, scale, speed)
     bridge, url = start_bridge(vis.window.commands, host, DEFAULT_PORT if port is None else port)
     print(f"flexpin animation at {url}  (Ctrl-C to stop)", flush=True)
@@ -147,5 +161,5 @@ def serve(
         except KeyboardInterrupt:
             print("stopped", flush=True)
         finally:
-            bridge.zmq_socket.close(linger=0)
+            stop_bridge(bridge)
     return url

@@ -6,7 +6,7 @@
 
 from __future__ import annotations
 
-import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -16,11 +16,29 @@ from numpy.typing import NDArray
 
 from flexpin.analysis.result import Result
 from flexpin.base.arrays import readonly
-from flexpin.base.checks import number
+from flexpin.base.checks import number, short_repr
 from flexpin.errors import UsageError
 from flexpin.viz.visuals import load_visual_model
 
-__all__ = ["LinkDeformation", "AnimationData", "animation_data", "check_playback"]
+__all__ = [
+    "LinkDeformation",
+    "AnimationData",
+    "animation_data",
+    "check_playback",
+    "check_port",
+    "SCALE_MAX",
+    "SPEED_RANGE",
+]
+
+SCALE_MAX = 1e9
+"""Largest drawing scale (``--scale``): 0 <= scale <= 1e9 (0 draws the rigid arm)."""
+
+SPEED_RANGE = (1e-6, 1e6)
+"""Playback speeds allowed (``--speed``, 1 = real time), bounds included."""
+
+DRAWN_LIMIT_M = 1e9
+"""Largest distance [m] from the origin of a drawn point (``x_rigid + scale * u``): beyond it the
+magnified drawing is refused (naming ``--scale``), before three.js's float32 buffers overflow."""
 
 
 def _frozen(name: str, value: Any, shape: tuple[int | None, ...], where: str) -> NDArray[np.float64]:
@@ -51,6 +69,8 @@ class LinkDeformation:
     stress_pa: NDArray[np.float64]
 
     def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise UsageError(f"LinkDeformation: name must be a non-empty string, got {short_repr(self.name)}")
         where = f"LinkDeformation {self.name!r}"
         nodes = _frozen("nodes_rigid_m", self.nodes_rigid_m, (None, None, 3), where)
         n, n_nodes = nodes.shape[:2]
@@ -80,7 +100,9 @@ class AnimationData:
         flexible_path_m: (N, 3) true-scale end-point path of the flexible arm [m].
         period_s: The period for a periodic motion (the loop closes after it: sample 0 again at
             ``t_0 + period_s``), or ``None`` for a transient (the clip ends at the last sample).
-        title: Shown in the legend and the page title.
+        title: Shown in the legend and the page title (as plain text).
+        asset_dirs: Folders that a mesh's textures may come from besides the mesh's own folder (the
+            URDF's folder, the package folders); see :mod:`flexpin.viz.assets`.
     """
 
     time_s: NDArray[np.float64]
@@ -92,10 +114,17 @@ class AnimationData:
     flexible_path_m: NDArray[np.float64]
     period_s: float | None = None
     title: str = ""
+    asset_dirs: tuple[Path, ...] = ()
     _frames: NDArray[np.float64] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         where = "AnimationData"
+        if not isinstance(self.title, str):
+            raise UsageError(f"{where}: title must be a string, got {short_repr(self.title)}")
+        dirs = (self.asset_dirs,) if isinstance(self.asset_dirs, str | os.PathLike) else self.asset_dirs
+        if not isinstance(dirs, tuple | list) or not all(isinstance(d, str | os.PathLike) for d in dirs):
+            raise UsageError(f"{where}: asset_dirs must be a tuple of folders, got {short_repr(dirs)}")
+        object.__setattr__(self, "asset_dirs", tuple(Path(d) for d in dirs))
         t = _frozen("time_s", self.time_s, (None,), where)
         n = t.size
         if n < 2 or np.any(np.diff(t) <= 0.0):
@@ -110,6 +139,10 @@ class AnimationData:
                 raise UsageError(
                     f"{where}: visual {g.name!r} hangs on joint {g.parentJoint}, not in the model"
                 )
+        if isinstance(self.links, LinkDeformation) or not isinstance(self.links, tuple | list):
+            raise UsageError(
+                f"{where}: links must be a tuple of LinkDeformation, got {short_repr(self.links)}"
+            )
         links = tuple(self.links)
         for link in links:
             if not isinstance(link, LinkDeformation) or link.nodes_rigid_m.shape[0] != n:
@@ -122,8 +155,8 @@ class AnimationData:
         if self.period_s is None:
             step = span / (n - 1)
         else:
-            period = float(self.period_s)
-            if not math.isfinite(period) or period <= span:
+            period = number(self.period_s, f"{where}: period_s", error=UsageError, key="period_s")
+            if period <= span:
                 raise UsageError(f"{where}: period_s = {self.period_s} must exceed the sampled span {span} s")
             object.__setattr__(self, "period_s", period)
             step = period / n
@@ -159,6 +192,10 @@ def animation_data(result: Result, title: str = "") -> AnimationData:
         Nodes, displacements and stresses of every flexible link, the paths, the joint motion and
         the URDF visuals.
     """
+    if not isinstance(result, Result):
+        raise UsageError(f"animation_data: result must be a flexpin.Result, got {type(result).__name__}")
+    if not isinstance(title, str):
+        raise UsageError(f"animation_data: title must be a string, got {short_repr(title)}")
     flexible = result.flexible_parts("the animation")
     arm, structure, elastic = flexible.arm, flexible.structure, flexible.elastic
     out = slice(None, None, result.stride)
@@ -171,14 +208,14 @@ def animation_data(result: Result, title: str = "") -> AnimationData:
         )
         for mesh in structure.links
     )
+    packages = tuple(Path(d) for d in getattr(arm, "package_dirs", ()))
+    base = Path(arm.urdf_path).parent if getattr(arm, "urdf_path", None) else None
+    for d in packages:  # a URDF inside a package folder: its meshes may lie anywhere in that folder
+        if base is not None and base.resolve().is_relative_to(d.resolve()):
+            base = d
+            break
     visual = getattr(arm, "visual_model", None)
     if visual is None:  # meshes from the URDF, ``package://`` paths through the arm's package_dirs
-        packages = tuple(Path(d) for d in getattr(arm, "package_dirs", ()))
-        base = Path(arm.urdf_path).parent if getattr(arm, "urdf_path", None) else None
-        for d in packages:  # a URDF inside a package folder: its meshes may lie anywhere in that folder
-            if base is not None and base.resolve().is_relative_to(d.resolve()):
-                base = d
-                break
         visual = load_visual_model(arm.model, arm.urdf_xml, package_dirs=packages, base_dir=base)
     return AnimationData(
         time_s=result.time_s,
@@ -190,23 +227,58 @@ def animation_data(result: Result, title: str = "") -> AnimationData:
         flexible_path_m=flexible.flexible_path_m,
         period_s=float(flexible.path.period_s),
         title=title,
+        asset_dirs=packages if base is None else (base, *packages),
     )
 
 
-def check_playback(scale: float, speed: float) -> tuple[float, float]:
-    """Validate the drawing scale and the playback speed.
+def check_playback(scale: Any, speed: Any, port: Any = None) -> tuple[float, float]:
+    """Validate the drawing scale, the playback speed and (when given) the live server's port.
+
+    The command line calls it before the analysis, so a bad value costs nothing.
 
     Args:
-        scale: Factor on the elastic displacement, finite and >= 0 (0 draws the rigid arm).
-        speed: Playback rate, finite and > 0 (1 = real time, 0.1 = ten times slower).
+        scale: Factor on the elastic displacement, 0 <= scale <= :data:`SCALE_MAX` (0 draws the rigid
+            arm).
+        speed: Playback rate within :data:`SPEED_RANGE` (1 = real time, 0.1 = ten times slower).
+        port: Web port of the live server (see :func:`check_port`), or ``None``.
 
     Returns:
         (scale, speed) as floats.
 
     Raises:
-        UsageError: A value out of range, with ``key`` "scale" or "speed".
+        UsageError: A value out of range, with ``key`` "scale", "speed" or "port".
     """
-    return (
-        number(scale, "animation: --scale", strict=False, error=UsageError, key="scale"),
-        number(speed, "animation: --speed (1 = real time)", error=UsageError, key="speed"),
-    )
+    low, high = SPEED_RANGE
+    scale = number(scale, "animation: --scale", strict=False, error=UsageError, key="scale")
+    if scale > SCALE_MAX:
+        raise UsageError(f"animation: --scale must be <= {SCALE_MAX:g}, got {scale:g}", key="scale")
+    speed = number(speed, "animation: --speed (1 = real time)", error=UsageError, key="speed")
+    if not low <= speed <= high:
+        raise UsageError(
+            f"animation: --speed (1 = real time) must be in [{low:g}, {high:g}], got {speed:g}", key="speed"
+        )
+    check_port(port)
+    return scale, speed
+
+
+def check_port(port: Any) -> int | None:
+    """Validate the live server's web port: an integer in 1..65535, or ``None`` for the default.
+
+    A port that is taken is not an error: the server takes the next free one and says so.
+
+    Args:
+        port: The port (Python or numpy integer; a bool is refused), or ``None``.
+
+    Returns:
+        The port as an int, or ``None``.
+
+    Raises:
+        UsageError: Not an integer in 1..65535 (``key`` "port").
+    """
+    if port is None:
+        return None
+    if not isinstance(port, int | np.integer) or isinstance(port, bool | np.bool_) or not 0 < port < 65536:
+        raise UsageError(
+            f"animation: --port must be an integer in 1..65535, got {short_repr(port)}", key="port"
+        )
+    return int(port)

@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from flexpin.viz.data import AnimationData
+from flexpin.errors import UsageError
+from flexpin.viz.data import DRAWN_LIMIT_M, AnimationData
 from flexpin.viz.scene import legend_png, plane_geometry, rgb_to_int, segment_pose, stress_colors, tube_mesh
 from flexpin.viz.visuals import visual_shape
 
@@ -90,6 +91,7 @@ def draw(vis: Any, data: AnimationData, scale: float, speed: float, tube_radius_
     """Draw ``data`` into ``vis``, send the animation, and return it (see the module docstring)."""
     import meshcat.transformations as tf
 
+    _check_drawing(data, scale, speed)
     drawn = [link.nodes_rigid_m + scale * link.displacement_m for link in data.links]
     fb_drawn = data.rigid_path_m + scale * (data.flexible_path_m - data.rigid_path_m)
     placements = _visual_placements(data)
@@ -107,6 +109,32 @@ def draw(vis: Any, data: AnimationData, scale: float, speed: float, tube_radius_
     colors = [stress_colors(np.abs(link.stress_pa), vmax) for link in data.links]
     _draw_links(root, data, drawn, colors, radius)
     return _animate(vis, data, drawn, colors, placements, speed)
+
+
+def _check_drawing(data: AnimationData, scale: float, speed: float) -> None:
+    """Refuse a magnification that puts points beyond :data:`DRAWN_LIMIT_M`, or an infinite frame rate.
+
+    Checked in Python floats before any array is scaled, so nothing overflows on the way.
+
+    Raises:
+        UsageError: Naming ``--scale`` (with the largest displacement) or ``--speed``.
+    """
+    rigid = [link.nodes_rigid_m for link in data.links] + [data.rigid_path_m]
+    elastic = [link.displacement_m for link in data.links] + [data.flexible_path_m - data.rigid_path_m]
+    far = max(float(np.max(np.abs(a))) for a in rigid)
+    u_max = max(float(np.max(np.abs(a))) for a in elastic)
+    if far + scale * u_max > DRAWN_LIMIT_M:
+        raise UsageError(
+            f"animation: --scale {scale:g} magnifies the largest elastic displacement ({u_max:.3g} m) to "
+            f"{scale * u_max:.3g} m, beyond the {DRAWN_LIMIT_M:g} m a drawing may span; lower --scale",
+            key="scale",
+        )
+    fps = speed / data.frame_step_s
+    if not math.isfinite(fps) or fps <= 0.0:
+        raise UsageError(
+            f"animation: --speed {speed:g} over frames of {data.frame_step_s:g} s gives no usable frame rate",
+            key="speed",
+        )
 
 
 def _drawn_points(
@@ -170,7 +198,7 @@ def _draw_visuals(root: Any, data: AnimationData, placements: NDArray[np.float64
     import meshcat.geometry as mg
 
     for i, g in enumerate(data.visual_model.geometryObjects):
-        shape, intrinsic = visual_shape(g)
+        shape, intrinsic = visual_shape(g, data.asset_dirs)
         rgba = np.asarray(g.meshColor, float)
         node = root["visuals"][g.name]
         material = mg.MeshPhongMaterial(color=rgb_to_int(rgba[:3]), opacity=GHOST_OPACITY * float(rgba[3]))

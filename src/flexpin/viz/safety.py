@@ -14,6 +14,7 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
+from flexpin.base.checks import short_repr
 from flexpin.errors import RobotError
 
 __all__ = ["is_inside", "contained", "resolve_mesh_path"]
@@ -39,7 +40,10 @@ def contained(name: str, root: Path, where: str) -> Path:
     Raises:
         RobotError: The name resolves outside ``root``.
     """
-    candidate = (root / name).resolve()
+    try:
+        candidate = (root / name).resolve()
+    except (OSError, ValueError) as exc:  # a NUL byte, a loop of links
+        raise RobotError(f"{where}: {short_repr(name)} is not a usable file name ({exc})") from None
     if not is_inside(candidate, root):
         raise RobotError(
             f"{where}: {name!r} resolves to {str(candidate)!r}, outside {str(root.resolve())!r}; "
@@ -72,9 +76,17 @@ def resolve_mesh_path(
         for d in package_dirs:
             for root, rest in ((Path(d) / package, inner), (Path(d), inner)):
                 candidate = contained(rest, root, where)
-                if candidate.is_file():
+                if _is_file(candidate):
                     return candidate
         return None
     name = filename[len("file://") :] if filename.startswith("file://") else filename
     candidate = contained(name, base_dir, where)  # an absolute name replaces root: checked the same way
-    return candidate if candidate.is_file() else None
+    return candidate if _is_file(candidate) else None
+
+
+def _is_file(path: Path) -> bool:
+    """Whether ``path`` is a file; a name the system refuses (too long, a NUL byte) is not one."""
+    try:
+        return path.is_file()
+    except (OSError, ValueError):
+        return False

@@ -10,6 +10,7 @@ A transform here is a (4, 4) homogeneous matrix ``T = [[R, p], [0, 1]]`` mapping
 from __future__ import annotations
 
 import base64
+import html
 import io
 import math
 import os
@@ -22,6 +23,7 @@ __all__ = [
     "import_meshcat",
     "SceneRecorder",
     "static_html",
+    "plain_text",
     "segment_pose",
     "tube_mesh",
     "stress_colors",
@@ -30,6 +32,9 @@ __all__ = [
     "rgb_to_int",
     "COLORMAP",
 ]
+
+TITLE_MAX = 120
+"""Longest title shown (page title, legend); a longer one is cut with "..."."""
 
 COLORMAP = "turbo"
 """Matplotlib colormap of |bending stress|: dark blue (0) through green and yellow to dark red (max)."""
@@ -84,11 +89,13 @@ def static_html(commands: list[tuple[str, str, bytes]], title: str = "flexpin an
 
     Unlike meshcat's own ``static_html`` (one asynchronous ``fetch`` of a data URL per command, the root
     animation first) the commands are decoded synchronously in the order recorded, so the animation
-    binds to objects that already exist. The page loads nothing from anywhere.
+    binds to objects that already exist. The page loads nothing from anywhere (the meshes in the
+    commands are cleaned of references first, :mod:`flexpin.viz.assets`). A command that the viewer
+    cannot handle is reported on the browser console and the next one runs.
 
     Args:
         commands: Recorded ``(type, path, msgpack bytes)``.
-        title: Page title.
+        title: Page title, plain text (HTML-escaped here; cut to :data:`TITLE_MAX` characters).
 
     Returns:
         The HTML text.
@@ -101,7 +108,7 @@ def static_html(commands: list[tuple[str, str, bytes]], title: str = "flexpin an
     lines = [f'flexpinRun("{base64.b64encode(data).decode("ascii")}");' for _, _, data in commands]
     return f"""<!DOCTYPE html>
 <html>
-<head><meta charset="utf-8"><title>{title}</title>
+<head><meta charset="utf-8"><title>{html.escape(plain_text(title))}</title>
 <style>body {{margin: 0;}} #meshcat-pane {{width: 100vw; height: 100vh; overflow: hidden;}}</style>
 </head>
 <body>
@@ -115,13 +122,20 @@ function flexpinRun(b64) {{
   var raw = atob(b64);
   var bytes = new Uint8Array(raw.length);
   for (var i = 0; i < raw.length; i++) {{ bytes[i] = raw.charCodeAt(i); }}
-  viewer.handle_command_bytearray(bytes);
+  try {{ viewer.handle_command_bytearray(bytes); }}
+  catch (err) {{ console.error("flexpin: command skipped", err); }}
 }}
 {chr(10).join(lines)}
 </script>
 </body>
 </html>
 """
+
+
+def plain_text(text: str, limit: int = TITLE_MAX) -> str:
+    """``text`` on one line of at most ``limit`` characters (control characters become spaces)."""
+    line = "".join(c if c.isprintable() else " " for c in str(text)[: 4 * limit]).strip()
+    return line if len(line) <= limit else line[: limit - 3] + "..."
 
 
 def segment_pose(
@@ -244,8 +258,8 @@ def legend_png(vmax_pa: float, scale: float, speed: float, title: str = "") -> t
     mappable = ScalarMappable(norm=Normalize(0.0, vmax_pa / 1e6), cmap=COLORMAP)
     bar = fig.colorbar(mappable, cax=ax)
     bar.ax.tick_params(labelsize=9)
-    head = (title + "\n") if title else ""
-    fig.text(0.06, 0.97, head + "|bending stress| [MPa]", fontsize=9, va="top")
+    head = (plain_text(title, 40) + "\n") if title else ""  # as text: no mathtext for "$...$"
+    fig.text(0.06, 0.97, head + "|bending stress| [MPa]", fontsize=9, va="top", parse_math=False)
     fig.text(0.06, 0.15, f"deflection x{scale:g}", fontsize=9, va="top")
     fig.text(0.06, 0.09, f"speed x{speed:g} (1 = real time)", fontsize=8, va="top")
     fig.text(0.06, 0.03, "grey: RB path, magenta: FB path", fontsize=7, va="top")

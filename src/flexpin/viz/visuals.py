@@ -7,6 +7,7 @@ A visual's world pose at configuration q is ``oMg = oMi[parentJoint] * placement
 
 from __future__ import annotations
 
+import io
 import os
 import warnings
 import xml.etree.ElementTree as ET
@@ -17,10 +18,18 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from flexpin.errors import RobotError
+from flexpin.base.checks import short_repr
+from flexpin.errors import RobotError, UsageError
+from flexpin.viz.assets import embed_mesh
 from flexpin.viz.safety import resolve_mesh_path
 
-__all__ = ["MissingMeshWarning", "load_visual_model", "visual_shape", "MISSING_MESH_BOX_M"]
+__all__ = [
+    "MissingMeshWarning",
+    "DroppedReferenceWarning",
+    "load_visual_model",
+    "visual_shape",
+    "MISSING_MESH_BOX_M",
+]
 
 MISSING_MESH_BOX_M = 0.05
 """Side [m] of the box drawn in place of a mesh file that cannot be found (times the mesh scale)."""
@@ -30,6 +39,14 @@ _MESH_SUFFIXES = (".dae", ".stl", ".obj")
 
 class MissingMeshWarning(UserWarning):
     """A visual's mesh file cannot be found or read by meshcat; a box is drawn instead."""
+
+
+class DroppedReferenceWarning(UserWarning):
+    """A mesh named files or URLs outside the page (a texture URL, an OBJ ``mtllib``); they were removed.
+
+    The offline page fetches nothing, so such references are dropped (a texture inside the package is
+    embedded instead); the warning lists them, one warning per mesh (:mod:`flexpin.viz.assets`).
+    """
 
 
 def resolve_mesh(
@@ -79,6 +96,16 @@ def load_visual_model(
     """
     import pinocchio as pin
 
+    if not hasattr(model, "njoints") or not hasattr(model, "nq"):
+        raise UsageError(f"load_visual_model: model must be a pin.Model, got {type(model).__name__}")
+    if not isinstance(urdf, str | os.PathLike):
+        raise UsageError(f"load_visual_model: urdf must be a path or XML text, got {type(urdf).__name__}")
+    if isinstance(package_dirs, str | os.PathLike) or not all(
+        isinstance(d, str | os.PathLike) for d in package_dirs
+    ):
+        raise UsageError("load_visual_model: package_dirs must be a sequence of folders (a list of paths)")
+    if base_dir is not None and not isinstance(base_dir, str | os.PathLike):
+        raise UsageError(f"load_visual_model: base_dir must be a path, got {type(base_dir).__name__}")
     text = str(urdf)
     if text.lstrip().startswith("<"):
         xml, base_dir = text, Path(base_dir) if base_dir is not None else Path.cwd()
@@ -86,8 +113,8 @@ def load_visual_model(
         path = Path(text)
         try:
             xml = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise RobotError(f"cannot read URDF {path}: {exc}") from exc
+        except (OSError, ValueError) as exc:  # ValueError: not UTF-8 text
+            raise RobotError(f"cannot read URDF {path}: {exc}") from None
         base_dir = path.resolve().parent
     try:
         root = ET.fromstring(xml)
@@ -106,8 +133,8 @@ def load_visual_model(
             why = (
                 "not found" if found is None else f"format {found.suffix!r} not drawable (use .dae/.stl/.obj)"
             )
-            scale = np.array([float(x) for x in mesh.get("scale", "1 1 1").split()])
-            side = MISSING_MESH_BOX_M * np.abs(scale if scale.size == 3 else np.ones(3))
+            scale = _mesh_scale(mesh.get("scale", "1 1 1"), link.get("name"))
+            side = MISSING_MESH_BOX_M * np.abs(scale)
             warnings.warn(
                 f"mesh {filename!r} of link {link.get('name')!r} {why} (searched {base_dir} and "
                 f"package dirs {[str(d) for d in package_dirs]}); drawing a {MISSING_MESH_BOX_M} m box",
@@ -116,7 +143,10 @@ def load_visual_model(
             )
             geometry.remove(mesh)
             ET.SubElement(geometry, "box", size=" ".join(f"{s:g}" for s in side))
-    patched = ET.tostring(root, encoding="unicode")
+    try:
+        patched = ET.tostring(root, encoding="unicode")
+    except RecursionError:
+        raise RobotError("URDF XML nested too deeply") from None
     try:
         return pin.buildGeomFromUrdfString(
             model, patched, pin.GeometryType.VISUAL, package_dirs=[str(d) for d in package_dirs]
@@ -125,15 +155,31 @@ def load_visual_model(
         raise RobotError(f"cannot build the visual model of the URDF: {exc}") from exc
 
 
-def visual_shape(geometry_object: Any) -> tuple[Any, NDArray[np.float64]]:
+def _mesh_scale(text: str, link: str | None) -> NDArray[np.float64]:
+    """The ``scale`` attribute of a URDF mesh: three finite numbers (one is taken for all three)."""
+    try:
+        scale = np.array([float(x) for x in text.split()])
+    except ValueError:
+        scale = np.array([])
+    if scale.size == 1:
+        scale = np.repeat(scale, 3)
+    if scale.size != 3 or not np.all(np.isfinite(scale)):
+        raise RobotError(f"mesh of link {link!r}: scale {short_repr(text)} must be three finite numbers")
+    return scale
+
+
+def visual_shape(geometry_object: Any, asset_dirs: Sequence[Path] = ()) -> tuple[Any, NDArray[np.float64]]:
     """Meshcat geometry and intrinsic (4, 4) transform of one Pinocchio ``GeometryObject``.
 
     Boxes, cylinders (and capsules, drawn as cylinders) and spheres map to meshcat primitives; meshes
-    ``.dae/.stl/.obj`` are embedded from their file with ``meshScale``; anything else, or a mesh file
-    that is gone, warns and becomes a box.
+    ``.dae/.stl/.obj`` are embedded from their file with ``meshScale``, without the references that
+    would make the page fetch anything (:func:`flexpin.viz.assets.embed_mesh`; a
+    :class:`DroppedReferenceWarning` lists what was removed); anything else, or a mesh file that is gone
+    or cannot be parsed, warns and becomes a box.
 
     Args:
         geometry_object: A ``pin.GeometryObject``.
+        asset_dirs: Folders (besides the mesh's own) that a mesh's textures may lie in.
 
     Returns:
         (meshcat geometry, intrinsic transform from the shape to the geometry frame).
@@ -146,12 +192,21 @@ def visual_shape(geometry_object: Any) -> tuple[Any, NDArray[np.float64]]:
     mesh_path = str(getattr(geometry_object, "meshPath", "") or "")
     scale = np.asarray(getattr(geometry_object, "meshScale", np.ones(3)), float).reshape(3)
     if mesh_path.lower().endswith(_MESH_SUFFIXES):
+        why = "is missing"
         if os.path.isfile(mesh_path):
-            loader = {".dae": mg.DaeMeshGeometry, ".stl": mg.StlMeshGeometry, ".obj": mg.ObjMeshGeometry}
-            intrinsic[:3, :3] = np.diag(scale)
-            return loader[Path(mesh_path).suffix.lower()].from_file(mesh_path), intrinsic
+            try:
+                mesh = embed_mesh(Path(mesh_path), asset_dirs)
+            except RobotError as exc:
+                why = str(exc)
+            else:
+                if mesh.dropped:
+                    _warn_dropped(mesh_path, geometry_object.name, mesh.dropped, mesh.embedded)
+                intrinsic[:3, :3] = np.diag(scale)
+                if isinstance(mesh.contents, bytes):  # STL
+                    return mg.StlMeshGeometry.from_stream(io.BytesIO(mesh.contents)), intrinsic
+                return mg.MeshGeometry(mesh.contents, mesh.format), intrinsic
         warnings.warn(
-            f"mesh file {mesh_path!r} of visual {geometry_object.name!r} is missing; drawing a box",
+            f"mesh file {mesh_path!r} of visual {geometry_object.name!r} {why}; drawing a box",
             MissingMeshWarning,
             stacklevel=2,
         )
@@ -169,3 +224,15 @@ def visual_shape(geometry_object: Any) -> tuple[Any, NDArray[np.float64]]:
         stacklevel=2,
     )
     return mg.Box([MISSING_MESH_BOX_M] * 3), intrinsic
+
+
+def _warn_dropped(mesh_path: str, visual: str, dropped: Sequence[str], embedded: Sequence[str]) -> None:
+    """One :class:`DroppedReferenceWarning` for a mesh: what was removed, what was embedded."""
+    shown = ", ".join(dropped[:5]) + (f" and {len(dropped) - 5} more" if len(dropped) > 5 else "")
+    kept = f"; embedded {len(embedded)} texture(s) of the package as data" if embedded else ""
+    warnings.warn(
+        f"mesh {Path(mesh_path).name!r} of visual {visual!r}: the offline page fetches nothing, so "
+        f"{len(dropped)} external reference(s) were removed: {shown}{kept}",
+        DroppedReferenceWarning,
+        stacklevel=3,
+    )
