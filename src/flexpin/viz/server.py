@@ -52,10 +52,18 @@ def _port_free(host: str, port: int) -> bool:
     return True
 
 
+def _quiet(future: Any) -> None:
+    """Retrieve a sent message's outcome: a browser that left early is not an error."""
+    if not future.cancelled():
+        future.exception()
+
+
 def _handlers() -> tuple[type, type]:
     """Meshcat's page and websocket handlers, refusing a foreign ``Host`` (imported on first use)."""
     import tornado.web
+    from meshcat.servers.tree import walk
     from meshcat.servers.zmqserver import StaticFileHandlerNoCache, WebSocketHandler
+    from tornado.websocket import WebSocketClosedError
 
     def check_host(handler: Any) -> None:
         host = handler.request.headers.get("Host", "").strip().lower()
@@ -77,9 +85,18 @@ def _handlers() -> tuple[type, type]:
         def prepare(self) -> None:
             check_host(self)
 
-        def open(self) -> None:  # meshcat's prints a line per browser
+        def open(self) -> None:  # meshcat's prints a line per browser and a traceback if one leaves early
             self.bridge.websocket_pool.add(self)
-            self.bridge.send_scene(self)
+            blobs = []
+            for node in walk(self.bridge.tree):
+                blobs += [node.object] if node.object is not None else []
+                blobs += node.properties
+                blobs += [b for b in (node.transform, node.animation) if b is not None]
+            try:
+                for blob in blobs:
+                    self.write_message(blob, binary=True).add_done_callback(_quiet)
+            except WebSocketClosedError:
+                self.bridge.websocket_pool.discard(self)
 
         def on_message(self, message: Any) -> None:  # meshcat forwards images to zmq; nobody asks here
             return None
