@@ -57,3 +57,138 @@ def animation_of(decoded: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
         clip = entry["clip"]
         out[entry["path"]] = {"fps": clip["fps"], "tracks": {t["name"]: t["keys"] for t in clip["tracks"]}}
     return out
+
+
+def with_changes(data: Any, **changes: Any) -> Any:
+    """A copy of an ``AnimationData`` with some fields changed (checked again on construction)."""
+    from flexpin.viz import AnimationData
+
+    fields = dict(
+        time_s=data.time_s,
+        q=data.q,
+        model=data.model,
+        visual_model=data.visual_model,
+        links=data.links,
+        rigid_path_m=data.rigid_path_m,
+        flexible_path_m=data.flexible_path_m,
+        period_s=data.period_s,
+    )
+    fields.update(changes)
+    return AnimationData(**fields)
+
+
+def mesh_urdf(tmp_path: Path, filename: str) -> Path:
+    """The two-link URDF in ``tmp_path`` with link3's box visual replaced by a mesh (scale 2)."""
+    text = (ROOT / "robots" / "two_link.urdf").read_text()
+    box = '<geometry><box size="0.4 0.02 0.02"/></geometry>'
+    assert box in text
+    path = tmp_path / "mesh_arm.urdf"
+    path.write_text(text.replace(box, f'<geometry><mesh filename="{filename}" scale="2 2 2"/></geometry>'))
+    return path
+
+
+def png_bytes(width: int = 2, height: int = 2) -> bytes:
+    """A valid RGB PNG image of one red colour."""
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    rows = b"".join(b"\x00" + b"\xff\x00\x00" * width for _ in range(height))
+    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+    body = chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b"")
+    return b"\x89PNG\r\n\x1a\n" + body
+
+
+def collada(images: dict[str, str], extra_asset: str = "") -> str:
+    """A small Collada 1.4.1 mesh (a tetrahedron) with one image, effect and material per entry.
+
+    Args:
+        images: Image id -> the text of its ``<init_from>`` (a URL, a relative name, a data: URI).
+        extra_asset: More XML inside ``<asset>`` (e.g. a ``<source_data>``).
+    """
+    lib_images = "".join(f'<image id="{k}"><init_from>{v}</init_from></image>' for k, v in images.items())
+    effects = "".join(
+        f'<effect id="e_{k}"><profile_COMMON>'
+        f'<newparam sid="s_{k}"><surface type="2D"><init_from>{k}</init_from></surface></newparam>'
+        f'<newparam sid="p_{k}"><sampler2D><source>s_{k}</source></sampler2D></newparam>'
+        f'<technique sid="common"><lambert><diffuse><texture texture="p_{k}" texcoord="UV"/>'
+        f"</diffuse></lambert></technique></profile_COMMON></effect>"
+        for k in images
+    )
+    materials = "".join(f'<material id="m_{k}"><instance_effect url="#e_{k}"/></material>' for k in images)
+    first = next(iter(images), "none")
+    return f"""<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset>{extra_asset}<unit name="meter" meter="1"/><up_axis>Z_UP</up_axis></asset>
+  <library_images>{lib_images}</library_images>
+  <library_effects>{effects}</library_effects>
+  <library_materials>{materials}</library_materials>
+  <library_geometries><geometry id="g"><mesh>
+    <source id="pos"><float_array id="pos-a" count="12">0 0 0 0.4 0 0 0 0.02 0 0 0 0.02</float_array>
+      <technique_common><accessor source="#pos-a" count="4" stride="3"><param name="X" type="float"/>
+      <param name="Y" type="float"/><param name="Z" type="float"/></accessor></technique_common></source>
+    <vertices id="v"><input semantic="POSITION" source="#pos"/></vertices>
+    <triangles material="mat" count="4"><input semantic="VERTEX" source="#v" offset="0"/>
+      <p>0 1 2 0 1 3 0 2 3 1 2 3</p></triangles>
+  </mesh></geometry></library_geometries>
+  <library_visual_scenes><visual_scene id="s"><node id="n"><instance_geometry url="#g"><bind_material>
+    <technique_common><instance_material symbol="mat" target="#m_{first}"/></technique_common>
+  </bind_material></instance_geometry></node></visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#s"/></scene>
+</COLLADA>
+"""
+
+
+#: The textures of :func:`hostile_package`'s mesh: two that leave the page, one inside the package.
+HOSTILE_TEXTURES = {
+    "remote": "http://example.invalid/t.png",
+    "local": "file:///etc/passwd",
+    "inside": "tex.png",
+}
+
+
+def hostile_package(tmp_path: Path) -> tuple[Path, Path]:
+    """A package ``pkg`` whose link3 visual is a Collada mesh with :data:`HOSTILE_TEXTURES`.
+
+    Returns:
+        (the URDF file, the folder that holds the package: pass it as a package dir).
+    """
+    meshes = tmp_path / "pkg" / "meshes"
+    meshes.mkdir(parents=True)
+    (meshes / "tex.png").write_bytes(png_bytes())
+    source = "<contributor><source_data>file:///home/someone/link.blend</source_data></contributor>"
+    (meshes / "link.dae").write_text(collada(HOSTILE_TEXTURES, source), encoding="utf-8")
+    return mesh_urdf(tmp_path, "package://pkg/meshes/link.dae"), tmp_path
+
+
+_URL_IN_TEXT = re.compile(r"(?i)\b(?:[a-z][a-z0-9+.\-]*://|(?:https?|ftp|file|blob|javascript|data):)")
+_XMLNS = re.compile(r"""xmlns(?::[\w.\-]+)?\s*=\s*("[^"]*"|'[^']*')""")
+
+
+def strings_in(value: Any) -> list[str]:
+    """Every string inside a decoded command (mesh text, texture URLs, paths), depth first."""
+    if isinstance(value, str):
+        return [value]
+    if isinstance(value, dict):
+        return [s for k, v in value.items() for s in strings_in(k) + strings_in(v)]
+    if isinstance(value, list | tuple):
+        return [s for v in value for s in strings_in(v)]
+    return []
+
+
+def references_in_commands(decoded: list[dict[str, Any]]) -> list[str]:
+    """URLs in the decoded commands of a page, other than data: URIs of images and namespace names.
+
+    Each string is scanned for ``scheme://``, ``http:``, ``file:``, ``data:``... after the XML namespace
+    declarations are removed (a namespace names a schema and is never fetched).
+    """
+    found = []
+    for text in (s for c in decoded for s in strings_in(c)):
+        text = _XMLNS.sub("", text)
+        for match in _URL_IN_TEXT.finditer(text):
+            rest = text[match.start() : match.start() + 80]
+            if not re.match(r"(?i)data:image/(png|jpeg|gif|webp|bmp);base64,", rest):
+                found.append(rest)
+    return found

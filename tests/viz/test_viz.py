@@ -10,7 +10,6 @@ import subprocess
 import sys
 import urllib.request
 import warnings
-from pathlib import Path
 
 import matplotlib
 import numpy as np
@@ -19,19 +18,25 @@ import pytest
 from flexpin.errors import OutputError, UsageError
 from flexpin.viz import (
     AnimationData,
+    DroppedReferenceWarning,
     LinkDeformation,
     MissingMeshWarning,
     build_animation,
     load_visual_model,
     write_html,
 )
+from flexpin.viz.scene import SceneRecorder, import_meshcat
 from tests.viz.helpers import (
     ROOT,
     animation_of,
     commands_in_page,
     decode_commands,
+    hostile_package,
+    mesh_urdf,
+    references_in_commands,
     synthetic_module,
     unpack_array,
+    with_changes,
 )
 
 L2, L3 = 0.3, 0.4
@@ -71,6 +76,16 @@ def test_synthetic_ik_puts_the_tip_on_the_seed_circle(data):
         (100.0, math.nan, "speed"),
         (100.0, math.inf, "speed"),
         ("big", 1.0, "scale"),
+        (True, 1.0, "scale"),
+        (1e100, 1.0, "scale"),  # float32 vertices overflowed to inf
+        (1e150, 1.0, "scale"),
+        (1e200, 1.0, "scale"),  # an internal LinAlgError
+        (1e308, 1.0, "scale"),
+        (1.000001e9, 1.0, "scale"),
+        (100.0, 1e160, "speed"),
+        (100.0, 1e-300, "speed"),
+        (100.0, 1.000001e6, "speed"),
+        (100.0, 0.999999e-6, "speed"),
     ],
 )
 def test_bad_scale_or_speed_is_a_usage_error(data, tmp_path, scale, speed, key):
@@ -82,36 +97,21 @@ def test_bad_scale_or_speed_is_a_usage_error(data, tmp_path, scale, speed, key):
     assert not list(tmp_path.iterdir())
 
 
-def _replace(data: AnimationData, **changes) -> AnimationData:
-    fields = dict(
-        time_s=data.time_s,
-        q=data.q,
-        model=data.model,
-        visual_model=data.visual_model,
-        links=data.links,
-        rigid_path_m=data.rigid_path_m,
-        flexible_path_m=data.flexible_path_m,
-        period_s=data.period_s,
-    )
-    fields.update(changes)
-    return AnimationData(**fields)
-
-
 def test_data_checks_name_the_field_and_shape(data):
     n = data.time_s.size
     with pytest.raises(UsageError, match=r"q: expected shape \(32, 2\), got \(32, 3\)"):
-        _replace(data, q=np.zeros((n, 3)))
+        with_changes(data, q=np.zeros((n, 3)))
     with pytest.raises(UsageError, match="rigid_path_m: expected shape"):
-        _replace(data, rigid_path_m=np.zeros((n, 2)))
+        with_changes(data, rigid_path_m=np.zeros((n, 2)))
     with pytest.raises(UsageError, match="strictly increasing"):
-        _replace(data, time_s=data.time_s[::-1].copy())
+        with_changes(data, time_s=data.time_s[::-1].copy())
     with pytest.raises(UsageError, match="period_s"):
-        _replace(data, period_s=0.05)
+        with_changes(data, period_s=0.05)
     with pytest.raises(UsageError, match="NaN or inf"):
-        _replace(data, flexible_path_m=np.full((n, 3), np.nan))
+        with_changes(data, flexible_path_m=np.full((n, 3), np.nan))
     with pytest.raises(UsageError, match="does not hold 32 samples"):
         link = data.links[0]
-        _replace(
+        with_changes(
             data,
             links=(
                 LinkDeformation("x", link.nodes_rigid_m[:5], link.displacement_m[:5], link.stress_pa[:5]),
@@ -143,7 +143,7 @@ def test_one_keyframe_per_sample_and_real_time_rate(data):
 def test_transient_clip_ends_at_the_last_sample(data):
     t = data.time_s.copy()
     t[1:] += 0.001  # uneven spacing
-    transient = _replace(data, time_s=t, period_s=None)
+    transient = with_changes(data, time_s=t, period_s=None)
     vis, _ = build_animation(transient, speed=2.0)
     clips = animation_of(decode_commands(vis.window.commands))
     clip = clips["/meshcat/flexpin/links/link3/n7"]
@@ -226,16 +226,41 @@ def test_camera_frames_the_drawing(data):
 
 
 def test_write_html_is_self_contained_and_atomic(data, tmp_path):
-    out = write_html(data, tmp_path / "arm.html", scale=100.0, speed=0.1)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["arm.html"]  # no temp file left
+    urdf, packages = hostile_package(tmp_path / "in")  # link3 drawn by a mesh with external textures
+    visual = load_visual_model(data.model, urdf, package_dirs=[packages])
+    meshed = with_changes(data, visual_model=visual)
+    out_dir = tmp_path / "out"
+    out_dir.mkdir()
+    with pytest.warns(DroppedReferenceWarning, match="2 external reference"):
+        out = write_html(meshed, out_dir / "arm.html", scale=100.0, speed=0.1)
+    assert sorted(p.name for p in out_dir.iterdir()) == ["arm.html"]  # no temp file left
     html = out.read_text(encoding="utf-8")
     urls = set(re.findall(r"https?://[^\s\"'<>)]*", html))
     assert urls <= {"http://www.w3.org/1999/xhtml"}, urls  # a namespace name, nothing to fetch
     assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", html)
     decoded = commands_in_page(html)
-    assert len(decoded) == len(decode_commands(build_animation(data)[0].window.commands))
+    # the decoded commands too: the mesh's text, the legend's texture, every path
+    assert references_in_commands(decoded) == []
+    geometries = [g for c in decoded for g in c.get("object", {}).get("geometries", [])]
+    dae = [g["data"] for g in geometries if g.get("format") == "dae"]
+    assert len(dae) == 1 and "data:image/png;base64," in dae[0]  # the texture inside the package, as data
+    with pytest.warns(DroppedReferenceWarning):
+        assert len(decoded) == len(decode_commands(build_animation(meshed)[0].window.commands))
     keys = animation_of(decoded)["/meshcat/flexpin/links/link3/e6"]["tracks"][".position"]
     assert len(keys) == data.time_s.size + 1
+
+
+def test_the_command_check_can_fail(data, tmp_path):
+    """The raw mesh (as embedded before the cleaning) is caught by ``references_in_commands``."""
+    _, packages = hostile_package(tmp_path)
+    meshcat = import_meshcat()
+    import meshcat.geometry as mg
+
+    vis = meshcat.Visualizer(window=SceneRecorder())
+    vis["raw"].set_object(mg.MeshGeometry((packages / "pkg" / "meshes" / "link.dae").read_text(), "dae"))
+    found = references_in_commands(decode_commands(vis.window.commands))
+    assert any(f.startswith("http://example.invalid/t.png") for f in found), found
+    assert any(f.startswith("file:///etc/passwd") for f in found), found
 
 
 def test_write_html_unwritable_paths(data, tmp_path):
@@ -249,17 +274,8 @@ def test_write_html_unwritable_paths(data, tmp_path):
         write_html(data, blocker / "a.html")
 
 
-def _mesh_urdf(tmp_path: Path, filename: str) -> Path:
-    text = (ROOT / "robots" / "two_link.urdf").read_text()
-    box = '<geometry><box size="0.4 0.02 0.02"/></geometry>'
-    assert box in text
-    path = tmp_path / "mesh_arm.urdf"
-    path.write_text(text.replace(box, f'<geometry><mesh filename="{filename}" scale="2 2 2"/></geometry>'))
-    return path
-
-
 def test_missing_mesh_warns_and_draws_a_box(data, tmp_path):
-    urdf = _mesh_urdf(tmp_path, "package://nowhere/meshes/link3.stl")
+    urdf = mesh_urdf(tmp_path, "package://nowhere/meshes/link3.stl")
     with pytest.warns(MissingMeshWarning, match="link3.stl.*not found"):
         visual = load_visual_model(data.model, urdf, package_dirs=[tmp_path])
     g = visual.geometryObjects[visual.getGeometryId("link3_0")]
@@ -273,11 +289,11 @@ def test_obj_mesh_is_embedded(data, tmp_path):
     (mesh_dir / "link3.obj").write_text(
         "v 0 0 0\nv 0.4 0 0\nv 0 0.02 0\nv 0 0 0.02\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n"
     )
-    urdf = _mesh_urdf(tmp_path, "package://arm_pkg/meshes/link3.obj")
+    urdf = mesh_urdf(tmp_path, "package://arm_pkg/meshes/link3.obj")
     with warnings.catch_warnings():
         warnings.simplefilter("error", MissingMeshWarning)
         visual = load_visual_model(data.model, urdf, package_dirs=[tmp_path])
-    meshed = _replace(data, visual_model=visual)
+    meshed = with_changes(data, visual_model=visual)
     vis, _ = build_animation(meshed)
     decoded = decode_commands(vis.window.commands)
     shape = next(c for c in decoded if c["type"] == "set_object" and c["path"].endswith("link3_0/shape"))
