@@ -47,7 +47,8 @@ def server() -> Iterator[tuple[int, int]]:
         yield int(found.group(1)), proc.pid
     finally:
         proc.terminate()
-        proc.wait(timeout=TIMEOUT_S)
+        _, err = proc.communicate(timeout=TIMEOUT_S)
+    assert "Traceback" not in err, err  # not even for the browsers that left before the scene was sent
 
 
 def _ask(port: int, request: str) -> tuple[int, bytes]:
@@ -151,3 +152,16 @@ def test_the_server_listens_on_its_web_port_only(server):
         if c.status == psutil.CONN_LISTEN
     }
     assert listening == {("127.0.0.1", port)}, listening
+
+
+def test_a_browser_that_leaves_at_once_is_not_an_error(server):
+    port, _ = server
+    key = base64.b64encode(os.urandom(16)).decode()
+    for _ in range(5):
+        with socket.create_connection(("127.0.0.1", port), timeout=TIMEOUT_S) as conn:
+            conn.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, b"\x01\x00\x00\x00\x00\x00\x00\x00")
+            conn.sendall(
+                f"GET / HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                f"Sec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n\r\n".encode()
+            )  # closed with a reset, before the scene is read
+    assert _page(port, f"127.0.0.1:{port}") == 200  # still serving; the fixture checks its stderr
