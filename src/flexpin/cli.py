@@ -233,7 +233,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
     The live server runs until Ctrl-C (exit 130) or SIGTERM (143), like every interrupted command.
     """
-    check_playback(args.scale, args.speed)
+    check_playback(args.scale, args.speed, args.port)
     study = load_study(args.study, _overrides(args.set))
     if args.html:
         OutputSet(study.files).file(args.html, "--html")  # checked before the analysis
