@@ -12,7 +12,6 @@ import warnings
 import pytest
 
 from flexpin.cli import main
-from flexpin.viz import DroppedReferenceWarning
 from tests.helpers import EXAMPLES
 from tests.viz.helpers import commands_in_page, hostile_package, references_in_commands
 
@@ -65,8 +64,10 @@ def test_a_mesh_with_external_textures_is_embedded_without_them(tmp_path, capsys
     path.write_text(study)
     page = tmp_path / "a.html"
     argv = ["animate", str(path), *QUICK, "--html", str(page)]
-    with pytest.warns(DroppedReferenceWarning, match="2 external reference"):
-        assert main(argv) == 0, capsys.readouterr().err
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    warned = [line for line in err.splitlines() if line.startswith("flexpin: warning: ")]
+    assert len(warned) == 1 and "2 external reference(s) were removed" in warned[0], err
     decoded = commands_in_page(page.read_text(encoding="utf-8"))
     assert references_in_commands(decoded) == []
     dae = [g["data"] for c in decoded for g in c.get("object", {}).get("geometries", []) if "format" in g]
