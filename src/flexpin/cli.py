@@ -29,7 +29,7 @@ from flexpin.analysis.pipeline import analyze, natural_frequencies
 from flexpin.base import interrupt
 from flexpin.base.heap import retain_freed_memory
 from flexpin.base.interrupt import Terminated
-from flexpin.errors import FlexpinError, UsageError
+from flexpin.errors import FlexpinError, UsageError, one_line
 from flexpin.io import OutputSet, json_text
 from flexpin.plots import PLOT_NAMES, result_figures, stage_figure, sweep_plot
 from flexpin.seed_study import SEED_FILES, seed_study
@@ -371,22 +371,6 @@ def _single_threaded_blas() -> Iterator[None]:
         yield
 
 
-def _one_line(text: str, limit: int = 400) -> str:
-    """``text`` folded to one line of at most ``limit`` characters, its start and its end kept.
-
-    The end usually names the place (``(from --set KEY)``); a huge message (a bad string of gigabytes
-    quoted in it) is cut before it is folded, so the cost stays bounded.
-    """
-    text = str(text)
-    if len(text) > 8 * limit:
-        text = text[: 4 * limit] + " ... " + text[-4 * limit :]
-    line = " ".join(text.split())
-    if len(line) <= limit:
-        return line
-    tail = limit // 3
-    return line[: limit - tail - 3] + "..." + line[-tail:]
-
-
 def _show_warning(
     message: Warning | str,
     category: type[Warning],
@@ -397,7 +381,7 @@ def _show_warning(
 ) -> None:
     """Python warnings as one line ``flexpin: warning: ...`` on stderr (no source line)."""
     with contextlib.suppress(OSError, ValueError):
-        print(f"flexpin: warning: {_one_line(str(message))}", file=sys.stderr)
+        print(f"flexpin: warning: {one_line(str(message))}", file=sys.stderr)
 
 
 def _interrupted(signum: int) -> int:
@@ -422,7 +406,7 @@ def _run(argv: Sequence[str] | None) -> int:
         with _single_threaded_blas():
             return COMMANDS[args.command](args)
     except FlexpinError as exc:
-        print(f"flexpin: error: {_one_line(str(exc))}", file=sys.stderr)
+        print(f"flexpin: error: {one_line(str(exc))}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, Terminated) as exc:
         if interrupt.finished():
@@ -444,7 +428,7 @@ def _run(argv: Sequence[str] | None) -> int:
             traceback.print_exc()
         else:
             print(
-                f"flexpin: internal error: {type(exc).__name__}: {_one_line(str(exc), 200)} "
+                f"flexpin: internal error: {type(exc).__name__}: {one_line(str(exc), 200)} "
                 "(a bug; rerun with --debug for the traceback)",
                 file=sys.stderr,
             )

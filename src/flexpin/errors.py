@@ -25,6 +25,7 @@ __all__ = [
     "ResourceError",
     "nearest",
     "short_text",
+    "one_line",
     "digits",
     "NEAREST_MAX_CHARS",
 ]
@@ -167,6 +168,22 @@ def short_text(value: object, limit: int = 60) -> str:
     else:
         text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def one_line(text: str, limit: int = 400) -> str:
+    """``text`` folded to one line of at most ``limit`` characters, its start and its end kept.
+
+    The end usually names the place (``(from --set KEY)``); a huge message (a bad string of gigabytes
+    quoted in it) is cut before it is folded, so the cost stays bounded.
+    """
+    text = str(text)
+    if len(text) > 8 * limit:
+        text = text[: 4 * limit] + " ... " + text[-4 * limit :]
+    line = " ".join(text.split())
+    if len(line) <= limit:
+        return line
+    tail = limit // 3
+    return line[: limit - tail - 3] + "..." + line[-tail:]
 
 
 def digits(value: int) -> int:

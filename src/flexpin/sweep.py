@@ -33,7 +33,7 @@ from flexpin.analysis.result import Result
 from flexpin.base import interrupt
 from flexpin.base.heap import retain_freed_memory
 from flexpin.base.workers import process_pool, stop_pool
-from flexpin.errors import FlexpinError, StudyError, UsageError
+from flexpin.errors import FlexpinError, StudyError, UsageError, one_line
 from flexpin.study.parse import load_study, with_overrides
 from flexpin.study.spec import Study
 
@@ -225,22 +225,6 @@ def _metrics(result: Result) -> dict[str, float]:
     }
 
 
-def _one_line(text: str, limit: int = 300) -> str:
-    """``text`` folded to one line of at most ``limit`` characters, its start and its end kept.
-
-    The end usually names the place (``(from --set KEY)``); a huge message (a bad string of gigabytes
-    quoted in it) is cut before it is folded, so the cost stays bounded.
-    """
-    text = str(text)
-    if len(text) > 8 * limit:
-        text = text[: 4 * limit] + " ... " + text[-4 * limit :]
-    line = " ".join(text.split())
-    if len(line) <= limit:
-        return line
-    tail = limit // 3
-    return line[: limit - tail - 3] + "..." + line[-tail:]
-
-
 def _failed(point: dict[str, Any], status: str) -> dict[str, Any]:
     row: dict[str, Any] = dict(point)
     row.update({name: None for name in SCALAR_METRICS})
@@ -265,9 +249,9 @@ def run_point(study: Study, point: dict[str, Any], cache: AnalysisCache | None =
         row.update(_metrics(analyze(with_overrides(study, point), cache=cache)))
         row["status"] = "ok"
     except FlexpinError as exc:
-        return _failed(point, f"error: {_one_line(str(exc))}")
+        return _failed(point, f"error: {one_line(str(exc), 300)}")
     except Exception as exc:  # one point's bug must not end the others
-        return _failed(point, f"internal error: {type(exc).__name__}: {_one_line(str(exc))}")
+        return _failed(point, f"internal error: {type(exc).__name__}: {one_line(str(exc), 300)}")
     return row
 
 
@@ -338,7 +322,7 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> t
             closer = client
     except (OSError, ValueError, TypeError) as exc:
         raise UsageError(
-            f"--scheduler {scheduler[:80]!r}: cannot reach the Dask scheduler ({_one_line(str(exc), 200)})",
+            f"--scheduler {scheduler[:80]!r}: cannot reach the Dask scheduler ({one_line(str(exc), 200)})",
             key="scheduler",
         ) from None
     return client.get_executor(), closer
@@ -490,7 +474,9 @@ def _collect(future: Any, chunk: list[dict[str, Any]]) -> list[dict[str, Any]]:
         rows: list[dict[str, Any]] = future.result()
     except Exception as exc:
         interrupt.check()  # a worker killed by the user's signal: the parent's own signal decides
-        message = f"internal error: {type(exc).__name__}: {_one_line(str(exc)) or 'the worker process ended'}"
+        message = (
+            f"internal error: {type(exc).__name__}: {one_line(str(exc), 300) or 'the worker process ended'}"
+        )
         return [_failed(p, message) for p in chunk]
     interrupt.check()
     return rows

@@ -14,7 +14,7 @@ import numpy as np
 
 from flexpin.errors import FlexpinError, StudyError, digits, short_text
 
-__all__ = ["number", "is_number", "short_repr"]
+__all__ = ["number", "is_number"]
 
 
 def is_number(value: Any) -> bool:
@@ -56,7 +56,7 @@ def number(
     """
     key = where if key is None else key
     if not is_number(value):
-        raise error(f"{where} must be a number, got {short_repr(value)}", key=key)
+        raise error(f"{where} must be a number, got {short_text(value)}", key=key)
     try:
         x = float(value)
     except OverflowError:
@@ -69,8 +69,3 @@ def number(
     if high is not None and x >= high:
         raise error(f"{where} must be < {high:g}, got {value!r}", key=key)
     return x
-
-
-def short_repr(value: Any, limit: int = 60) -> str:
-    """``repr(value)`` cut to ``limit`` characters (a bad value may be a huge string or integer)."""
-    return short_text(value, limit)

@@ -33,8 +33,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from flexpin.base.checks import short_repr
-from flexpin.errors import RobotError
+from flexpin.errors import RobotError, short_text
 from flexpin.viz.safety import is_inside
 
 __all__ = [
@@ -178,7 +177,7 @@ def _local(tag: object) -> str:
 
 
 def _note(ref: str, why: str) -> str:
-    return f"{short_repr(ref, 80)} ({why})"
+    return f"{short_text(ref, 80)} ({why})"
 
 
 def clean_collada(

@@ -16,8 +16,8 @@ from numpy.typing import NDArray
 
 from flexpin.analysis.result import Result
 from flexpin.base.arrays import readonly
-from flexpin.base.checks import number, short_repr
-from flexpin.errors import UsageError
+from flexpin.base.checks import number
+from flexpin.errors import UsageError, short_text
 from flexpin.viz.visuals import load_visual_model
 
 __all__ = [
@@ -70,7 +70,7 @@ class LinkDeformation:
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
-            raise UsageError(f"LinkDeformation: name must be a non-empty string, got {short_repr(self.name)}")
+            raise UsageError(f"LinkDeformation: name must be a non-empty string, got {short_text(self.name)}")
         where = f"LinkDeformation {self.name!r}"
         nodes = _frozen("nodes_rigid_m", self.nodes_rigid_m, (None, None, 3), where)
         n, n_nodes = nodes.shape[:2]
@@ -120,10 +120,10 @@ class AnimationData:
     def __post_init__(self) -> None:
         where = "AnimationData"
         if not isinstance(self.title, str):
-            raise UsageError(f"{where}: title must be a string, got {short_repr(self.title)}")
+            raise UsageError(f"{where}: title must be a string, got {short_text(self.title)}")
         dirs = (self.asset_dirs,) if isinstance(self.asset_dirs, str | os.PathLike) else self.asset_dirs
         if not isinstance(dirs, tuple | list) or not all(isinstance(d, str | os.PathLike) for d in dirs):
-            raise UsageError(f"{where}: asset_dirs must be a tuple of folders, got {short_repr(dirs)}")
+            raise UsageError(f"{where}: asset_dirs must be a tuple of folders, got {short_text(dirs)}")
         object.__setattr__(self, "asset_dirs", tuple(Path(d) for d in dirs))
         t = _frozen("time_s", self.time_s, (None,), where)
         n = t.size
@@ -141,7 +141,7 @@ class AnimationData:
                 )
         if isinstance(self.links, LinkDeformation) or not isinstance(self.links, tuple | list):
             raise UsageError(
-                f"{where}: links must be a tuple of LinkDeformation, got {short_repr(self.links)}"
+                f"{where}: links must be a tuple of LinkDeformation, got {short_text(self.links)}"
             )
         links = tuple(self.links)
         for link in links:
@@ -195,7 +195,7 @@ def animation_data(result: Result, title: str = "") -> AnimationData:
     if not isinstance(result, Result):
         raise UsageError(f"animation_data: result must be a flexpin.Result, got {type(result).__name__}")
     if not isinstance(title, str):
-        raise UsageError(f"animation_data: title must be a string, got {short_repr(title)}")
+        raise UsageError(f"animation_data: title must be a string, got {short_text(title)}")
     flexible = result.flexible_parts("the animation")
     arm, structure, elastic = flexible.arm, flexible.structure, flexible.elastic
     out = slice(None, None, result.stride)
@@ -279,6 +279,6 @@ def check_port(port: Any) -> int | None:
         return None
     if not isinstance(port, int | np.integer) or isinstance(port, bool | np.bool_) or not 0 < port < 65536:
         raise UsageError(
-            f"animation: --port must be an integer in 1..65535, got {short_repr(port)}", key="port"
+            f"animation: --port must be an integer in 1..65535, got {short_text(port)}", key="port"
         )
     return int(port)

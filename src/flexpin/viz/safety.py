@@ -14,8 +14,7 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-from flexpin.base.checks import short_repr
-from flexpin.errors import RobotError
+from flexpin.errors import RobotError, short_text
 
 __all__ = ["is_inside", "contained", "resolve_mesh_path"]
 
@@ -43,7 +42,7 @@ def contained(name: str, root: Path, where: str) -> Path:
     try:
         candidate = (root / name).resolve()
     except (OSError, ValueError) as exc:  # a NUL byte, a loop of links
-        raise RobotError(f"{where}: {short_repr(name)} is not a usable file name ({exc})") from None
+        raise RobotError(f"{where}: {short_text(name)} is not a usable file name ({exc})") from None
     if not is_inside(candidate, root):
         raise RobotError(
             f"{where}: {name!r} resolves to {str(candidate)!r}, outside {str(root.resolve())!r}; "

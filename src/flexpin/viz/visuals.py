@@ -18,8 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from flexpin.base.checks import short_repr
-from flexpin.errors import RobotError, UsageError
+from flexpin.errors import RobotError, UsageError, short_text
 from flexpin.viz.assets import embed_mesh
 from flexpin.viz.safety import resolve_mesh_path
 
@@ -164,7 +163,7 @@ def _mesh_scale(text: str, link: str | None) -> NDArray[np.float64]:
     if scale.size == 1:
         scale = np.repeat(scale, 3)
     if scale.size != 3 or not np.all(np.isfinite(scale)):
-        raise RobotError(f"mesh of link {link!r}: scale {short_repr(text)} must be three finite numbers")
+        raise RobotError(f"mesh of link {link!r}: scale {short_text(text)} must be three finite numbers")
     return scale
 
 
