@@ -112,7 +112,8 @@ CASES: dict[str, tuple[str, list[str], str]] = {
         "path",
         [*RUN, "--set", "trajectory.radius_m=0.5"],
         r"sample 0: point \(0.896, 0.059, 0\) m "
-        r"lies 0.8979\d* m from the base, outside the reach \[0.1, 0.7\] m",
+        r"is out of reach: it lies 0.8979\d* m from the base .*, beyond the arm's reach "
+        r"\(outside the reach \[0.1, 0.7\] m",
     ),
     "IK not converging": (
         "path",

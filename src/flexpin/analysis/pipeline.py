@@ -41,6 +41,7 @@ from flexpin.motion.links import link_kinematics
 from flexpin.motion.path import TaskPath, sample_path
 from flexpin.robot.arm import build_arm, kinematic_arm
 from flexpin.robot.beams import beam_specs, section_arm
+from flexpin.robot.joints import angles_from_q
 from flexpin.robot.model import ArmModel
 from flexpin.study.spec import Study
 
@@ -407,7 +408,7 @@ def _result(
     alone = (run.arm.digest, run.study.analysis.timoshenko, structure.planar)
     frequencies = run.reuse("link frequencies", alone, lambda: _link_frequencies(structure))
     links = link_table(structure, response, frequencies)
-    warnings = _ik_warnings(run, path)
+    warnings = list(run.arm.notes) + _ik_warnings(run, path)
     warnings += resonance_warnings(structure, path.period_s, response.arm_frequencies_hz)
     warnings += large_deflection_warnings(links)
     run.timed("recovery", t0)
@@ -416,7 +417,7 @@ def _result(
         study=resolved_study(run.study, run.arm),
         time_s=path.time_s[out],
         joint_names=names,
-        q_rad=rigid.q[out],
+        q_rad=angles_from_q(run.arm.model, rigid.q[out]),
         v_rad_s=rigid.v[out],
         a_rad_s2=rigid.a[out],
         tau_nm=rigid.tau[out],
@@ -483,7 +484,7 @@ def _analyze_rigid(study: Study, arm: ArmModel | None, cache: AnalysisCache | No
         study=resolved_study(study, run.arm),
         time_s=path.time_s,
         joint_names=names,
-        q_rad=rigid.q,
+        q_rad=angles_from_q(run.arm.model, rigid.q),
         v_rad_s=rigid.v,
         a_rad_s2=rigid.a,
         tau_nm=rigid.tau,
@@ -491,7 +492,7 @@ def _analyze_rigid(study: Study, arm: ArmModel | None, cache: AnalysisCache | No
         rigid_path_m=rigid.end_position_m,
         equilibrium_residual=rigid.equilibrium_residual,
         timing_s=run.timing,
-        warnings=tuple(_ik_warnings(run, path)),
+        warnings=(*run.arm.notes, *_ik_warnings(run, path)),
         arm=run.arm,
         path=path,
         rigid=rigid,

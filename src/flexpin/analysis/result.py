@@ -19,6 +19,7 @@ from flexpin.elastic.whole_arm import ArmStructure
 from flexpin.errors import UsageError
 from flexpin.motion.dynamics import RigidMotion
 from flexpin.motion.path import TaskPath
+from flexpin.robot.joints import angles_from_q
 from flexpin.robot.model import ArmModel
 from flexpin.study.spec import Study
 
@@ -125,5 +126,5 @@ def resolved_study(study: Study, arm: ArmModel) -> dict[str, Any]:
         **{k: v for k, v in raw["links"].items() if k != "flexible"},
     }
     if "initial_q_rad" not in raw["robot"]:
-        raw["robot"]["initial_q_rad"] = [float(x) for x in pin.neutral(arm.model)]
+        raw["robot"]["initial_q_rad"] = [float(x) for x in angles_from_q(arm.model, pin.neutral(arm.model))]
     return raw

@@ -25,7 +25,8 @@ from flexpin.base.arrays import readonly
 from flexpin.errors import IKNotConverged, Singular
 from flexpin.motion.limits import beyond_limits, check_limits
 from flexpin.motion.path import TaskPath
-from flexpin.motion.task import NewtonRows, Task, format_point, make_task, unreachable
+from flexpin.motion.task import NewtonRows, Task, format_point, make_task, out_of_reach, unreachable
+from flexpin.robot.joints import q_from_angles
 from flexpin.robot.model import ArmModel
 from flexpin.study.spec import IKOptions
 
@@ -34,6 +35,7 @@ __all__ = [
     "solve_ik",
     "conditioning_warning",
     "RESIDUAL_M",
+    "OUT_OF_REACH_M",
     "SINGULAR_RATIO",
     "CONDITIONING_WARNING_RATIO",
 ]
@@ -46,6 +48,8 @@ SINGULAR_RATIO = 1e-6
 #: singularity the joint rates grow like 1 / sigma_min (at 1e-2, 1.7e-3 of the seed arm's full
 #: stretch, its torques grow tens of times and its loads ring arm modes that a smooth path leaves alone).
 CONDITIONING_WARNING_RATIO = 1e-2
+#: Newton that stalls this far [m] (times max(1, reach)) from a point has met the edge of the workspace.
+OUT_OF_REACH_M = 1e-6
 #: Extra Newton steps allowed past ``max_iterations`` to polish the residual once the step is small.
 POLISH_STEPS = 30
 #: Newton in path order hands a sample on to the batched steps once it converges quadratically there:
@@ -86,6 +90,14 @@ class JointMotion:
     def __repr__(self) -> str:
         n, nq, it = self.time_s.size, self.q.shape[1], self.iterations.max()
         return f"JointMotion(samples={n}, nq={nq}, max_iterations={it})"
+
+
+def _configuration(model: Any, initial_q: Any) -> NDArray[np.float64]:
+    """The Pinocchio configuration (nq,) of ``initial_q``: nv angles (converted) or nq values (kept)."""
+    q = np.asarray(initial_q, dtype=float).reshape(-1)
+    if q.size == model.nq:
+        return q.copy()
+    return q_from_angles(model, q)
 
 
 def _integrate(model: Any, Q: NDArray[np.float64], dQ: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -161,14 +173,16 @@ def _newton_batched(
     min_iterations: int = 0,
     done_iterations: NDArray[np.int64] | None = None,
     done_steps: NDArray[np.float64] | None = None,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+) -> tuple[
+    NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]
+]:
     """Newton from ``start`` (n, nq) towards the points ``X`` (n, 3) [m], all samples stepped together.
 
     Stops a sample when it has had ``min_iterations`` steps (counting ``done_iterations`` made before,
     whose last steps were ``done_steps`` [rad]), its last step is below the tolerance and its residual
     below ``RESIDUAL_M``; or, failing, at ``max_iterations`` (plus ``POLISH_STEPS`` once its step is below
     the tolerance). Returns q (n, nq), the frame Jacobians (n, 6, nv) and task residuals [m] (n,) at the
-    solutions and the iteration counts.
+    solutions, the iteration counts and the last steps [rad] (n,).
     """
     n, nv, m = len(X), rows.nv, rows.m
     Q = np.array(start, dtype=float)
@@ -192,7 +206,7 @@ def _newton_batched(
             Q[active] = _integrate(rows.model, Qa[go], dq)
             step[active] = np.abs(dq).max(axis=1)
             iters[active] += 1
-    return Q, Js, np.sqrt(np.einsum("ni,ni->n", E, E)), iters
+    return Q, Js, np.sqrt(np.einsum("ni,ni->n", E, E)), iters, step
 
 
 def _singular_value_ratios(A: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -221,11 +235,16 @@ def _check_solutions(
     Js: NDArray[np.float64],
     res_task: NDArray[np.float64],
     iters: NDArray[np.int64],
+    steps: NDArray[np.float64],
+    tolerance_rad: float,
     gave_up: int | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Raise at the first singular, unconverged or out-of-limit sample; else ``A = [S J; Z]``, ratios.
 
-    The ratios are sigma_min / sigma_max of ``A`` at every sample.
+    The ratios are sigma_min / sigma_max of ``A`` at every sample. Newton that stalls (its last step
+    below the tolerance) with the end frame still ``OUT_OF_REACH_M`` (times the scale) or more from
+    the point has found the closest the arm gets: the point is out of reach (:class:`Unreachable`),
+    whatever the Jacobian's conditioning there.
 
     ``gave_up``: the sample at which Newton in path order gave up (unconverged, whatever its residual).
     """
@@ -246,6 +265,9 @@ def _check_solutions(
         k = int(bad[0])
         x = path.position_m[k]
         pt = format_point(x)
+        stalled = bool(steps[k] < tolerance_rad)
+        if unconverged[k] and stalled and res_task[k] >= OUT_OF_REACH_M * task.scale:
+            raise out_of_reach(arm, task, k, x, float(res_task[k]))
         if singular[k]:
             raise Singular(
                 f"sample {k}: point ({pt}) m is at (or too near) a singular configuration of the arm "
@@ -298,8 +320,10 @@ def solve_ik(
         path: The task path (``path.orientation`` ``"fixed"`` adds the orientation rows).
         options: Step tolerance [rad] and iteration bounds (the seed's 0.001 rad, 5..20); Newton keeps
             going past the step tolerance until the residual is below ``RESIDUAL_M``.
-        initial_q: Initial configuration ``q0`` (nq values): first guess, posture of a redundant arm
-            and, without ``path.rotation_world``, the held orientation; ``None`` = the neutral one.
+        initial_q: Initial configuration ``q0``, one angle per joint (nv values, as
+            ``robot.initial_q_rad``; Pinocchio's nq values are taken as they are): first guess, posture
+            of a redundant arm and, without ``path.rotation_world``, the held orientation; ``None`` = the
+            neutral one.
         guesses: (n, nq) a start for Newton at every sample (e.g. interpolated from a coarser solution);
             Newton then only polishes (no minimum iteration count), every sample at once, instead of
             warm-starting from the previous sample.
@@ -316,7 +340,7 @@ def solve_ik(
 
     model = arm.model
     data = model.createData()
-    q0 = pin.neutral(model) if initial_q is None else np.asarray(initial_q, dtype=float).copy()
+    q0 = pin.neutral(model) if initial_q is None else _configuration(model, initial_q)
     task = make_task(arm, path, q0, data)
     off = unreachable(arm, path, task)
     if off is not None:  # the samples before it are solved and checked first
@@ -330,12 +354,12 @@ def solve_ik(
         Q, iters, steps, solved = _newton_sequential(rows, path, options)
         gave_up = solved - 1 if solved < len(Q) else None
         part = slice(0, solved)
-        Q, Js, res, iters = _newton_batched(
+        Q, Js, res, iters, steps = _newton_batched(
             rows, path.position_m[part], options, Q[part], options.min_iterations, iters[part], steps[part]
         )
     else:
-        Q, Js, res, iters = _newton_batched(rows, path.position_m, options, guesses)
-    A, ratio = _check_solutions(arm, path, task, Q, Js, res, iters, gave_up)
+        Q, Js, res, iters, steps = _newton_batched(rows, path.position_m, options, guesses)
+    A, ratio = _check_solutions(arm, path, task, Q, Js, res, iters, steps, options.tolerance_rad, gave_up)
     if off is not None:
         raise off
     V, Acc = _rates(arm, path, task, Q, A, data)

@@ -23,7 +23,16 @@ from flexpin.errors import Singular, Unreachable
 from flexpin.motion.path import TaskPath
 from flexpin.robot.model import ArmModel
 
-__all__ = ["Task", "make_task", "NewtonRows", "posture_rows", "reach", "unreachable", "format_point"]
+__all__ = [
+    "Task",
+    "make_task",
+    "NewtonRows",
+    "posture_rows",
+    "reach",
+    "unreachable",
+    "out_of_reach",
+    "format_point",
+]
 
 
 @dataclass(frozen=True)
@@ -134,8 +143,17 @@ def make_task(arm: ArmModel, path: TaskPath, q0: NDArray[np.float64], data: Any)
     return Task(S, posture_rows(S @ J0), q0, R_des if fixed else None, max(1.0, reaches[1]), reaches, end0)
 
 
+def _vector(x: NDArray[np.float64]) -> str:
+    return "(" + format_point(np.asarray(x)) + ")"
+
+
 def unreachable(arm: ArmModel, path: TaskPath, task: Task) -> Unreachable | None:
-    """The :class:`Unreachable` of the first sample off a planar arm's plane or outside the reach."""
+    """The :class:`Unreachable` of the first sample off a planar arm's plane or outside the reach.
+
+    The plane of a planar arm passes through the end frame at the initial configuration, normal to the
+    joint axes; its message gives that plane as a point (the base joint's origin projected on it) and
+    the normal.
+    """
     base, outer, inner = task.reach
     X = path.position_m
     rel = X - base
@@ -151,17 +169,48 @@ def unreachable(arm: ArmModel, path: TaskPath, task: Task) -> Unreachable | None
         return None
     k = int(bad[0])
     if off_plane[k]:
+        normal = np.asarray(arm.plane_normal)
+        on_plane = base - float((base - task.end0) @ normal) * normal
         return Unreachable(
-            f"sample {k}: point ({format_point(X[k])}) m is {off[k]:.3g} m off the plane of the planar arm",
+            f"sample {k}: point ({format_point(X[k])}) m is {off[k]:.3g} m off the plane of the planar arm "
+            f"(the plane through {_vector(on_plane)} m with normal {_vector(normal)}): put the path in "
+            "that plane (flexpin pose shows the end frame's position)",
             k,
             X[k],
         )
+    side = "beyond the arm's reach" if dist[k] > outer else "inside the arm's inner reach"
     return Unreachable(
-        f"sample {k}: point ({format_point(X[k])}) m lies {dist[k]:.6g} m from the base, outside the reach "
-        f"[{inner:.6g}, {outer:.6g}] m of the arm",
+        f"sample {k}: point ({format_point(X[k])}) m is out of reach: it lies {dist[k]:.6g} m from the "
+        f"base {_vector(base)} m, {side} (outside the reach [{inner:.6g}, {outer:.6g}] m of the arm)",
         k,
         X[k],
     )
+
+
+def out_of_reach(arm: ArmModel, task: Task, k: int, x: NDArray[np.float64], gap_m: float) -> Unreachable:
+    """The :class:`Unreachable` of a point that Newton cannot reach: the end frame stops ``gap_m`` short.
+
+    The reach bound (the sum of the segment lengths of the chain) lets the point through, but the
+    arm's offsets, joint axes or held orientation keep the end frame from it.
+    """
+    base, outer, _ = task.reach
+    dist = float(np.linalg.norm(np.asarray(x) - base))
+    return Unreachable(
+        f"sample {k}: point ({format_point(x)}) m is out of reach: the end frame gets no closer than "
+        f"{gap_m:.3g} m to it (the point lies {dist:.6g} m from the base {_vector(base)} m; the arm's "
+        f"reach, the sum of its link lengths, is {outer:.6g} m{', with the orientation held' if task.R_task is not None else ''})",
+        k,
+        x,
+    )
+
+
+def _difference(model: Any, q: NDArray[np.float64], q0: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``q0 - q`` in the tangent space (nv,): a plain difference unless a joint is continuous (cos/sin)."""
+    import pinocchio as pin
+
+    if model.nq == model.nv:
+        return q0 - q
+    return np.asarray(pin.difference(model, q, q0))
 
 
 class NewtonRows:
@@ -193,7 +242,7 @@ class NewtonRows:
         M = np.empty((nv, nv + 1))
         M[: self.m] = self.rows @ B
         M[self.m :, :nv] = task.Z
-        M[self.m :, nv] = task.Z @ (task.q0 - q)
+        M[self.m :, nv] = task.Z @ _difference(self.model, q, task.q0)
         return M
 
     def step(self, q: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -229,5 +278,6 @@ class NewtonRows:
         M = np.empty((n, nv, nv + 1))
         M[:, :m] = self.rows @ B
         M[:, m:, :nv] = task.Z
-        M[:, m:, nv] = (task.q0 - Q) @ task.Z.T
+        dQ = task.q0 - Q if Q.shape[1] == nv else np.array([_difference(self.model, q, task.q0) for q in Q])
+        M[:, m:, nv] = dQ @ task.Z.T
         return M, Js

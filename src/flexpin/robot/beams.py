@@ -95,6 +95,7 @@ def section_arm(arm: KinematicArm, specs: Sequence[BeamSpec]) -> ArmModel:
         visual_model=arm.visual_model,
         kinematic_digest=arm.kinematics_digest,
         digest=content_digest(arm.digest, [repr(s) for s in specs]),
+        notes=arm.notes,
     )
 
 

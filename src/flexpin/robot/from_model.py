@@ -19,7 +19,8 @@ from flexpin.errors import FrameNotFound, RobotError, StudyError
 from flexpin.robot.digest import kinematics_digest, model_digest
 from flexpin.robot.model import KinematicArm
 from flexpin.robot.segments import link_segments
-from flexpin.robot.topology import check_serial, end_frame_id, plane_normal, select_flexible
+from flexpin.robot.joints import apply_joint_limits, q_from_angles
+from flexpin.robot.topology import check_serial, end_frame_id, plane_normal, resolve_frame, select_flexible
 from flexpin.study.spec import RobotSpec
 
 __all__ = ["kinematic_arm_from_model", "link_inertia_in_joint"]
@@ -29,7 +30,7 @@ def link_inertia_in_joint(model: Any, link: str) -> Any:
     """The spatial inertia (``pin.Inertia``, joint frame) that ``link`` adds to its joint's body."""
     import pinocchio as pin
 
-    fid = model.getFrameId(link, pin.BODY)
+    fid = next(i for i, f in enumerate(model.frames) if f.name == link and f.type == pin.FrameType.BODY)
     frame = model.frames[fid]
     parent = model.frames[frame.parentFrame]
     if parent.type == pin.FrameType.FIXED_JOINT:
@@ -83,12 +84,11 @@ def kinematic_arm_from_model(spec: RobotSpec, model: Any, visual_model: Any = No
     for name in list(spec.link_names) + list(spec.flexible or ()):
         if name not in links:
             raise FrameNotFound(name, links, what="link")
-    if spec.initial_q_rad is not None and len(spec.initial_q_rad) != model.nq:
-        raise StudyError(
-            f"robot.initial_q_rad has {len(spec.initial_q_rad)} values, the model has nq = {model.nq}",
-            key="robot.initial_q_rad",
-        )
-    end_id = end_frame_id(model, spec.end_frame)
+    if spec.initial_q_rad is not None:
+        q_from_angles(model, spec.initial_q_rad)  # nv values
+    end_id, note = resolve_frame(model, spec.end_frame)
+    notes = (note,) if note else ()
+    notes += apply_joint_limits(model, spec.joint_limits_rad)
     segments = link_segments(model, end_id, spec.frames)
     flexible, rigid = select_flexible(spec.flexible, spec.end_frame, segments)
     chain = tuple(segments[name] for name in flexible)
@@ -118,4 +118,5 @@ def kinematic_arm_from_model(spec: RobotSpec, model: Any, visual_model: Any = No
         visual_model=visual_model,
         digest=model_digest(model, spec.end_frame, chain, spec.mass_mode),
         kinematics_digest=kinematics_digest(model, spec.end_frame),
+        notes=notes,
     )

@@ -13,6 +13,7 @@ import numpy as np
 
 from flexpin.errors import FrameNotFound, StudyError
 from flexpin.robot import urdf as ue
+from flexpin.robot.joints import apply_joint_limits, q_from_angles
 from flexpin.robot.digest import kinematics_digest, model_digest
 from flexpin.robot.model import KinematicArm
 from flexpin.robot.segments import ZERO_LENGTH_M, LinkSegment, link_segments
@@ -22,6 +23,7 @@ from flexpin.robot.topology import (
     check_topology,
     end_frame_id,
     plane_normal,
+    resolve_frame,
     select_flexible,
 )
 from flexpin.study.spec import RobotSpec
@@ -37,6 +39,12 @@ def kinematic_arm_from_urdf(spec: RobotSpec) -> KinematicArm:
         FrameNotFound: Unknown end frame or link name.
         StudyError: Inconsistent lengths, flexible links or initial configuration.
     """
+    if spec.urdf_path is None:
+        raise StudyError(
+            "robot.urdf is required (path of the URDF, relative to the study file, or "
+            "example-robot-data:NAME) unless a pinocchio.Model is given: build_arm(study, model=...)",
+            key="robot.urdf",
+        )
     where = str(spec.urdf_path)
     urdf = ue.load_urdf(spec.urdf_bytes, spec.urdf_path)
     check_topology(urdf, where)
@@ -61,9 +69,12 @@ def kinematic_arm_from_urdf(spec: RobotSpec) -> KinematicArm:
     import pinocchio as pin
 
     model.gravity = pin.Motion(np.asarray(spec.gravity_m_s2, dtype=float), np.zeros(3))
-    end_id = end_frame_id(model, spec.end_frame)
+    end_id, note = resolve_frame(model, spec.end_frame)
+    notes = (note,) if note else ()
+    notes += apply_joint_limits(model, spec.joint_limits_rad)
     segments = link_segments(model, end_id, spec.frames)
-    _check_initial_q(spec, model)
+    if spec.initial_q_rad is not None:
+        q_from_angles(model, spec.initial_q_rad)  # nv values
     chain = tuple(segments[name] for name in flexible)
     section_mode = spec.mass_mode == "section"
     return KinematicArm(
@@ -85,6 +96,7 @@ def kinematic_arm_from_urdf(spec: RobotSpec) -> KinematicArm:
         rigid_links=rigid,
         digest=model_digest(model, spec.end_frame, chain, spec.mass_mode),
         kinematics_digest=kinematics_digest(model, spec.end_frame),
+        notes=notes,
     )
 
 
@@ -95,15 +107,6 @@ def _check_link_names(spec: RobotSpec, link_names: list[str]) -> None:
         for name in names:
             if name not in link_names:
                 raise FrameNotFound(name, link_names, what="link", key=key)
-
-
-def _check_initial_q(spec: RobotSpec, model: Any) -> None:
-    if spec.initial_q_rad is not None and len(spec.initial_q_rad) != model.nq:
-        raise StudyError(
-            f"robot.initial_q_rad has {len(spec.initial_q_rad)} values, the model has nq = "
-            f"{model.nq} ({', '.join(model.names[1:])})",
-            key="robot.initial_q_rad",
-        )
 
 
 def _target_lengths(

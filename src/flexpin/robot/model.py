@@ -85,6 +85,8 @@ class KinematicArm:
         visual_model: The visual ``pin.GeometryModel`` given with a user's model, else ``None``.
         digest: The content of the model (inertias too), end frame, mass mode and segments.
         kinematics_digest: The content of the kinematics alone (what the IK reads).
+        notes: What the robot stage decided for the user and says in the result's warnings (a name
+            shared by a link and a joint, joint limits replaced by ``robot.joint_limits_rad``).
     """
 
     model: Any
@@ -104,6 +106,7 @@ class KinematicArm:
     visual_model: Any = field(default=None, repr=False, compare=False)
     digest: str = ""
     kinematics_digest: str = ""
+    notes: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -115,7 +118,8 @@ class ArmModel:
     links of the chain whose beam segment has zero length (they stay rigid bodies); ``visual_model``:
     the ``pin.GeometryModel`` given with a user's model (``None``: load it from the URDF when needed);
     ``kinematic_digest`` and ``digest``: the content of the kinematics, and of the whole arm (they key
-    the reuse of the rigid stages across sweep points).
+    the reuse of the rigid stages across sweep points); ``notes``: what the robot stage decided for the
+    user (see :class:`KinematicArm`), repeated in the result's warnings.
     """
 
     model: Any
@@ -133,6 +137,7 @@ class ArmModel:
     visual_model: Any = field(default=None, repr=False, compare=False)
     kinematic_digest: str = ""
     digest: str = ""
+    notes: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "gravity_m_s2", readonly(self.gravity_m_s2, (3,), "ArmModel.gravity_m_s2"))

@@ -149,14 +149,18 @@ def _overridden_ends(
     end: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The segment's ends after ``links.<link>.from_frame`` / ``to_frame`` (frames on the link's body)."""
+    import pinocchio as pin
+
     out = [start, end]
     for k, (key, name) in enumerate(zip(("from_frame", "to_frame"), ends, strict=True)):
         if name is None:
             continue
         where = f"links.{link}.{key}"
-        if not model.existFrame(name):
+        ids = [i for i, f in enumerate(model.frames) if f.name == name]
+        if not ids:
             raise FrameNotFound(name, [f.name for f in model.frames], key=where)
-        f = model.frames[model.getFrameId(name)]
+        bodies = [i for i in ids if model.frames[i].type == pin.FrameType.BODY]
+        f = model.frames[(bodies or ids)[0]]  # a link named as a joint: its body frame
         if f.parentJoint != joint_id:
             raise StudyError(f"{where}: frame {name!r} is not on the body of {link!r}", key=where)
         out[k] = np.array(f.placement.translation)  # a child joint (if any) stays attached

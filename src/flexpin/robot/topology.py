@@ -23,6 +23,7 @@ __all__ = [
     "check_flexible_on_chain",
     "check_serial",
     "end_frame_id",
+    "resolve_frame",
     "plane_normal",
     "select_flexible",
     "FREE_BASE_TYPES",
@@ -115,13 +116,40 @@ def check_serial(model: Any, where: str) -> None:
         raise RobotError(f"{where}: the robot has no moving joint")
 
 
+def resolve_frame(model: Any, name: str, key: str = "robot.end_frame") -> tuple[int, str | None]:
+    """The index of the frame ``name``, and a note when the name is ambiguous.
+
+    A URDF may give a link and a joint the same name (the Unitree Z1's ``gripperStator``): Pinocchio
+    then has two frames of that name. The link's body frame is taken (it is where the link's child
+    joint and any tool hang; a fixed joint's frame and its child link's body frame coincide) and the
+    note says so.
+
+    Raises:
+        FrameNotFound: No frame has that name (naming ``key``).
+    """
+    import pinocchio as pin
+
+    ids = [i for i, f in enumerate(model.frames) if f.name == name]
+    if not ids:
+        raise FrameNotFound(name, [f.name for f in model.frames if f.name != "universe"], key=key)
+    if len(ids) == 1:
+        return ids[0], None
+    bodies = [i for i in ids if model.frames[i].type == pin.FrameType.BODY]
+    chosen = bodies[0] if bodies else ids[0]
+    kinds = ", ".join(str(model.frames[i].type).split(".")[-1] for i in ids)
+    note = (
+        f"{key} {name!r} names {len(ids)} frames of the model ({kinds}); flexpin uses the "
+        f"{str(model.frames[chosen].type).split('.')[-1]} frame (the link's own frame)"
+    )
+    return chosen, note
+
+
 def end_frame_id(model: Any, name: str) -> int:
-    """The index of the end frame ``name`` (key ``robot.end_frame`` when it is unknown)."""
-    if not model.existFrame(name):
-        raise FrameNotFound(
-            name, [f.name for f in model.frames if f.name != "universe"], key="robot.end_frame"
-        )
-    return int(model.getFrameId(name))
+    """The index of the end frame ``name`` (key ``robot.end_frame`` when it is unknown).
+
+    A name shared by a link and a joint resolves to the link's body frame (:func:`resolve_frame`).
+    """
+    return resolve_frame(model, name)[0]
 
 
 def plane_normal(model: Any) -> NDArray[np.float64] | None:

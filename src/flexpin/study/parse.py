@@ -57,7 +57,7 @@ TABLES = (
     "ik",
     "analysis",
 )
-ROBOT_KEYS = ("urdf", "end_frame", "gravity_m_s2", "initial_q_rad", "package_dirs")
+ROBOT_KEYS = ("urdf", "end_frame", "gravity_m_s2", "initial_q_rad", "package_dirs", "joint_limits_rad")
 SEED_STEEL = {"youngs_modulus_pa": 200e9, "density_kg_m3": 7800.0, "poisson_ratio": 0.35}
 DEFAULT_SECTION = {"shape": "square", "area_m2": 500e-6}
 
@@ -379,14 +379,8 @@ def _robot(
 ) -> tuple[RobotSpec, dict[str, Any]]:
     """[robot] (with what the robot stage needs of [links] and [geometry]): the robot spec."""
     ck.check_keys(r, ROBOT_KEYS, "robot")
-    if "urdf" not in r:
-        raise StudyError(
-            "robot.urdf is required (path of the URDF, relative to the study file, "
-            "or example-robot-data:NAME)",
-            key="robot.urdf",
-        )
-    urdf = ck.path_string(r["urdf"], "robot.urdf")
-    urdf_path, package_dirs = _urdf_location(urdf, base)
+    urdf = ck.path_string(r["urdf"], "robot.urdf") if "urdf" in r else None  # None: a pin.Model is given
+    urdf_path, package_dirs = _urdf_location(urdf, base) if urdf is not None else (None, ())
     given_dirs = ck.sequence(r.get("package_dirs", []), "robot.package_dirs", "a list of paths")
     extra = [ck.path_string(d, "robot.package_dirs") for d in given_dirs]
     end_frame = ck.string(r.get("end_frame", "tip"), "robot.end_frame")
@@ -396,7 +390,12 @@ def _robot(
         if "initial_q_rad" in r
         else None
     )
-    raw: dict[str, Any] = {"urdf": urdf, "end_frame": end_frame, "gravity_m_s2": gravity}
+    limits = _joint_limits(r.get("joint_limits_rad", {}))
+    raw: dict[str, Any] = {"end_frame": end_frame, "gravity_m_s2": gravity}
+    if urdf is not None:
+        raw = {"urdf": urdf, **raw}
+    if limits:
+        raw["joint_limits_rad"] = {k: list(v) for k, v in limits.items()}
     if extra:
         raw["package_dirs"] = extra
     if q0 is not None:
@@ -404,7 +403,7 @@ def _robot(
     lengths, ratio = geometry
     spec = RobotSpec(
         urdf_path=urdf_path,
-        urdf_bytes=read(urdf_path, "robot.urdf"),
+        urdf_bytes=read(urdf_path, "robot.urdf") if urdf_path is not None else b"",
         package_dirs=tuple((base / d).resolve() for d in extra) + package_dirs,
         end_frame=end_frame,
         gravity_m_s2=(gravity[0], gravity[1], gravity[2]),
@@ -415,8 +414,23 @@ def _robot(
         link_lengths_m=lengths,
         length_ratio=ratio,
         mass_mode=links["mass"],
+        joint_limits_rad=limits,
     )
     return spec, raw
+
+
+def _joint_limits(value: Any) -> dict[str, tuple[float, float]]:
+    """robot.joint_limits_rad: ``{joint = [lower, upper]}`` replacing the model's position limits."""
+    out = {}
+    for name, pair in ck.table(value, "robot.joint_limits_rad").items():
+        key = f"robot.joint_limits_rad.{name}"
+        lo, hi = ck.vector(pair, key, 2, rng=rg.JOINT_Q)
+        if not lo < hi:
+            raise StudyError(
+                f"{key} must be [lower, upper] with lower < upper, got [{lo:g}, {hi:g}]", key=key
+            )
+        out[ck.string(name, "robot.joint_limits_rad")] = (lo, hi)
+    return out
 
 
 def _urdf_location(urdf: str, base: Path) -> tuple[Path, tuple[Path, ...]]:

@@ -36,21 +36,24 @@ class RobotSpec:
     """What the robot stage reads of a study: the description and how it is turned into an arm.
 
     Attributes:
-        urdf_path: The robot description (resolved path; a registry name resolved to its file).
-        urdf_bytes: Its bytes, read once when the study was loaded.
+        urdf_path: The robot description (resolved path; a registry name resolved to its file), or
+            ``None`` when the study leaves ``robot.urdf`` out (the arm is built on a given ``pin.Model``).
+        urdf_bytes: Its bytes, read once when the study was loaded (``b""`` without a URDF).
         package_dirs: Folders where ``package://`` mesh paths resolve.
         end_frame: Frame whose origin follows the path.
         gravity_m_s2: Gravity in the world frame [m/s^2].
-        initial_q_rad: IK initial guess and posture (nq values), or ``None`` (the neutral one).
+        initial_q_rad: IK initial guess and posture, one angle per moving joint (nv values; a continuous
+            joint's angle too), or ``None`` (the neutral one).
         flexible: Names of the flexible links, or ``None`` (every link with a non-zero beam).
         frames: Per link, the ``(from_frame, to_frame)`` that replace its beam's ends (``None``: kept).
         link_names: Link names the study refers to (``[links.NAME]`` tables), checked against the model.
         link_lengths_m: Link name to new beam length [m].
         length_ratio: l_last / l_first of the two flexible links at constant total length, or ``None``.
         mass_mode: ``"section"`` (link inertia rebuilt from the beam) or ``"urdf"`` (kept).
+        joint_limits_rad: Joint name to ``(lower, upper)`` replacing the model's position limits.
     """
 
-    urdf_path: Path
+    urdf_path: Path | None
     urdf_bytes: bytes = field(repr=False)
     package_dirs: tuple[Path, ...]
     end_frame: str
@@ -62,6 +65,7 @@ class RobotSpec:
     link_lengths_m: Mapping[str, float]
     length_ratio: float | None
     mass_mode: str
+    joint_limits_rad: Mapping[str, tuple[float, float]] = field(default_factory=dict)
 
     @cached_property
     def digest(self) -> str:
@@ -195,8 +199,8 @@ class Study:
         return content_digest(self.raw, *(x for name in sorted(self.files) for x in (name, self.files[name])))
 
     @property
-    def urdf_path(self) -> Path:
-        """The robot description file."""
+    def urdf_path(self) -> Path | None:
+        """The robot description file (``None``: the study leaves it to a given ``pin.Model``)."""
         return self.robot.urdf_path
 
     @property
@@ -225,7 +229,7 @@ class Study:
 
     def __repr__(self) -> str:
         return (
-            f"Study(path={str(self.path)!r}, urdf={self.raw['robot']['urdf']!r}, "
+            f"Study(path={str(self.path)!r}, urdf={self.raw['robot'].get('urdf')!r}, "
             f"trajectory={self.trajectory.kind!r}, payload={self.payload.kind!r}, "
             f"mass={self.robot.mass_mode!r})"
         )

@@ -18,6 +18,7 @@ from flexpin.analysis.result import Result
 from flexpin.base.arrays import readonly
 from flexpin.base.checks import number, short_repr
 from flexpin.errors import UsageError
+from flexpin.robot.joints import q_from_angles
 from flexpin.viz.visuals import load_visual_model
 
 __all__ = [
@@ -219,7 +220,7 @@ def animation_data(result: Result, title: str = "") -> AnimationData:
         visual = load_visual_model(arm.model, arm.urdf_xml, package_dirs=packages, base_dir=base)
     return AnimationData(
         time_s=result.time_s,
-        q=result.q_rad,
+        q=np.array([q_from_angles(arm.model, a) for a in result.q_rad]),
         model=arm.model,
         visual_model=visual,
         links=links,
