@@ -195,10 +195,11 @@ def out_of_reach(arm: ArmModel, task: Task, k: int, x: NDArray[np.float64], gap_
     """
     base, outer, _ = task.reach
     dist = float(np.linalg.norm(np.asarray(x) - base))
+    held = ", with the orientation held" if task.R_task is not None else ""
     return Unreachable(
         f"sample {k}: point ({format_point(x)}) m is out of reach: the end frame gets no closer than "
         f"{gap_m:.3g} m to it (the point lies {dist:.6g} m from the base {_vector(base)} m; the arm's "
-        f"reach, the sum of its link lengths, is {outer:.6g} m{', with the orientation held' if task.R_task is not None else ''})",
+        f"reach, the sum of its link lengths, is {outer:.6g} m{held})",
         k,
         x,
     )

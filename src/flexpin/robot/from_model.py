@@ -17,9 +17,9 @@ import numpy as np
 
 from flexpin.errors import FrameNotFound, RobotError, StudyError
 from flexpin.robot.digest import kinematics_digest, model_digest
+from flexpin.robot.joints import apply_joint_limits, q_from_angles
 from flexpin.robot.model import KinematicArm
 from flexpin.robot.segments import link_segments
-from flexpin.robot.joints import apply_joint_limits, q_from_angles
 from flexpin.robot.topology import check_serial, end_frame_id, plane_normal, resolve_frame, select_flexible
 from flexpin.study.spec import RobotSpec
 
@@ -87,7 +87,7 @@ def kinematic_arm_from_model(spec: RobotSpec, model: Any, visual_model: Any = No
     if spec.initial_q_rad is not None:
         q_from_angles(model, spec.initial_q_rad)  # nv values
     end_id, note = resolve_frame(model, spec.end_frame)
-    notes = (note,) if note else ()
+    notes: tuple[str, ...] = (note,) if note else ()
     notes += apply_joint_limits(model, spec.joint_limits_rad)
     segments = link_segments(model, end_id, spec.frames)
     flexible, rigid = select_flexible(spec.flexible, spec.end_frame, segments)

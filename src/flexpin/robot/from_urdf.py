@@ -13,8 +13,8 @@ import numpy as np
 
 from flexpin.errors import FrameNotFound, StudyError
 from flexpin.robot import urdf as ue
-from flexpin.robot.joints import apply_joint_limits, q_from_angles
 from flexpin.robot.digest import kinematics_digest, model_digest
+from flexpin.robot.joints import apply_joint_limits, q_from_angles
 from flexpin.robot.model import KinematicArm
 from flexpin.robot.segments import ZERO_LENGTH_M, LinkSegment, link_segments
 from flexpin.robot.topology import (
@@ -70,7 +70,7 @@ def kinematic_arm_from_urdf(spec: RobotSpec) -> KinematicArm:
 
     model.gravity = pin.Motion(np.asarray(spec.gravity_m_s2, dtype=float), np.zeros(3))
     end_id, note = resolve_frame(model, spec.end_frame)
-    notes = (note,) if note else ()
+    notes: tuple[str, ...] = (note,) if note else ()
     notes += apply_joint_limits(model, spec.joint_limits_rad)
     segments = link_segments(model, end_id, spec.frames)
     if spec.initial_q_rad is not None:

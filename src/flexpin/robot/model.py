@@ -70,7 +70,7 @@ class KinematicArm:
             URDF inertias.
         urdf_xml: The edited robot description (lengths changed, flexible inertials cleared in mode
             "section"), for the visuals; ``""`` for an arm built on a user's ``pin.Model``.
-        urdf_path: The robot description file.
+        urdf_path: The robot description file (``None``: a user's ``pin.Model`` without one).
         end_frame, end_frame_id: The frame that follows the path.
         joint_names: The moving joints, root to tip.
         segments: The flexible links' segments, root to tip.
@@ -91,7 +91,7 @@ class KinematicArm:
 
     model: Any
     urdf_xml: str
-    urdf_path: Path
+    urdf_path: Path | None
     end_frame: str
     end_frame_id: int
     joint_names: tuple[str, ...]
@@ -124,7 +124,7 @@ class ArmModel:
 
     model: Any
     urdf_xml: str
-    urdf_path: Path
+    urdf_path: Path | None
     end_frame: str
     end_frame_id: int
     joint_names: tuple[str, ...]

@@ -210,7 +210,8 @@ def animation_data(result: Result, title: str = "") -> AnimationData:
         for mesh in structure.links
     )
     packages = tuple(Path(d) for d in getattr(arm, "package_dirs", ()))
-    base = Path(arm.urdf_path).parent if getattr(arm, "urdf_path", None) else None
+    urdf_path = getattr(arm, "urdf_path", None)
+    base = Path(urdf_path).parent if urdf_path is not None else None
     for d in packages:  # a URDF inside a package folder: its meshes may lie anywhere in that folder
         if base is not None and base.resolve().is_relative_to(d.resolve()):
             base = d
