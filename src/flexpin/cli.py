@@ -1,4 +1,4 @@
-"""Command line: ``flexpin run | sweep | modes | animate | seed-study`` (see docs/cli.md).
+"""Command line: ``flexpin run | sweep | modes | pose | animate | seed-study`` (see docs/cli.md).
 
 Exit codes: 0 success; 2 user error (one line ``flexpin: error: ...`` on stderr, nothing written);
 1 internal error (a traceback only with ``--debug``); 130 interrupted (SIGINT), 143 terminated
@@ -29,9 +29,11 @@ from flexpin.analysis.pipeline import analyze, natural_frequencies
 from flexpin.base import interrupt
 from flexpin.base.heap import retain_freed_memory
 from flexpin.base.interrupt import Terminated
-from flexpin.errors import FlexpinError, UsageError
+from flexpin.errors import FlexpinError, StudyError, UsageError
 from flexpin.io import OutputSet, json_text
+from flexpin.motion.pose import arm_pose
 from flexpin.plots import PLOT_NAMES, result_figures, stage_figure, sweep_plot
+from flexpin.robot.arm import build_arm
 from flexpin.seed_study import SEED_FILES, seed_study
 from flexpin.study.parse import load_study, parse_assignment
 from flexpin.sweep import SCALAR_METRICS, parse_vary, run_sweep, sweep_csv
@@ -228,6 +230,64 @@ def cmd_modes(args: argparse.Namespace) -> int:
     return 0
 
 
+def _angles(text: str | None) -> list[float] | None:
+    """``--q Q1,Q2,...``: one angle per joint [rad], or ``None`` (not given)."""
+    if text is None:
+        return None
+    try:
+        values = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise UsageError(f"--q expects comma-separated numbers (rad), got {text!r}") from None
+    if not all(np.isfinite(values)):
+        raise UsageError(f"--q expects finite numbers (rad), got {text!r}")
+    return values
+
+
+def cmd_pose(args: argparse.Namespace) -> int:
+    """Print the end frame's position and orientation at a pose, and the arm's reach."""
+    angles = _angles(args.q)
+    study = load_study(args.study, _overrides(args.set))
+    with OutputSet(study.files) as outputs:
+        json_out = outputs.file(args.json, "--json", stdout=True) if args.json else None
+        arm = build_arm(study)
+        where = "--q" if angles is not None else "robot.initial_q_rad"
+        if angles is None and study.initial_q_rad is not None:
+            angles = list(study.initial_q_rad)
+        try:
+            pose = arm_pose(arm, angles)
+        except StudyError as exc:
+            if where == "--q":
+                raise UsageError(str(exc).replace("robot.initial_q_rad", "--q")) from None
+            raise
+        if json_out is not None:
+            outputs.stage(json_out, json_text(pose.as_dict()))
+        say = _Console(to_stderr=outputs.stdout_flag is not None)
+        f = lambda v: ", ".join(f"{x + 0.0:.6g}" for x in v)  # noqa: E731
+        origin = "neutral" if angles is None else where
+        say(f"flexpin pose: end frame {pose.end_frame!r} at q = [{f(pose.angles_rad)}] rad ({origin})")
+        say(f"  joints: {', '.join(pose.joint_names)}")
+        say(f"  position_m: [{f(pose.position_m)}]")
+        say(f"  rpy_rad: [{f(pose.rpy_rad)}]   (roll, pitch, yaw: R = Rz(yaw) Ry(pitch) Rx(roll))")
+        for k, row in enumerate(pose.rotation):
+            say(f"  {'rotation:' if k == 0 else '         '} [{f(row)}]")
+        inner = f", inner reach {pose.inner_reach_m:.6g} m" if pose.inner_reach_m > 0 else ""
+        say(
+            f"  reach: {pose.reach_m:.6g} m from the first joint's origin [{f(pose.base_m)}] m{inner}; "
+            f"the end frame is {pose.distance_m:.6g} m from it"
+        )
+        if pose.plane_normal is not None:
+            say(
+                f"  planar arm: paths lie in the plane through [{f(pose.position_m)}] m with normal "
+                f"[{f(pose.plane_normal)}]"
+            )
+        for line in arm.notes:
+            say(f"  note: {line}")
+        for line in pose.beyond_limits:
+            say(f"  warning: {line}")
+        _commit(outputs, say)
+    return 0
+
+
 def cmd_animate(args: argparse.Namespace) -> int:
     """Animate the bending arm: a self-contained HTML page, or a live meshcat server.
 
@@ -283,6 +343,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "run": cmd_run,
     "sweep": cmd_sweep,
     "modes": cmd_modes,
+    "pose": cmd_pose,
     "animate": cmd_animate,
     "seed-study": cmd_seed_study,
 }
@@ -343,6 +404,12 @@ def build_parser() -> argparse.ArgumentParser:
     modes = sub.add_parser("modes", help="natural frequencies of the arm and of each link")
     _study_args(modes, optional=True)
     modes.add_argument("--json", metavar="OUT", help="write the frequencies as JSON")
+    pose = sub.add_parser("pose", help="the end frame's position and orientation at a pose, and the reach")
+    _study_args(pose, optional=True)
+    pose.add_argument(
+        "--q", metavar="Q1,Q2,...", help="one angle per joint [rad] (default robot.initial_q_rad)"
+    )
+    pose.add_argument("--json", metavar="OUT", help="write the pose as JSON")
     anim = sub.add_parser("animate", help="animate the bending arm in the browser (meshcat)")
     _study_args(anim, optional=True)
     anim.add_argument("--html", metavar="OUT", help="write one self-contained HTML page instead of serving")

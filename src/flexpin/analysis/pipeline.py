@@ -107,10 +107,12 @@ def _check_arguments(what: str, study: Any, arm: Any = None, cache: Any = None) 
             else ""
         )
         raise UsageError(f"{what}: study must be a flexpin Study{hint}, got {type(study).__name__}")
-    if arm is not None and not isinstance(arm, ArmModel):
+    import pinocchio as pin
+
+    if arm is not None and not isinstance(arm, ArmModel | pin.Model):
         raise UsageError(
-            f"{what}: arm must be a flexpin ArmModel (flexpin.build_arm(study, model=...)) or None, "
-            f"got {type(arm).__name__}"
+            f"{what}: arm must be a flexpin ArmModel (flexpin.build_arm(study, model=...)), a "
+            f"pinocchio.Model or None, got {type(arm).__name__}"
         )
     if cache is not None and not isinstance(cache, AnalysisCache):
         raise UsageError(f"{what}: cache must be a flexpin AnalysisCache or None, got {type(cache).__name__}")
@@ -143,6 +145,8 @@ def _numerics() -> Iterator[None]:
 
 def _start(study: Study, arm: ArmModel | None, cache: AnalysisCache | None) -> _Run:
     t0 = time.perf_counter()
+    if arm is not None and not isinstance(arm, ArmModel):  # a pinocchio.Model: its arm
+        arm = build_arm(study, model=arm)
     run = _Run(study, arm if arm is not None else arm_of(study, cache), cache)
     run.timed("robot", t0)
     return run
@@ -320,7 +324,8 @@ def analyze(study: Study, arm: ArmModel | None = None, cache: AnalysisCache | No
         study: The validated study (``trajectory.samples`` output samples per period; the solver's
             internal resolution follows :func:`steps_per_period`).
         arm: The arm, when already built (e.g. ``build_arm(study, model=...)`` on a user's
-            ``pin.Model``); by default built from the study.
+            ``pin.Model``), or a ``pin.Model`` to build it on (the study may then leave out
+            ``robot.urdf``); by default built from the study.
         cache: Reuse of stage results across related analyses (a sweep's points); ``None``: nothing is
             reused and the call depends on its arguments only.
 

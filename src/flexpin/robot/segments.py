@@ -103,6 +103,7 @@ def link_segments(
 
     out: dict[str, LinkSegment] = {}
     all_frames = model.frames
+    hanging = _joints_on_joint_bodies(model)
     for fid, frame in enumerate(all_frames):
         if frame.type != pin.FrameType.BODY or frame.parentJoint == 0:
             continue  # only moving links; links fixed to the world are the clamped base
@@ -112,6 +113,9 @@ def link_segments(
             for f in all_frames
             if f.type == pin.FrameType.JOINT and f.parentFrame == fid and model.getJointId(f.name) != jid
         ]
+        on_joint = all_frames[frame.parentFrame].type == pin.FrameType.JOINT
+        if not kids and on_joint:
+            kids = list(hanging.get(int(jid), ()))
         if len(kids) > 1:
             raise RobotError(
                 f"link {frame.name!r} has {len(kids)} moving child joints: flexpin needs a serial arm"
@@ -135,9 +139,31 @@ def link_segments(
             start,
             end,
             np.asarray(frame.placement.homogeneous),
-            all_frames[frame.parentFrame].type == pin.FrameType.JOINT,
+            on_joint,
         )
     return out
+
+
+def _joints_on_joint_bodies(model: Any) -> dict[int, tuple[str, ...]]:
+    """Per joint, the child joints that hang on its body itself rather than on one of its link frames.
+
+    A URDF model hangs every joint frame on a link's ``BODY`` frame (``frame.parentFrame``). A model
+    built in code (``pin.buildSampleModelManipulator``, ``model.addJoint``) hangs it on the parent
+    joint's frame: the joint topology (``model.parents``) then says where the child joint is, and the
+    links that sit on the parent joint itself (their ``parentFrame`` is its joint frame) carry it.
+    """
+    import pinocchio as pin
+
+    out: dict[int, list[str]] = {}
+    for child in range(1, model.njoints):
+        parent = int(model.parents[child])
+        if parent == 0 or not model.existFrame(model.names[child], pin.JOINT):
+            continue
+        frame = model.frames[model.getFrameId(model.names[child], pin.JOINT)]
+        holder = model.frames[frame.parentFrame]
+        if holder.type != pin.FrameType.BODY or holder.parentJoint != parent:
+            out.setdefault(parent, []).append(model.names[child])
+    return {j: tuple(names) for j, names in out.items()}
 
 
 def _overridden_ends(

@@ -181,8 +181,9 @@ def select_flexible(
         StudyError: A named link has no beam, or two flexible links ride on one joint.
     """
     on_joint = [k for k, seg in segments.items() if seg.on_joint]
-    if flexible is None:
-        chosen = [k for k in on_joint if segments[k].length_m > ZERO_LENGTH_M]
+    if flexible is None:  # per joint, the last link with a beam (a model built in code: its arm link)
+        last = {segments[k].joint_id: k for k in on_joint if segments[k].length_m > ZERO_LENGTH_M}
+        chosen = list(last.values())
     else:
         chosen = list(flexible)
         for k in chosen:

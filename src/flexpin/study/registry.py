@@ -28,6 +28,11 @@ ROBOTS = {
     "ur10_limited": "ur_description/urdf/ur10_joint_limited_robot.urdf",
     "panda": "panda_description/urdf/panda.urdf",
     "double_pendulum": "double_pendulum_description/urdf/double_pendulum.urdf",
+    "double_pendulum_continuous": "double_pendulum_description/urdf/double_pendulum_continuous.urdf",
+    "z1": "z1_description/urdf/z1.urdf",
+    "xarm7": "xarm_description/urdf/xarm7.urdf",
+    "kinova": "kinova_description/robots/kinova.urdf",
+    "so100": "so_arm_description/urdf/so100.urdf",
 }
 INSTALL_HINT = "pip install example-robot-data"
 
