@@ -42,7 +42,10 @@ def _bad_urdf_study(tmp_path):
 
 
 CASES = {
-    "unreachable": (["--set", "trajectory.radius_m=0.5"], "sample 0: point .* outside the reach"),
+    "unreachable": (
+        ["--set", "trajectory.radius_m=0.5"],
+        "sample 0: point .* is out of reach: .*outside the reach",
+    ),
     "singular": (
         ["--set", "trajectory.center_m=[0.35, 0.0, 0.0]", "--set", "trajectory.radius_m=0.35"],
         "singular",

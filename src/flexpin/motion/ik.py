@@ -50,6 +50,8 @@ SINGULAR_RATIO = 1e-6
 CONDITIONING_WARNING_RATIO = 1e-2
 #: Newton that stalls this far [m] (times max(1, reach)) from a point has met the edge of the workspace.
 OUT_OF_REACH_M = 1e-6
+#: Newton steps made, past a failure, to tell an out-of-reach point from too few iterations.
+DIAGNOSIS_STEPS = 500
 #: Extra Newton steps allowed past ``max_iterations`` to polish the residual once the step is small.
 POLISH_STEPS = 30
 #: Newton in path order hands a sample on to the batched steps once it converges quadratically there:
@@ -227,24 +229,64 @@ def _singular_value_ratios(A: NDArray[np.float64]) -> NDArray[np.float64]:
     return ratio
 
 
+def _diagnose(
+    rows: NewtonRows,
+    task: Task,
+    q: NDArray[np.float64],
+    x: NDArray[np.float64],
+    k: int,
+    tolerance_rad: float,
+    done: int,
+    singular: bool,
+) -> None:
+    """Why Newton failed at sample ``k``: go on from ``q`` (up to ``DIAGNOSIS_STEPS``) and say so.
+
+    Newton that stalls (a step below the tolerance) with the end frame still ``OUT_OF_REACH_M`` (times
+    the scale) or more from the point has found the closest the arm gets: the point is out of reach
+    (:class:`Unreachable`, whatever the conditioning there). Newton that gets there with more steps:
+    :class:`IKNotConverged` naming the iterations it needs. Otherwise the caller's message stands.
+    """
+    import pinocchio as pin
+
+    if not np.isfinite(q).all():
+        return
+    model, scale = rows.model, task.scale
+    for extra in range(1, DIAGNOSIS_STEPS + 1):
+        dq = rows.step(q, x)
+        if not np.isfinite(dq).all():
+            return
+        q = pin.integrate(model, q, dq)
+        e = rows.at(q, x)[: rows.m, -1]
+        gap = math.sqrt(float(e @ e))
+        if gap <= 1e-9 * scale:
+            if singular:
+                return
+            raise IKNotConverged(
+                f"sample {k}: Newton did not reach point ({format_point(x)}) m in {done} iterations; it "
+                f"gets there in {done + extra}: raise ik.max_iterations to {done + extra} or more, or "
+                "improve robot.initial_q_rad",
+                k,
+            )
+        if float(np.abs(dq).max()) < tolerance_rad and gap >= OUT_OF_REACH_M * scale:
+            raise out_of_reach(rows.arm, task, k, x, gap)
+
+
 def _check_solutions(
     arm: ArmModel,
     path: TaskPath,
     task: Task,
+    rows: NewtonRows,
     Q: NDArray[np.float64],
     Js: NDArray[np.float64],
     res_task: NDArray[np.float64],
     iters: NDArray[np.int64],
-    steps: NDArray[np.float64],
     tolerance_rad: float,
     gave_up: int | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Raise at the first singular, unconverged or out-of-limit sample; else ``A = [S J; Z]``, ratios.
 
-    The ratios are sigma_min / sigma_max of ``A`` at every sample. Newton that stalls (its last step
-    below the tolerance) with the end frame still ``OUT_OF_REACH_M`` (times the scale) or more from
-    the point has found the closest the arm gets: the point is out of reach (:class:`Unreachable`),
-    whatever the Jacobian's conditioning there.
+    The ratios are sigma_min / sigma_max of ``A`` at every sample. A singular or unconverged sample
+    is first diagnosed (:func:`_diagnose`): out of reach, or more iterations needed.
 
     ``gave_up``: the sample at which Newton in path order gave up (unconverged, whatever its residual).
     """
@@ -265,9 +307,8 @@ def _check_solutions(
         k = int(bad[0])
         x = path.position_m[k]
         pt = format_point(x)
-        stalled = bool(steps[k] < tolerance_rad)
-        if unconverged[k] and stalled and res_task[k] >= OUT_OF_REACH_M * task.scale:
-            raise out_of_reach(arm, task, k, x, float(res_task[k]))
+        if unconverged[k] or singular[k]:
+            _diagnose(rows, task, Q[k], x, k, tolerance_rad, int(iters[k]), bool(singular[k]))
         if singular[k]:
             raise Singular(
                 f"sample {k}: point ({pt}) m is at (or too near) a singular configuration of the arm "
@@ -359,7 +400,7 @@ def solve_ik(
         )
     else:
         Q, Js, res, iters, steps = _newton_batched(rows, path.position_m, options, guesses)
-    A, ratio = _check_solutions(arm, path, task, Q, Js, res, iters, steps, options.tolerance_rad, gave_up)
+    A, ratio = _check_solutions(arm, path, task, rows, Q, Js, res, iters, options.tolerance_rad, gave_up)
     if off is not None:
         raise off
     V, Acc = _rates(arm, path, task, Q, A, data)

@@ -222,7 +222,7 @@ class NewtonRows:
     """
 
     def __init__(self, arm: ArmModel, task: Task, data: Any) -> None:
-        self.model, self.data, self.fid, self.task = arm.model, data, arm.end_frame_id, task
+        self.arm, self.model, self.data, self.fid, self.task = arm, arm.model, data, arm.end_frame_id, task
         self.m, self.nv = task.S.shape[0], arm.model.nv
         # the error rows S acts on: position only (m, 3), or position and rotation (m, 6)
         self.rows = task.S if task.R_task is not None else task.S[:, :3]

@@ -84,8 +84,8 @@ def check_flexible_on_chain(urdf: Any, end_frame: str, flexible: Sequence[str]) 
     by_child = {j.child: j for j in urdf.robot.joints}
     joints = {j.name: j for j in urdf.robot.joints}
     links = {li.name for li in urdf.robot.links}
-    link = joints[end_frame].child if end_frame in joints else end_frame
-    if link not in links:
+    link = end_frame if end_frame in links or end_frame not in joints else joints[end_frame].child
+    if link not in links:  # a name shared by a link and a joint is the link (its body frame)
         return
     chain = {link}
     while link in by_child:

@@ -353,8 +353,9 @@ def freeze_off_chain(urdf: Any, end_frame: str) -> tuple[str, ...]:
     """
     by_child = {j.child: j for j in urdf.robot.joints}
     names = {j.name: j for j in urdf.robot.joints}
-    link = names[end_frame].child if end_frame in names else end_frame
-    if link not in {li.name for li in urdf.robot.links}:
+    links = {li.name for li in urdf.robot.links}
+    link = end_frame if end_frame in links or end_frame not in names else names[end_frame].child
+    if link not in links:  # a name shared by a link and a joint is the link (its body frame)
         return ()
     chain: set[str] = set()
     while link in by_child:
