@@ -59,7 +59,10 @@ def circle_at(point, radius=0.03, normal=(0.0, 0.0, 1.0), start=(1.0, 0.0, 0.0),
     )
 
 
-Z1 = 'urdf = "example-robot-data:z1"\nend_frame = "gripperStator"\ninitial_q_rad = [0.0, 1.0, -1.0, 0.0, 0.0, 0.0]'
+Z1 = (
+    'urdf = "example-robot-data:z1"\nend_frame = "gripperStator"\n'
+    "initial_q_rad = [0.0, 1.0, -1.0, 0.0, 0.0, 0.0]"
+)
 
 
 def test_a_name_that_is_a_link_and_a_joint_resolves_to_the_body_frame_and_says_so(tmp_path):
@@ -132,7 +135,10 @@ def test_joint_limits_rad_replaces_the_urdf_limits(tmp_path):
         load_study(path, {"robot.joint_limits_rad": {"joint1": [1.0, -1.0]}})
 
 
-XARM = 'urdf = "example-robot-data:xarm7"\nend_frame = "link_eef"\ninitial_q_rad = [0.0, 0.3, 0.0, 0.8, 0.0, 0.5, 0.0]'
+XARM = (
+    'urdf = "example-robot-data:xarm7"\nend_frame = "link_eef"\n'
+    "initial_q_rad = [0.0, 0.3, 0.0, 0.8, 0.0, 0.5, 0.0]"
+)
 
 
 def test_a_replaced_limit_is_the_one_the_ik_checks(tmp_path):
