@@ -102,6 +102,21 @@ CASES: dict[str, tuple[str, list[str], str]] = {
         r"robot.end_frame: unknown frame 'tipp' \(did you mean "
         r"'tip'\?\); the model has: .*link3.*tip",
     ),
+    "inverted joint limits": (
+        "robot",
+        [*RUN, "--set", "robot.joint_limits_rad={j2 = [1, -1]}"],
+        r"robot.joint_limits_rad.j2 must be \[lower, upper\] with lower < upper, got \[1, -1\]",
+    ),
+    "unknown joint in limits": (
+        "robot",
+        [*RUN, "--set", "robot.joint_limits_rad={j9 = [-1, 1]}"],
+        r"robot.joint_limits_rad.j9: unknown joint 'j9' \(did you mean 'j3'\?\)",
+    ),
+    "pose angles": (
+        "robot",
+        ["pose", "{study}", "--q", "0,0,0"],
+        r"--q has 3 values, the arm has 2 moving joints",
+    ),
     "end frame upstream": (
         "robot",
         [*RUN, "--set", "robot.end_frame=link2"],
@@ -114,6 +129,12 @@ CASES: dict[str, tuple[str, list[str], str]] = {
         r"sample 0: point \(0.896, 0.059, 0\) m "
         r"is out of reach: it lies 0.8979\d* m from the base .*, beyond the arm's reach "
         r"\(outside the reach \[0.1, 0.7\] m",
+    ),
+    "off the plane": (
+        "path",
+        [*RUN, "--set", "trajectory.center_m=[0.396, 0.059, 0.1]"],
+        r"sample 0: point \(0.496, 0.059, 0.1\) m is 0.1 m off the plane of the planar arm \(the plane "
+        r"through \(0, 0, 0\) m with normal \(0, 0, 1\)\)",
     ),
     "IK not converging": (
         "path",

@@ -81,6 +81,7 @@ class ArmPose:
     def as_dict(self) -> dict[str, Any]:
         """The pose as plain data (lists and floats), e.g. for a JSON file."""
         return {
+            "schema": "flexpin.pose/1",
             "end_frame": self.end_frame,
             "joint_names": list(self.joint_names),
             "q_rad": self.angles_rad.tolist(),
