@@ -32,7 +32,8 @@ def test_pose_at_given_angles_and_its_json(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "at q = [0, 0.5] rad (--q)" in text
     pose = json.loads(out.read_text())
-    assert pose["schema"] == "flexpin.pose/1" and pose["q_rad"] == [0.0, 0.5] and pose["reach_m"] == pytest.approx(0.7)
+    assert pose["schema"] == "flexpin.pose/1" and pose["q_rad"] == [0.0, 0.5]
+    assert pose["reach_m"] == pytest.approx(0.7)
     assert pose["position_m"] == pytest.approx([0.3 + 0.4 * np.cos(0.5), 0.4 * np.sin(0.5), 0.0])
     assert pose["rpy_rad"] == pytest.approx([0.0, 0.0, 0.5])
     R = np.array(pose["rotation"])
