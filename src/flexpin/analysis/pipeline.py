@@ -41,6 +41,7 @@ from flexpin.motion.links import link_kinematics
 from flexpin.motion.path import TaskPath, sample_path
 from flexpin.robot.arm import build_arm, kinematic_arm
 from flexpin.robot.beams import beam_specs, section_arm
+from flexpin.robot.joints import angles_from_q
 from flexpin.robot.model import ArmModel
 from flexpin.study.spec import Study
 
@@ -106,10 +107,12 @@ def _check_arguments(what: str, study: Any, arm: Any = None, cache: Any = None) 
             else ""
         )
         raise UsageError(f"{what}: study must be a flexpin Study{hint}, got {type(study).__name__}")
-    if arm is not None and not isinstance(arm, ArmModel):
+    import pinocchio as pin
+
+    if arm is not None and not isinstance(arm, ArmModel | pin.Model):
         raise UsageError(
-            f"{what}: arm must be a flexpin ArmModel (flexpin.build_arm(study, model=...)) or None, "
-            f"got {type(arm).__name__}"
+            f"{what}: arm must be a flexpin ArmModel (flexpin.build_arm(study, model=...)), a "
+            f"pinocchio.Model or None, got {type(arm).__name__}"
         )
     if cache is not None and not isinstance(cache, AnalysisCache):
         raise UsageError(f"{what}: cache must be a flexpin AnalysisCache or None, got {type(cache).__name__}")
@@ -142,6 +145,8 @@ def _numerics() -> Iterator[None]:
 
 def _start(study: Study, arm: ArmModel | None, cache: AnalysisCache | None) -> _Run:
     t0 = time.perf_counter()
+    if arm is not None and not isinstance(arm, ArmModel):  # a pinocchio.Model: its arm
+        arm = build_arm(study, model=arm)
     run = _Run(study, arm if arm is not None else arm_of(study, cache), cache)
     run.timed("robot", t0)
     return run
@@ -319,7 +324,8 @@ def analyze(study: Study, arm: ArmModel | None = None, cache: AnalysisCache | No
         study: The validated study (``trajectory.samples`` output samples per period; the solver's
             internal resolution follows :func:`steps_per_period`).
         arm: The arm, when already built (e.g. ``build_arm(study, model=...)`` on a user's
-            ``pin.Model``); by default built from the study.
+            ``pin.Model``), or a ``pin.Model`` to build it on (the study may then leave out
+            ``robot.urdf``); by default built from the study.
         cache: Reuse of stage results across related analyses (a sweep's points); ``None``: nothing is
             reused and the call depends on its arguments only.
 
@@ -407,7 +413,7 @@ def _result(
     alone = (run.arm.digest, run.study.analysis.timoshenko, structure.planar)
     frequencies = run.reuse("link frequencies", alone, lambda: _link_frequencies(structure))
     links = link_table(structure, response, frequencies)
-    warnings = _ik_warnings(run, path)
+    warnings = list(run.arm.notes) + _ik_warnings(run, path)
     warnings += resonance_warnings(structure, path.period_s, response.arm_frequencies_hz)
     warnings += large_deflection_warnings(links)
     run.timed("recovery", t0)
@@ -416,7 +422,7 @@ def _result(
         study=resolved_study(run.study, run.arm),
         time_s=path.time_s[out],
         joint_names=names,
-        q_rad=rigid.q[out],
+        q_rad=angles_from_q(run.arm.model, rigid.q[out]),
         v_rad_s=rigid.v[out],
         a_rad_s2=rigid.a[out],
         tau_nm=rigid.tau[out],
@@ -483,7 +489,7 @@ def _analyze_rigid(study: Study, arm: ArmModel | None, cache: AnalysisCache | No
         study=resolved_study(study, run.arm),
         time_s=path.time_s,
         joint_names=names,
-        q_rad=rigid.q,
+        q_rad=angles_from_q(run.arm.model, rigid.q),
         v_rad_s=rigid.v,
         a_rad_s2=rigid.a,
         tau_nm=rigid.tau,
@@ -491,7 +497,7 @@ def _analyze_rigid(study: Study, arm: ArmModel | None, cache: AnalysisCache | No
         rigid_path_m=rigid.end_position_m,
         equilibrium_residual=rigid.equilibrium_residual,
         timing_s=run.timing,
-        warnings=tuple(_ik_warnings(run, path)),
+        warnings=(*run.arm.notes, *_ik_warnings(run, path)),
         arm=run.arm,
         path=path,
         rigid=rigid,

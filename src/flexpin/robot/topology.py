@@ -23,6 +23,7 @@ __all__ = [
     "check_flexible_on_chain",
     "check_serial",
     "end_frame_id",
+    "resolve_frame",
     "plane_normal",
     "select_flexible",
     "FREE_BASE_TYPES",
@@ -83,8 +84,8 @@ def check_flexible_on_chain(urdf: Any, end_frame: str, flexible: Sequence[str]) 
     by_child = {j.child: j for j in urdf.robot.joints}
     joints = {j.name: j for j in urdf.robot.joints}
     links = {li.name for li in urdf.robot.links}
-    link = joints[end_frame].child if end_frame in joints else end_frame
-    if link not in links:
+    link = end_frame if end_frame in links or end_frame not in joints else joints[end_frame].child
+    if link not in links:  # a name shared by a link and a joint is the link (its body frame)
         return
     chain = {link}
     while link in by_child:
@@ -115,13 +116,40 @@ def check_serial(model: Any, where: str) -> None:
         raise RobotError(f"{where}: the robot has no moving joint")
 
 
+def resolve_frame(model: Any, name: str, key: str = "robot.end_frame") -> tuple[int, str | None]:
+    """The index of the frame ``name``, and a note when the name is ambiguous.
+
+    A URDF may give a link and a joint the same name (the Unitree Z1's ``gripperStator``): Pinocchio
+    then has two frames of that name. The link's body frame is taken (it is where the link's child
+    joint and any tool hang; a fixed joint's frame and its child link's body frame coincide) and the
+    note says so.
+
+    Raises:
+        FrameNotFound: No frame has that name (naming ``key``).
+    """
+    import pinocchio as pin
+
+    ids = [i for i, f in enumerate(model.frames) if f.name == name]
+    if not ids:
+        raise FrameNotFound(name, [f.name for f in model.frames if f.name != "universe"], key=key)
+    if len(ids) == 1:
+        return ids[0], None
+    bodies = [i for i in ids if model.frames[i].type == pin.FrameType.BODY]
+    chosen = bodies[0] if bodies else ids[0]
+    kinds = ", ".join(str(model.frames[i].type).split(".")[-1] for i in ids)
+    note = (
+        f"{key} {name!r} names {len(ids)} frames of the model ({kinds}); flexpin uses the "
+        f"{str(model.frames[chosen].type).split('.')[-1]} frame (the link's own frame)"
+    )
+    return chosen, note
+
+
 def end_frame_id(model: Any, name: str) -> int:
-    """The index of the end frame ``name`` (key ``robot.end_frame`` when it is unknown)."""
-    if not model.existFrame(name):
-        raise FrameNotFound(
-            name, [f.name for f in model.frames if f.name != "universe"], key="robot.end_frame"
-        )
-    return int(model.getFrameId(name))
+    """The index of the end frame ``name`` (key ``robot.end_frame`` when it is unknown).
+
+    A name shared by a link and a joint resolves to the link's body frame (:func:`resolve_frame`).
+    """
+    return resolve_frame(model, name)[0]
 
 
 def plane_normal(model: Any) -> NDArray[np.float64] | None:
@@ -153,8 +181,9 @@ def select_flexible(
         StudyError: A named link has no beam, or two flexible links ride on one joint.
     """
     on_joint = [k for k, seg in segments.items() if seg.on_joint]
-    if flexible is None:
-        chosen = [k for k in on_joint if segments[k].length_m > ZERO_LENGTH_M]
+    if flexible is None:  # per joint, the last link with a beam (a model built in code: its arm link)
+        last = {segments[k].joint_id: k for k in on_joint if segments[k].length_m > ZERO_LENGTH_M}
+        chosen = list(last.values())
     else:
         chosen = list(flexible)
         for k in chosen:

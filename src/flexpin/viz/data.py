@@ -18,6 +18,7 @@ from flexpin.analysis.result import Result
 from flexpin.base.arrays import readonly
 from flexpin.base.checks import number
 from flexpin.errors import UsageError, short_text
+from flexpin.robot.joints import q_from_angles
 from flexpin.viz.visuals import load_visual_model
 
 __all__ = [
@@ -209,7 +210,8 @@ def animation_data(result: Result, title: str = "") -> AnimationData:
         for mesh in structure.links
     )
     packages = tuple(Path(d) for d in getattr(arm, "package_dirs", ()))
-    base = Path(arm.urdf_path).parent if getattr(arm, "urdf_path", None) else None
+    urdf_path = getattr(arm, "urdf_path", None)
+    base = Path(urdf_path).parent if urdf_path is not None else None
     for d in packages:  # a URDF inside a package folder: its meshes may lie anywhere in that folder
         if base is not None and base.resolve().is_relative_to(d.resolve()):
             base = d
@@ -219,7 +221,7 @@ def animation_data(result: Result, title: str = "") -> AnimationData:
         visual = load_visual_model(arm.model, arm.urdf_xml, package_dirs=packages, base_dir=base)
     return AnimationData(
         time_s=result.time_s,
-        q=result.q_rad,
+        q=np.array([q_from_angles(arm.model, a) for a in result.q_rad]),
         model=arm.model,
         visual_model=visual,
         links=links,
