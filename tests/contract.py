@@ -65,14 +65,14 @@ def contract_errors(r: dict[str, Any], rigid_only: bool = False) -> list[str]:
     need("timing_s", dict)
     need("equilibrium_residual", (int, float))
     if not rigid_only:
-        for key in ("flexible_path_m", "deflection_m"):
+        for key in ("flexible_path_m", "deflection_m", "deflection_path_m", "end_rotation_rad"):
             value = need(key, list)
             if value is not None and _shape(value) != (n, 3):
                 errors.append(f"{key!r} has shape {_shape(value)}")
         value = need("deviation_m", list)
         if value is not None and _shape(value) != (n,):
             errors.append(f"'deviation_m' has shape {_shape(value)}")
-        for key in ("max_abs_deviation_m", "rms_deviation_m"):
+        for key in ("max_abs_deflection_m", "max_abs_deviation_m", "rms_deviation_m"):
             need(key, (int, float))
         freqs = need("arm_frequencies_hz", list) or []
         if len(freqs) < 3 or any(b < a for a, b in zip(freqs, freqs[1:], strict=False)):

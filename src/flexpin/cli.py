@@ -87,11 +87,14 @@ def _print_summary(say: _Console, study: Any, result: Any) -> None:
         f"flexpin run: {study.path}  ({result.time_s.size} samples, period {result.path.period_s:g} s, "
         f"method {study.analysis.method})"
     )
-    if result.max_abs_deviation_m is not None:
+    if result.max_abs_deflection_m is not None:
+        turn = np.linalg.norm(result.end_rotation_rad, axis=1).max()
+        say(f"  end-point error |FB - RB|: max {result.max_abs_deflection_m * 1e3:.4g} mm (3-D)")
         say(
-            f"  deviation: max {result.max_abs_deviation_m * 1e3:.4g} mm, "
+            f"  deviation (in-plane normal component): max {result.max_abs_deviation_m * 1e3:.4g} mm, "
             f"rms {result.rms_deviation_m * 1e3:.4g} mm"
         )
+        say(f"  end rotation: max {turn * 1e3:.4g} mrad (elastic, small-angle)")
         freqs = ", ".join(f"{f:.4g}" for f in result.arm_frequencies_hz[:3])
         say(f"  arm frequencies: {freqs} Hz")
         for name, link in (result.links or {}).items():
@@ -164,7 +167,10 @@ def _sweep_lines(sweep: dict[str, Any]) -> list[str]:
     for row in sweep["runs"]:
         point = ", ".join(f"{k}={row[k]:g}" for k in sweep["varied"])
         if row["status"] == "ok":
-            lines.append(f"  {point}: max deviation {row['max_abs_deviation_m'] * 1e3:.4g} mm")
+            lines.append(
+                f"  {point}: max error {row['max_abs_deflection_m'] * 1e3:.4g} mm (3-D), max deviation "
+                f"{row['max_abs_deviation_m'] * 1e3:.4g} mm (in-plane normal)"
+            )
         else:
             lines.append(f"  {point}: {row['status']}")
     return lines

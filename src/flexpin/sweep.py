@@ -53,12 +53,15 @@ __all__ = [
 ]
 
 SCALAR_METRICS = (
+    "max_abs_deflection_m",
     "max_abs_deviation_m",
     "rms_deviation_m",
     "equilibrium_residual",
     "first_arm_frequency_hz",
     "max_stress_pa",
     "peak_torque_nm",
+    "flexible_mass_kg",
+    "warning_count",
 )
 
 #: Largest grid a sweep runs (the product of the COUNTs).
@@ -212,16 +215,19 @@ def check_varies(study: Study, varies: Sequence[Vary]) -> list[Vary]:
     return out
 
 
-def _metrics(result: Result) -> dict[str, float]:
+def _metrics(result: Result) -> dict[str, float | int]:
     links = result.links or {}
     freqs = result.arm_frequencies_hz if result.arm_frequencies_hz is not None else [float("nan")]
     return {
+        "max_abs_deflection_m": float(result.max_abs_deflection_m or 0.0),
         "max_abs_deviation_m": float(result.max_abs_deviation_m or 0.0),
         "rms_deviation_m": float(result.rms_deviation_m or 0.0),
         "equilibrium_residual": result.equilibrium_residual,
         "first_arm_frequency_hz": float(freqs[0]),
         "max_stress_pa": max((link["max_stress_pa"] for link in links.values()), default=0.0),
         "peak_torque_nm": float(np.max(np.abs(result.tau_nm))),
+        "flexible_mass_kg": float(sum(link["mass_kg"] for link in links.values())),
+        "warning_count": len(result.warnings),
     }
 
 
@@ -496,6 +502,11 @@ def _collect(future: Any, chunk: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return rows
 
 
+def _shortest(x: float) -> str:
+    """``x`` rounded to 15 significant digits, in its shortest round-trip form (``0.0004``)."""
+    return repr(float(f"{x:.15g}"))
+
+
 def sweep_csv(sweep: dict[str, Any]) -> str:
     """The runs of a sweep as CSV text: varied keys, metrics, status."""
     cols = list(sweep["varied"]) + list(SCALAR_METRICS) + ["status"]
@@ -504,7 +515,7 @@ def sweep_csv(sweep: dict[str, Any]) -> str:
         cells = []
         for c in cols:
             v = row.get(c)
-            text = "" if v is None else (repr(v) if isinstance(v, float) else str(v))
+            text = "" if v is None else (_shortest(v) if isinstance(v, float) else str(v))
             quote = any(ch in text for ch in ',"\n\r')
             cells.append('"' + text.replace('"', '""') + '"' if quote else text)
         lines.append(",".join(cells))

@@ -403,7 +403,12 @@ def _result(
     """The result at the output samples, with the link table and the warnings."""
     t0 = time.perf_counter()
     out = slice(None, None, stride)
-    dev = deviation(rigid.end_position_m[out], response.end_deflection_m[out], path.deviation_direction[out])
+    dev = deviation(
+        rigid.end_position_m[out],
+        response.end_deflection_m[out],
+        path.deviation_direction[out],
+        run.study.trajectory.normal,
+    )
     alone = (run.arm.digest, run.study.analysis.timoshenko, structure.planar)
     frequencies = run.reuse("link frequencies", alone, lambda: _link_frequencies(structure))
     links = link_table(structure, response, frequencies)
@@ -424,8 +429,11 @@ def _result(
         rigid_path_m=rigid.end_position_m[out],
         equilibrium_residual=max(rigid.equilibrium_residual, response.equilibrium_residual),
         timing_s=run.timing,
+        max_abs_deflection_m=dev.max_abs_deflection_m,
         flexible_path_m=dev.flexible_path_m,
         deflection_m=dev.deflection_m,
+        deflection_path_m=dev.deflection_path_m,
+        end_rotation_rad=response.end_rotation_rad[out],
         deviation_m=dev.deviation_m,
         max_abs_deviation_m=dev.max_abs_deviation_m,
         rms_deviation_m=dev.rms_deviation_m,

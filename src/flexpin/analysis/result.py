@@ -57,8 +57,11 @@ class Result:
     equilibrium_residual: float
     timing_s: dict[str, float]
     schema: str = SCHEMA
+    max_abs_deflection_m: float | None = None
     flexible_path_m: NDArray[np.float64] | None = None
     deflection_m: NDArray[np.float64] | None = None
+    deflection_path_m: NDArray[np.float64] | None = None
+    end_rotation_rad: NDArray[np.float64] | None = None
     deviation_m: NDArray[np.float64] | None = None
     max_abs_deviation_m: float | None = None
     rms_deviation_m: float | None = None

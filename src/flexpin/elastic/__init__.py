@@ -5,7 +5,7 @@
 RNEA, :func:`deviation` turns the end frame's elastic displacement into the flexible path.
 """
 
-from flexpin.elastic.deflection import Deviation, deviation, end_deflection
+from flexpin.elastic.deflection import Deviation, deviation, end_deflection, path_frame
 from flexpin.elastic.equilibrium import cut_wrenches, equilibrium_residual
 from flexpin.elastic.links import link_diagrams, link_frequency_hz, resonance_warnings
 from flexpin.elastic.response import ElasticResponse, elastic_response, resolves_in_time, world_fields
@@ -24,6 +24,7 @@ __all__ = [
     "equilibrium_residual",
     "link_diagrams",
     "link_frequency_hz",
+    "path_frame",
     "resolves_in_time",
     "resonance_warnings",
     "world_fields",

@@ -40,6 +40,8 @@ class ElasticResponse:
         translation_m: (N, n_nodes, 3) elastic translation of every node, world axes [m].
         rotation_rad: (N, n_nodes, 3) small elastic rotation of every node, world axes [rad].
         end_deflection_m: (N, 3) elastic displacement of the end frame [m].
+        end_rotation_rad: (N, 3) small elastic rotation of the end frame, world axes [rad] (that of
+            the node it hangs on: the end frame is rigidly attached to it).
         end_forces: (N, n_el, 2, dpn) forces the nodes exert on each element, element frame.
         stress_pa: (N, n_el) largest extreme-fibre stress of each element [Pa].
         peak_stress_pa: (n_el,) the largest stress of each element over the solver's steps [Pa]
@@ -55,6 +57,7 @@ class ElasticResponse:
     translation_m: FloatArray
     rotation_rad: FloatArray
     end_deflection_m: FloatArray
+    end_rotation_rad: FloatArray
     end_forces: FloatArray = field(repr=False)
     stress_pa: FloatArray = field(repr=False)
     peak_stress_pa: FloatArray = field(repr=False)
@@ -218,6 +221,7 @@ def elastic_response(
         translation_m=trans,
         rotation_rad=rot,
         end_deflection_m=end,
+        end_rotation_rad=rot[:, structure.end_node],
         end_forces=ends,
         stress_pa=stress,
         peak_stress_pa=peak_stress,
