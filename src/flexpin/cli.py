@@ -206,9 +206,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         if args.csv:
             outputs.stage(csv_out, sweep_csv(sweep))
         if plot_out is not None:
-            key = sweep["varied"][0]
+            key, *others = sweep["varied"]
             metrics = {m: np.array([r[m] for r in ok]) for m in SCALAR_METRICS}
-            stage_figure(outputs, sweep_plot(np.array([r[key] for r in ok]), metrics, key), plot_out)
+            groups = np.array([r[others[0]] for r in ok]) if others else None
+            figure = sweep_plot(np.array([r[key] for r in ok]), metrics, key, groups, others[0] if others else "")
+            stage_figure(outputs, figure, plot_out)
         say = _Console(to_stderr=outputs.stdout_flag is not None)
         for line in _sweep_lines(sweep):
             say(line)
@@ -344,7 +346,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("--json", metavar="OUT", help="write the sweep file")
     sweep.add_argument("--csv", metavar="OUT", help="write the runs as CSV")
-    sweep.add_argument("--plot", metavar="FILE", help="plot each metric against the first varied key (PNG)")
+    sweep.add_argument("--plot", metavar="FILE", help="plot each metric against the first varied key, one curve per value of the second (PNG)")
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     modes = sub.add_parser("modes", help="natural frequencies of the arm and of each link")
     _study_args(modes, optional=True)

@@ -1,4 +1,4 @@
-r"""Figures of an analysis: paths, deviation, torques, internal forces and stresses along the links.
+r"""Figures of an analysis: paths, the end-point error and its deviation component, torques, internal forces and stresses along the links.
 
 matplotlib is imported inside the functions (``matplotlib.figure.Figure``, no pyplot, no display), so
 ``import flexpin`` stays light. Every figure is returned; :func:`write_plots` saves them as PNG files,
@@ -114,16 +114,40 @@ def draw_path_overlay(
     ax.set_title(plain_text(title))
 
 
-def deviation_plot(time_s: FloatArray, deviation_m: FloatArray, title: str = "") -> Figure:
-    """Signed deviation of the end point against time [mm]."""
+def deviation_plot(
+    time_s: FloatArray,
+    deviation_m: FloatArray,
+    title: str = "",
+    deflection_path_m: FloatArray | None = None,
+) -> Figure:
+    """The end-point error against time [mm]: the 3-D error, its path-frame components, the deviation.
+
+    Args:
+        time_s: (N,) sample instants [s].
+        deviation_m: (N,) signed in-plane normal component of the deflection [m].
+        title: Optional title.
+        deflection_path_m: (N, 3) the deflection along the path, in-plane normal, out of plane [m];
+            with it the 3-D error ``|FB - RB|`` is drawn first and the other two components too.
+
+    Returns:
+        The figure.
+    """
     fig = _figure(6.4, 3.6)
     ax = fig.add_subplot()
-    ax.plot(time_s * 1e3, deviation_m * 1e3, "o-", ms=3, color="C0")
+    t_ms = time_s * 1e3
+    if deflection_path_m is not None:
+        split = np.asarray(deflection_path_m) * 1e3
+        ax.plot(t_ms, np.linalg.norm(split, axis=1), "-", lw=2.2, color="k", label="|FB - RB| (3-D error)")
+        ax.plot(t_ms, split[:, 0], "--", lw=1.2, color="C2", label="along the path")
+        ax.plot(t_ms, split[:, 2], ":", lw=1.5, color="C1", label="out of plane")
+    ax.plot(t_ms, deviation_m * 1e3, "o-", ms=3, color="C0", label="deviation (in-plane normal component)")
     ax.axhline(0.0, color="k", lw=0.8)
     ax.set_xlabel("time [ms]")
-    ax.set_ylabel("deviation [mm]")
+    ax.set_ylabel("end-point error [mm]" if deflection_path_m is not None else "deviation [mm]")
     ax.grid(True, alpha=0.3)
-    ax.set_title(plain_text(title) if title else "Deviation from the rigid-body path")
+    ax.legend(loc="best", fontsize=8)
+    default = "End-point error" if deflection_path_m is not None else "Deviation (in-plane normal component)"
+    ax.set_title(plain_text(title) if title else default)
     return fig
 
 
@@ -174,15 +198,42 @@ def link_diagram_plot(diagrams: Mapping[str, Mapping[str, FloatArray]], time_s: 
     return fig
 
 
-def sweep_plot(values: FloatArray, metrics: Mapping[str, FloatArray], key: str) -> Figure:
-    """Each scalar metric of a sweep against the varied key, one panel each (metres drawn in mm)."""
+def sweep_plot(
+    values: FloatArray,
+    metrics: Mapping[str, FloatArray],
+    key: str,
+    groups: FloatArray | None = None,
+    group_key: str = "",
+) -> Figure:
+    """Each scalar metric of a sweep against the varied key, one panel each (metres drawn in mm).
+
+    Args:
+        values: (n,) the first varied key's value at each run.
+        metrics: Metric name to its (n,) values.
+        key: The first varied key (the x axis).
+        groups: (n,) the second varied key's value at each run: one curve per value, with a legend.
+        group_key: The second varied key (the legend's title).
+
+    Returns:
+        The figure.
+    """
     fig = _figure(6.4, 1.9 * max(len(metrics), 1) + 0.6)
     axes = fig.subplots(len(metrics), 1, sharex=True, squeeze=False)[:, 0]
+    x = np.asarray(values, dtype=float)
+    g = np.zeros_like(x) if groups is None else np.asarray(groups, dtype=float)
+    levels = np.unique(g)
     for ax, (name, series) in zip(axes, metrics.items(), strict=True):
         factor, label = (1e3, name[:-2] + " [mm]") if name.endswith("_m") else (1.0, name)
-        ax.plot(values, np.asarray(series, dtype=float) * factor, "o-", ms=4)
+        y = np.asarray(series, dtype=float) * factor
+        for level in levels:
+            pick = g == level
+            order = np.argsort(x[pick], kind="stable")
+            text = None if groups is None else plain_text(f"{level:g}")
+            ax.plot(x[pick][order], y[pick][order], "o-", ms=4, label=text)
         ax.set_ylabel(plain_text(label), fontsize=8)
         ax.grid(True, alpha=0.3)
+    if groups is not None:
+        axes[0].legend(title=plain_text(group_key), fontsize=7, title_fontsize=7, loc="best")
     axes[-1].set_xlabel(plain_text(key))
     return fig
 
@@ -221,11 +272,13 @@ def result_figures(result: Result, scale: float = 100.0) -> dict[str, Figure]:
         ``{"path.png": ..., "deviation.png": ..., "torques.png": ..., "links.png": ...}``.
     """
     flexible = result.flexible_parts("the figures")
-    worst = int(np.argmax(np.abs(flexible.deviation_m)))
+    split = result.deflection_path_m
+    error = np.abs(flexible.deviation_m) if split is None else np.linalg.norm(split, axis=1)
+    worst = int(np.argmax(error))  # the instant of the largest 3-D end-point error
     diagrams = link_diagrams(flexible.structure, flexible.elastic, worst * result.stride)
     figures = {
         "path.png": path_overlay(result.rigid_path_m, flexible.flexible_path_m, scale),
-        "deviation.png": deviation_plot(result.time_s, flexible.deviation_m),
+        "deviation.png": deviation_plot(result.time_s, flexible.deviation_m, deflection_path_m=split),
         "torques.png": torque_plot(result.time_s, result.tau_nm, result.joint_names),
         "links.png": link_diagram_plot(diagrams, float(result.time_s[worst])),
     }
