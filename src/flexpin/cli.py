@@ -25,6 +25,7 @@ from typing import IO, Any, TextIO
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from flexpin import __version__
 from flexpin.analysis.pipeline import analyze, natural_frequencies
 from flexpin.base import interrupt
 from flexpin.base.heap import retain_freed_memory
@@ -44,6 +45,11 @@ __all__ = ["main", "build_parser", "COMMANDS", "Terminated"]
 def _overrides(items: Sequence[str]) -> dict[str, Any]:
 
     return dict(parse_assignment(item) for item in items)
+
+
+def _load(args: argparse.Namespace) -> Any:
+    """The command's study: its file, ``--unset`` keys removed, ``--set`` overrides applied."""
+    return load_study(args.study, _overrides(args.set), unset=args.unset)
 
 
 class _Console:
@@ -118,6 +124,19 @@ def _print_summary(say: _Console, study: Any, result: Any) -> None:
     say("  timing_s: " + ", ".join(f"{k} {v:.3f}" for k, v in result.timing_s.items()))
 
 
+def _output_file(outputs: OutputSet, path: str, flag: str, stdout: bool = False) -> Path | None:
+    """Declare an output file; a missing parent folder is created at staging (as ``--plots`` does).
+
+    The folder's own parent must exist; a folder created this way is removed again when the command
+    fails and leaves it empty (:class:`flexpin.io.OutputSet`).
+    """
+    target = Path(path)
+    parent = target.parent
+    if path != "-" and not parent.exists() and not parent.is_symlink():
+        return outputs.folder(parent, flag, [target.name]) / target.name
+    return outputs.file(path, flag, stdout=stdout)
+
+
 def _commit(outputs: OutputSet, say: _Console) -> list[Path]:
     """The command's last act: print what is pending, then rename every output at once."""
     say.flush()
@@ -136,9 +155,9 @@ def _workers(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     """Run one study and print its summary; ``--json`` writes the result file, ``--plots`` figures."""
-    study = load_study(args.study, _overrides(args.set))
+    study = _load(args)
     with OutputSet(study.files) as outputs:
-        json_out = outputs.file(args.json, "--json", stdout=True) if args.json else None
+        json_out = _output_file(outputs, args.json, "--json", stdout=True) if args.json else None
         plots = outputs.folder(args.plots, "--plots", PLOT_NAMES) if args.plots else None
         result = analyze(study)
         if args.json:
@@ -179,11 +198,11 @@ def _sweep_lines(sweep: dict[str, Any]) -> list[str]:
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Run a study over a grid of values; write the sweep file, a CSV and a plot (all or none)."""
     varies = [parse_vary(v) for v in args.vary]
-    study = load_study(args.study, _overrides(args.set))
+    study = _load(args)
     with OutputSet(study.files) as outputs:
-        json_out = outputs.file(args.json, "--json", stdout=True) if args.json else None
-        csv_out = outputs.file(args.csv, "--csv", stdout=True) if args.csv else None
-        plot_out = outputs.file(args.plot, "--plot") if args.plot else None
+        json_out = _output_file(outputs, args.json, "--json", stdout=True) if args.json else None
+        csv_out = _output_file(outputs, args.csv, "--csv", stdout=True) if args.csv else None
+        plot_out = _output_file(outputs, args.plot, "--plot") if args.plot else None
         progress = None
         if not args.quiet:
             from tqdm import tqdm
@@ -209,7 +228,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             key, *others = sweep["varied"]
             metrics = {m: np.array([r[m] for r in ok]) for m in SCALAR_METRICS}
             groups = np.array([r[others[0]] for r in ok]) if others else None
-            figure = sweep_plot(np.array([r[key] for r in ok]), metrics, key, groups, others[0] if others else "")
+            x = np.array([r[key] for r in ok])
+            figure = sweep_plot(x, metrics, key, groups, others[0] if others else "")
             stage_figure(outputs, figure, plot_out)
         say = _Console(to_stderr=outputs.stdout_flag is not None)
         for line in _sweep_lines(sweep):
@@ -220,9 +240,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def cmd_modes(args: argparse.Namespace) -> int:
     """Print the natural frequencies of the whole arm and of each link alone."""
-    study = load_study(args.study, _overrides(args.set))
+    study = _load(args)
     with OutputSet(study.files) as outputs:
-        json_out = outputs.file(args.json, "--json", stdout=True) if args.json else None
+        json_out = _output_file(outputs, args.json, "--json", stdout=True) if args.json else None
         modes = natural_frequencies(study)
         if args.json:
             outputs.stage(json_out, json_text(modes))
@@ -242,7 +262,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
     The live server runs until Ctrl-C (exit 130) or SIGTERM (143), like every interrupted command.
     """
     check_playback(args.scale, args.speed, args.port)
-    study = load_study(args.study, _overrides(args.set))
+    study = _load(args)
     if args.html:
         OutputSet(study.files).file(args.html, "--html")  # checked before the analysis
     result = analyze(study)
@@ -304,6 +324,9 @@ def _study_args(p: argparse.ArgumentParser, optional: bool) -> None:
     else:
         p.add_argument("study", help="study file")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a study key")
+    p.add_argument(
+        "--unset", action="append", default=[], metavar="KEY", help="remove a study key (its default applies)"
+    )
     p.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
 
 
@@ -312,6 +335,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="flexpin", description="Kineto-elastodynamic analysis of robot arms."
     )
+    parser.add_argument("--version", action="version", version=f"flexpin {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="analyse one study")
     _study_args(run, optional=True)
@@ -346,7 +370,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("--json", metavar="OUT", help="write the sweep file")
     sweep.add_argument("--csv", metavar="OUT", help="write the runs as CSV")
-    sweep.add_argument("--plot", metavar="FILE", help="plot each metric against the first varied key, one curve per value of the second (PNG)")
+    sweep.add_argument(
+        "--plot",
+        metavar="FILE",
+        help="plot each metric against the first varied key, a curve per value of the second (PNG)",
+    )
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     modes = sub.add_parser("modes", help="natural frequencies of the arm and of each link")
     _study_args(modes, optional=True)

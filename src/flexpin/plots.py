@@ -1,4 +1,4 @@
-r"""Figures of an analysis: paths, the end-point error and its deviation component, torques, internal forces and stresses along the links.
+r"""Figures of an analysis: paths, the end-point error, torques, internal forces and stresses along links.
 
 matplotlib is imported inside the functions (``matplotlib.figure.Figure``, no pyplot, no display), so
 ``import flexpin`` stays light. Every figure is returned; :func:`write_plots` saves them as PNG files,

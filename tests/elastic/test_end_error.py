@@ -90,7 +90,7 @@ def test_path_frame_is_orthonormal_and_never_nan():
     frame = path_frame(direction, normal)
     assert np.all(np.isfinite(frame))
     for R in frame:
-        assert R @ R.T == pytest.approx(np.eye(3), abs=1e-12)
+        assert np.abs(R @ R.T - np.eye(3)).max() < 1e-12
         assert abs(np.linalg.det(R)) == pytest.approx(1.0)
     # radial (1, 0, 0) on a counter-clockwise circle about z: along the path is +y (the velocity)
     assert frame[0] == pytest.approx(np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]))

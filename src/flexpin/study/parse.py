@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import os
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -25,6 +25,8 @@ from flexpin.study.files import MAX_FILE_BYTES, read_file
 from flexpin.study.sections import make_material, make_section
 from flexpin.study.spec import RobotSpec, Study
 from flexpin.study.tables import (
+    COMMON_TRAJ,
+    KIND_KEYS,
     Reader,
     resolve_analysis,
     resolve_ik,
@@ -38,6 +40,7 @@ __all__ = [
     "parse_study",
     "with_overrides",
     "apply_override",
+    "remove_key",
     "parse_assignment",
     "default_study_path",
     "TABLES",
@@ -109,6 +112,41 @@ def apply_override(tables: dict[str, Any], key: str, value: Any) -> None:
     node[parts[-1]] = value
 
 
+def remove_key(tables: dict[str, Any], key: str) -> None:
+    """Remove ``tables[a][b][c]`` for ``key = "a.b.c"`` (in place), as ``--unset KEY``.
+
+    Raises:
+        StudyError: The study has no such key.
+    """
+    if not isinstance(key, str) or not key or any(not part for part in key.split(".")):
+        raise StudyError(f"--unset expects a dotted KEY, got {short_text(key)}", key=None)
+    parts = key.split(".")
+    node: Any = tables
+    for part in parts[:-1]:
+        node = node.get(part) if isinstance(node, dict) else None
+    if not isinstance(node, dict) or parts[-1] not in node:
+        raise StudyError(f"--unset {short_text(key)[1:-1]}: the study has no such key", key=key)
+    del node[parts[-1]]
+
+
+def _switch_kind(tables: dict[str, Any], overrides: Mapping[str, Any]) -> None:
+    """``trajectory.kind`` set to another kind: drop the keys of the old kind that the new one lacks.
+
+    Only keys that belong to some path kind are dropped (a misspelt key is still refused); keys that
+    the overrides set are applied afterwards, so ``--set trajectory.start_m=...`` always stays.
+    """
+    new = overrides.get("trajectory.kind")
+    traj = tables.get("trajectory")
+    if not isinstance(new, str) or new not in KIND_KEYS or not isinstance(traj, dict):
+        return
+    if traj.get("kind") == new:
+        return
+    keep = set(COMMON_TRAJ) | set(KIND_KEYS[new])
+    shaped = {k for keys in KIND_KEYS.values() for k in keys}
+    for k in [k for k in traj if k in shaped and k not in keep]:
+        del traj[k]
+
+
 def default_study_path() -> Path:
     """The embedded seed circle study (the default of ``flexpin run``)."""
     return Path(str(resources.files("flexpin") / "data" / "seed_circle.toml"))
@@ -143,13 +181,20 @@ def _overrides_argument(overrides: Any) -> dict[str, Any]:
 
 
 def load_study(
-    path: str | os.PathLike[str] | None = None, overrides: Mapping[str, Any] | None = None
+    path: str | os.PathLike[str] | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    unset: Sequence[str] = (),
 ) -> Study:
     """Read a TOML study file (``None``: the embedded seed circle study), apply overrides, validate.
+
+    Setting ``trajectory.kind`` to another kind drops the file's keys of the old kind that the new
+    kind does not take (``circle`` to ``line`` drops ``center_m``, ``radius_m``, ``start_direction``).
 
     Args:
         path: The study file.
         overrides: Dotted keys to values, as ``--set``.
+        unset: Dotted keys removed from the file's tables before the overrides, as ``--unset``
+            (the key's default applies).
 
     Returns:
         The validated study, with the bytes of every file it read.
@@ -178,6 +223,13 @@ def load_study(
         raise StudyError(
             f"study file {name} holds a value that cannot be read: {short_text(str(exc), 120)}"
         ) from None
+    if isinstance(unset, str):
+        raise UsageError("load_study: unset must be a sequence of dotted keys, not one string")
+    for key in unset:
+        try:
+            remove_key(tables, key)
+        except StudyError as exc:
+            raise StudyError(f"{exc} ({_place(None, file, {})})", key=exc.key) from None
     return _validated(tables, file, extra, {str(file): data})
 
 
@@ -268,6 +320,7 @@ def _parse(
     tables: dict[str, Any], path: Path | None, overrides: dict[str, Any], files: dict[str, bytes]
 ) -> Study:
     t = copy_tables(tables)
+    _switch_kind(t, overrides)
     for key, value in overrides.items():
         apply_override(t, key, value)
     ck.check_keys(t, TABLES, "")
