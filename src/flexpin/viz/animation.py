@@ -10,7 +10,9 @@ What is drawn at sample k (all positions in the world frame):
 
 The animation has one keyframe per sample at frame ``(t_k - t_0) / dt`` and plays at
 ``fps = speed / dt`` frames per second, so one period takes ``period_s / speed`` seconds (speed 1 =
-real time). Meshcat and matplotlib are imported inside the functions, never at module import.
+real time). The offline page shows the motion's time ``t_0 + speed * clip time`` and a legend (the ghost,
+the links, the paths) in an overlay; the live page shows the clip time in meshcat's controls and the
+legend image in the scene. Meshcat and matplotlib are imported inside the functions, never at import.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from flexpin.errors import OutputError, UsageError
 from flexpin.io import atomic_write
 from flexpin.viz.data import AnimationData, check_playback, check_port
 from flexpin.viz.draw import draw
-from flexpin.viz.scene import SceneRecorder, import_meshcat, static_html
+from flexpin.viz.scene import LEGEND_LINES, SceneRecorder, import_meshcat, static_html
 from flexpin.viz.server import start_bridge, stop_bridge
 
 __all__ = ["build_animation", "write_html", "serve", "DEFAULT_PORT"]
@@ -102,7 +104,8 @@ def write_html(
     if not out.parent.is_dir():
         raise OutputError(f"cannot write the animation to {out}: directory {out.parent} does not exist")
     vis, _ = build_animation(data, scale, speed)
-    html = static_html(vis.window.commands, title=data.title or "flexpin animation")
+    clock = (float(data.time_s[0]), speed)
+    html = static_html(vis.window.commands, data.title or "flexpin animation", clock, LEGEND_LINES)
     try:
         atomic_write(out, html)
     except OutputError as exc:

@@ -23,6 +23,7 @@ __all__ = [
     "import_meshcat",
     "SceneRecorder",
     "static_html",
+    "LEGEND_LINES",
     "plain_text",
     "segment_pose",
     "tube_mesh",
@@ -84,7 +85,49 @@ class SceneRecorder:
         return f"SceneRecorder({len(self.commands)} commands)"
 
 
-def static_html(commands: list[tuple[str, str, bytes]], title: str = "flexpin animation") -> str:
+#: The legend lines of the page's overlay (and of the in-scene legend image): what each object is.
+LEGEND_LINES = (
+    "translucent arm: the rigid-body arm (ghost, URDF visuals)",
+    "tubes: the flexible links, coloured by |bending stress|",
+    "grey: RB path, magenta: FB path",
+)
+
+
+def _hud(clock: tuple[float, float] | None, legend: tuple[str, ...]) -> str:
+    """The overlay: the motion's time (updated from the viewer's animation clock) and the legend."""
+    if clock is None and not legend:
+        return ""
+    lines = "".join(f"<div>{html.escape(plain_text(line))}</div>" for line in legend)
+    script = ""
+    time_line = ""
+    if clock is not None:
+        t0, speed = float(clock[0]), float(clock[1])
+        time_line = f'<div id="flexpin-time">t = {t0:.4f} s</div>'
+        script = f"""
+<script>
+(function () {{
+  var t0 = {t0!r}, speed = {speed!r}, el = document.getElementById("flexpin-time");
+  function tick() {{
+    var a = viewer.animator, clip = a && isFinite(a.time) ? a.time : 0;
+    el.textContent = "t = " + (t0 + clip * speed).toFixed(4) + " s";
+    requestAnimationFrame(tick);
+  }}
+  requestAnimationFrame(tick);
+}})();
+</script>"""
+    style = (
+        "position: absolute; left: 8px; top: 8px; padding: 4px 8px; font: 13px sans-serif; "
+        "background: rgba(255, 255, 255, 0.85); border-radius: 4px; pointer-events: none"
+    )
+    return f'<div id="flexpin-hud" style="{style}">{time_line}{lines}</div>{script}'
+
+
+def static_html(
+    commands: list[tuple[str, str, bytes]],
+    title: str = "flexpin animation",
+    clock: tuple[float, float] | None = None,
+    legend: tuple[str, ...] = (),
+) -> str:
     """Build a self-contained page: meshcat's viewer script inline, then every command, decoded in order.
 
     Unlike meshcat's own ``static_html`` (one asynchronous ``fetch`` of a data URL per command, the root
@@ -96,6 +139,10 @@ def static_html(commands: list[tuple[str, str, bytes]], title: str = "flexpin an
     Args:
         commands: Recorded ``(type, path, msgpack bytes)``.
         title: Page title, plain text (HTML-escaped here; cut to :data:`TITLE_MAX` characters).
+        clock: ``(t_0 [s], speed)``: an overlay shows the motion's time ``t_0 + speed * clip time``,
+            read from the viewer's animation clock at every frame (so it follows play, pause and the
+            time slider); ``None``: no clock.
+        legend: Lines of the overlay's legend (plain text, escaped), e.g. :data:`LEGEND_LINES`.
 
     Returns:
         The HTML text.
@@ -127,6 +174,7 @@ function flexpinRun(b64) {{
 }}
 {chr(10).join(lines)}
 </script>
+{_hud(clock, tuple(legend))}
 </body>
 </html>
 """
@@ -262,7 +310,8 @@ def legend_png(vmax_pa: float, scale: float, speed: float, title: str = "") -> t
     fig.text(0.06, 0.97, head + "|bending stress| [MPa]", fontsize=9, va="top", parse_math=False)
     fig.text(0.06, 0.15, f"deflection x{scale:g}", fontsize=9, va="top")
     fig.text(0.06, 0.09, f"speed x{speed:g} (1 = real time)", fontsize=8, va="top")
-    fig.text(0.06, 0.03, "grey: RB path, magenta: FB path", fontsize=7, va="top")
+    fig.text(0.06, 0.045, "translucent: rigid arm (ghost)", fontsize=7, va="top")
+    fig.text(0.06, 0.015, "grey: RB path, magenta: FB path", fontsize=7, va="top")
     buf = io.BytesIO()
     fig.savefig(buf, format="png", facecolor=fig.get_facecolor())
     return buf.getvalue(), width_in / height_in

@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from flexpin.base.checks import short_repr
 from flexpin.errors import RobotError, UsageError
 from flexpin.viz.assets import embed_mesh
+from flexpin.viz.decimate import decimated_stl
 from flexpin.viz.safety import resolve_mesh_path
 
 __all__ = [
@@ -172,7 +173,8 @@ def visual_shape(geometry_object: Any, asset_dirs: Sequence[Path] = ()) -> tuple
     """Meshcat geometry and intrinsic (4, 4) transform of one Pinocchio ``GeometryObject``.
 
     Boxes, cylinders (and capsules, drawn as cylinders) and spheres map to meshcat primitives; meshes
-    ``.dae/.stl/.obj`` are embedded from their file with ``meshScale``, without the references that
+    ``.dae/.stl/.obj`` are embedded from their file with ``meshScale`` (a heavy one cut to a face budget,
+    :mod:`flexpin.viz.decimate`), without the references that
     would make the page fetch anything (:func:`flexpin.viz.assets.embed_mesh`; a
     :class:`DroppedReferenceWarning` lists what was removed); anything else, or a mesh file that is gone
     or cannot be parsed, warns and becomes a box.
@@ -202,6 +204,9 @@ def visual_shape(geometry_object: Any, asset_dirs: Sequence[Path] = ()) -> tuple
                 if mesh.dropped:
                     _warn_dropped(mesh_path, geometry_object.name, mesh.dropped, mesh.embedded)
                 intrinsic[:3, :3] = np.diag(scale)
+                light = decimated_stl(mesh.contents, mesh.format)
+                if light is not None:  # a heavy mesh: cut to the face budget
+                    return mg.StlMeshGeometry.from_stream(io.BytesIO(light)), intrinsic
                 if isinstance(mesh.contents, bytes):  # STL
                     return mg.StlMeshGeometry.from_stream(io.BytesIO(mesh.contents)), intrinsic
                 return mg.MeshGeometry(mesh.contents, mesh.format), intrinsic
