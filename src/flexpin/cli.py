@@ -97,8 +97,8 @@ def _print_summary(say: _Console, study: Any, result: Any) -> None:
         turn = np.linalg.norm(result.end_rotation_rad, axis=1).max()
         say(f"  end-point error |FB - RB|: max {result.max_abs_deflection_m * 1e3:.4g} mm (3-D)")
         say(
-            f"  deviation (in-plane normal component): max {result.max_abs_deviation_m * 1e3:.4g} mm, "
-            f"rms {result.rms_deviation_m * 1e3:.4g} mm"
+            f"  deviation: max {result.max_abs_deviation_m * 1e3:.4g} mm, "
+            f"rms {result.rms_deviation_m * 1e3:.4g} mm (its in-plane normal component)"
         )
         say(f"  end rotation: max {turn * 1e3:.4g} mrad (elastic, small-angle)")
         freqs = ", ".join(f"{f:.4g}" for f in result.arm_frequencies_hz[:3])
@@ -132,7 +132,11 @@ def _output_file(outputs: OutputSet, path: str, flag: str, stdout: bool = False)
     """
     target = Path(path)
     parent = target.parent
-    if path != "-" and not parent.exists() and not parent.is_symlink():
+    try:
+        missing = path != "-" and not parent.exists() and not parent.is_symlink()
+    except OSError:  # a name too long, a loop: OutputSet.file names the problem
+        missing = False
+    if missing:
         return outputs.folder(parent, flag, [target.name]) / target.name
     return outputs.file(path, flag, stdout=stdout)
 

@@ -20,7 +20,8 @@ def test_run_writes_a_contract_result(case, tmp_path, capsys):
     r = json.loads(out.read_text())
     assert len(r["deflection_m"]) == 8 and len(r["deflection_m"][0]) == 3
     assert r["equilibrium_residual"] < 1e-10
-    assert "deviation: max" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "end-point error |FB - RB|: max" in text and "(its in-plane normal component)" in text
     assert contract_errors(json.loads(out.read_text())) == []
 
 
@@ -46,5 +47,10 @@ def test_animate_draws_the_robot_meshes(case, meshes, tmp_path):
     page = tmp_path / "arm.html"
     assert main(["animate", str(EXAMPLES / f"{case}.toml"), *QUICK, "--html", str(page)]) == 0
     objects = [c for c in commands_in_page(page.read_text()) if c["type"] == "set_object"]
-    dae = [c for c in objects if any(g.get("format") == "dae" for g in c["object"].get("geometries", []))]
+    # a mesh above the face budget comes decimated, as an STL (flexpin.viz.decimate)
+    dae = [
+        c
+        for c in objects
+        if any(g.get("format") in ("dae", "stl") for g in c["object"].get("geometries", []))
+    ]
     assert len(dae) >= meshes, [c["path"] for c in objects]

@@ -80,5 +80,6 @@ def test_bad_input_is_one_line_exit_2(name, tmp_path, capsys):
 
 
 def test_missing_output_directory_is_checked_first(tmp_path, capsys):
-    assert main(["run", "--json", str(tmp_path / "no" / "r.json")]) == 2
+    # one missing folder is created (as --plots does); a missing folder inside it is refused
+    assert main(["run", "--json", str(tmp_path / "no" / "such" / "r.json")]) == 2
     assert "does not exist" in capsys.readouterr().err

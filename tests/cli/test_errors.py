@@ -135,8 +135,8 @@ CASES: dict[str, tuple[str, list[str], str]] = {
     "--vary without =": ("sweep", [*SWEEP, "--vary", "section.area_m2"], r"expected KEY=START:STOP:COUNT"),
     "missing output folder": (
         "output",
-        [*RUN, "--json", "{tmp}/no/r.json"],
-        r"output directory '.*/no' .* "
+        [*RUN, "--json", "{tmp}/no/such/r.json"],  # one missing level is created, two are refused
+        r"output directory '.*/no'.* "
         r"does not exist",
     ),
     "output is a folder": ("output", [*RUN, "--json", "{tmp}"], r"is a directory; give a file name"),

@@ -63,7 +63,8 @@ def test_sweep_keeps_failed_points_and_writes_json_csv_plot(tmp_path, capsys):
     ok, failed = s["runs"]
     assert ok["status"] == "ok" and ok["max_abs_deviation_m"] > 0
     assert failed["status"].startswith("error:") and "reach" in failed["status"]  # 0.9 m is out of reach
-    assert csv.read_text().splitlines()[0].startswith("trajectory.radius_m,max_abs_deviation_m")
+    head = "trajectory.radius_m,max_abs_deflection_m,max_abs_deviation_m"
+    assert csv.read_text().splitlines()[0].startswith(head)
     assert png.stat().st_size > 5_000
     assert sweep_csv(s).count("\n") == 3
     assert "1 failed" in capsys.readouterr().out

@@ -99,5 +99,6 @@ def test_summary_puts_the_3d_error_first_and_labels_the_deviation(capsys):
     assert main(["run", *FAST]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[1].startswith("  end-point error |FB - RB|: max ")
-    assert lines[2].startswith("  deviation (in-plane normal component): max ")
+    assert lines[2].startswith("  deviation: max ")
+    assert lines[2].endswith("mm (its in-plane normal component)")
     assert lines[3].startswith("  end rotation: max ")

@@ -308,10 +308,10 @@ def legend_png(vmax_pa: float, scale: float, speed: float, title: str = "") -> t
     bar.ax.tick_params(labelsize=9)
     head = (plain_text(title, 40) + "\n") if title else ""  # as text: no mathtext for "$...$"
     fig.text(0.06, 0.97, head + "|bending stress| [MPa]", fontsize=9, va="top", parse_math=False)
-    fig.text(0.06, 0.15, f"deflection x{scale:g}", fontsize=9, va="top")
-    fig.text(0.06, 0.09, f"speed x{speed:g} (1 = real time)", fontsize=8, va="top")
-    fig.text(0.06, 0.045, "translucent: rigid arm (ghost)", fontsize=7, va="top")
-    fig.text(0.06, 0.015, "grey: RB path, magenta: FB path", fontsize=7, va="top")
+    fig.text(0.06, 0.18, f"deflection x{scale:g}", fontsize=9, va="top")
+    fig.text(0.06, 0.12, f"speed x{speed:g} (1 = real time)", fontsize=8, va="top")
+    fig.text(0.06, 0.05, "translucent: rigid arm (ghost)", fontsize=7, va="bottom")
+    fig.text(0.06, 0.015, "grey: RB path, magenta: FB path", fontsize=7, va="bottom")
     buf = io.BytesIO()
     fig.savefig(buf, format="png", facecolor=fig.get_facecolor())
     return buf.getvalue(), width_in / height_in
