@@ -36,7 +36,7 @@ from flexpin.plots import PLOT_NAMES, result_figures, stage_figure, sweep_plot
 from flexpin.seed_study import SEED_FILES, seed_study
 from flexpin.study.parse import load_study, parse_assignment
 from flexpin.sweep import SCALAR_METRICS, parse_vary, run_sweep, sweep_csv
-from flexpin.viz.animation import serve, write_html
+from flexpin.viz.animation import page_html, serve
 from flexpin.viz.data import animation_data, check_playback
 
 __all__ = ["main", "build_parser", "COMMANDS", "Terminated"]
@@ -268,20 +268,19 @@ def cmd_animate(args: argparse.Namespace) -> int:
     check_playback(args.scale, args.speed, args.port)
     study = _load(args)
     if args.html:
-        OutputSet(study.files).file(args.html, "--html")  # checked before the analysis
-    result = analyze(study)
-    data = animation_data(result, title=f"{Path(str(study.path)).name}")
-    say = _Console()
-    if args.html:
-        say.flush()
-        interrupt.arm_finish()
-        write_html(data, args.html, args.scale, args.speed)
+        with OutputSet(study.files) as outputs:
+            page = _output_file(outputs, args.html, "--html")  # checked before the analysis
+            data = animation_data(analyze(study), title=f"{Path(str(study.path)).name}")
+            outputs.stage(page, page_html(data, args.scale, args.speed))
+            say = _Console()
+            _commit(outputs, say)
         say(f"flexpin animate: wrote {args.html} (deflection x{args.scale:g}, speed x{args.speed:g})")
         if args.open:
             import webbrowser
 
             webbrowser.open(Path(args.html).resolve().as_uri())
         return 0
+    data = animation_data(analyze(study), title=f"{Path(str(study.path)).name}")
     serve(data, args.scale, args.speed, port=args.port, open_browser=args.open)
     return 0
 

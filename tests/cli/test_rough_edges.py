@@ -102,3 +102,10 @@ def test_summary_puts_the_3d_error_first_and_labels_the_deviation(capsys):
     assert lines[2].startswith("  deviation: max ")
     assert lines[2].endswith("mm (its in-plane normal component)")
     assert lines[3].startswith("  end rotation: max ")
+
+
+def test_animate_html_creates_its_missing_folder(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["animate", "--html", "pages/arm.html", *FAST]) == 0
+    page = (tmp_path / "pages" / "arm.html").read_text(encoding="utf-8")
+    assert 'id="flexpin-time"' in page

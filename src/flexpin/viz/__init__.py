@@ -4,7 +4,7 @@
 :func:`serve` runs the live server; :func:`build_animation` draws into any meshcat visualizer.
 """
 
-from flexpin.viz.animation import DEFAULT_PORT, build_animation, serve, write_html
+from flexpin.viz.animation import DEFAULT_PORT, build_animation, page_html, serve, write_html
 from flexpin.viz.data import AnimationData, LinkDeformation, animation_data, check_playback
 from flexpin.viz.visuals import DroppedReferenceWarning, MissingMeshWarning, load_visual_model
 
@@ -20,4 +20,5 @@ __all__ = [
     "load_visual_model",
     "serve",
     "write_html",
+    "page_html",
 ]

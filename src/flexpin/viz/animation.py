@@ -29,7 +29,7 @@ from flexpin.viz.draw import draw
 from flexpin.viz.scene import LEGEND_LINES, SceneRecorder, import_meshcat, static_html
 from flexpin.viz.server import start_bridge, stop_bridge
 
-__all__ = ["build_animation", "write_html", "serve", "DEFAULT_PORT"]
+__all__ = ["build_animation", "page_html", "write_html", "serve", "DEFAULT_PORT"]
 
 DEFAULT_PORT = 7000
 """First web port tried by :func:`serve` (meshcat's own default)."""
@@ -73,6 +73,19 @@ def build_animation(
     return vis, draw(vis, data, scale, speed, tube_radius_m)
 
 
+def page_html(data: AnimationData, scale: float = 100.0, speed: float = 1.0) -> str:
+    """The self-contained page of :func:`write_html` as text (to write it through an ``OutputSet``).
+
+    Raises:
+        UsageError: Bad data, scale or speed.
+    """
+    _check_data(data)
+    scale, speed = check_playback(scale, speed)
+    vis, _ = build_animation(data, scale, speed)
+    clock = (float(data.time_s[0]), speed)
+    return static_html(vis.window.commands, data.title or "flexpin animation", clock, LEGEND_LINES)
+
+
 def write_html(
     data: AnimationData, path: str | os.PathLike[str], scale: float = 100.0, speed: float = 1.0
 ) -> Path:
@@ -103,9 +116,7 @@ def write_html(
         raise OutputError(f"cannot write the animation to {out}: it is a directory; give a file name")
     if not out.parent.is_dir():
         raise OutputError(f"cannot write the animation to {out}: directory {out.parent} does not exist")
-    vis, _ = build_animation(data, scale, speed)
-    clock = (float(data.time_s[0]), speed)
-    html = static_html(vis.window.commands, data.title or "flexpin animation", clock, LEGEND_LINES)
+    html = page_html(data, scale, speed)
     try:
         atomic_write(out, html)
     except OutputError as exc:
