@@ -109,3 +109,23 @@ def test_deviation_keeps_its_definition_and_the_split_recombines():
     assert dev.deflection_path_m[:, 2] == pytest.approx(d[:, 2])
     assert np.linalg.norm(dev.deflection_path_m, axis=1) == pytest.approx(np.linalg.norm(d, axis=1))
     assert dev.max_abs_deflection_m == pytest.approx(np.linalg.norm(d, axis=1).max())
+
+
+def test_the_split_and_the_end_rotation_follow_a_moved_base():
+    """The UR5 on a rotated, shifted base (a ``pin.Model`` built in code): the path-frame split and the
+    3-D error are the same numbers, the end rotation turns with the base."""
+    from flexpin.robot import build_arm
+    from tests.helpers import BASE, moved_model, moved_study
+
+    if not _has_robot_data():
+        pytest.skip("example-robot-data is not installed (pip install example-robot-data)")
+    study, moved = moved_study(EXAMPLES / "ur5_line.toml", overrides=FAST)
+    base = flexpin.analyze(study)
+    shifted = flexpin.analyze(moved, arm=build_arm(moved, model=moved_model(base.arm.model, BASE)))
+    _check_split(shifted)
+    scale = base.max_abs_deflection_m
+    assert scale is not None and scale > 1e-6
+    assert shifted.max_abs_deflection_m == pytest.approx(scale, rel=1e-7)
+    assert np.abs(shifted.deflection_path_m - base.deflection_path_m).max() < 1e-7 * scale
+    turn = np.abs(base.end_rotation_rad).max()
+    assert np.abs(shifted.end_rotation_rad - base.end_rotation_rad @ BASE.rotation.T).max() < 1e-7 * turn
