@@ -25,6 +25,7 @@ from typing import IO, Any, TextIO
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from flexpin import __version__
 from flexpin.analysis.pipeline import analyze, natural_frequencies
 from flexpin.base import interrupt
 from flexpin.base.heap import retain_freed_memory
@@ -37,7 +38,7 @@ from flexpin.robot.arm import build_arm
 from flexpin.seed_study import SEED_FILES, seed_study
 from flexpin.study.parse import load_study, parse_assignment
 from flexpin.sweep import SCALAR_METRICS, parse_vary, run_sweep, sweep_csv
-from flexpin.viz.animation import serve, write_html
+from flexpin.viz.animation import page_html, serve
 from flexpin.viz.data import animation_data, check_playback
 
 __all__ = ["main", "build_parser", "COMMANDS", "Terminated"]
@@ -46,6 +47,11 @@ __all__ = ["main", "build_parser", "COMMANDS", "Terminated"]
 def _overrides(items: Sequence[str]) -> dict[str, Any]:
 
     return dict(parse_assignment(item) for item in items)
+
+
+def _load(args: argparse.Namespace) -> Any:
+    """The command's study: its file, ``--unset`` keys removed, ``--set`` overrides applied."""
+    return load_study(args.study, _overrides(args.set), unset=args.unset)
 
 
 class _Console:
@@ -89,11 +95,14 @@ def _print_summary(say: _Console, study: Any, result: Any) -> None:
         f"flexpin run: {study.path}  ({result.time_s.size} samples, period {result.path.period_s:g} s, "
         f"method {study.analysis.method})"
     )
-    if result.max_abs_deviation_m is not None:
+    if result.max_abs_deflection_m is not None:
+        turn = np.linalg.norm(result.end_rotation_rad, axis=1).max()
+        say(f"  end-point error |FB - RB|: max {result.max_abs_deflection_m * 1e3:.4g} mm (3-D)")
         say(
             f"  deviation: max {result.max_abs_deviation_m * 1e3:.4g} mm, "
-            f"rms {result.rms_deviation_m * 1e3:.4g} mm"
+            f"rms {result.rms_deviation_m * 1e3:.4g} mm (its in-plane normal component)"
         )
+        say(f"  end rotation: max {turn * 1e3:.4g} mrad (elastic, small-angle)")
         freqs = ", ".join(f"{f:.4g}" for f in result.arm_frequencies_hz[:3])
         say(f"  arm frequencies: {freqs} Hz")
         for name, link in (result.links or {}).items():
@@ -117,6 +126,23 @@ def _print_summary(say: _Console, study: Any, result: Any) -> None:
     say("  timing_s: " + ", ".join(f"{k} {v:.3f}" for k, v in result.timing_s.items()))
 
 
+def _output_file(outputs: OutputSet, path: str, flag: str, stdout: bool = False) -> Path | None:
+    """Declare an output file; a missing parent folder is created at staging (as ``--plots`` does).
+
+    The folder's own parent must exist; a folder created this way is removed again when the command
+    fails and leaves it empty (:class:`flexpin.io.OutputSet`).
+    """
+    target = Path(path)
+    parent = target.parent
+    try:
+        missing = path != "-" and not parent.exists() and not parent.is_symlink()
+    except OSError:  # a name too long, a loop: OutputSet.file names the problem
+        missing = False
+    if missing:
+        return outputs.folder(parent, flag, [target.name]) / target.name
+    return outputs.file(path, flag, stdout=stdout)
+
+
 def _commit(outputs: OutputSet, say: _Console) -> list[Path]:
     """The command's last act: print what is pending, then rename every output at once."""
     say.flush()
@@ -135,9 +161,9 @@ def _workers(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     """Run one study and print its summary; ``--json`` writes the result file, ``--plots`` figures."""
-    study = load_study(args.study, _overrides(args.set))
+    study = _load(args)
     with OutputSet(study.files) as outputs:
-        json_out = outputs.file(args.json, "--json", stdout=True) if args.json else None
+        json_out = _output_file(outputs, args.json, "--json", stdout=True) if args.json else None
         plots = outputs.folder(args.plots, "--plots", PLOT_NAMES) if args.plots else None
         result = analyze(study)
         if args.json:
@@ -166,7 +192,10 @@ def _sweep_lines(sweep: dict[str, Any]) -> list[str]:
     for row in sweep["runs"]:
         point = ", ".join(f"{k}={row[k]:g}" for k in sweep["varied"])
         if row["status"] == "ok":
-            lines.append(f"  {point}: max deviation {row['max_abs_deviation_m'] * 1e3:.4g} mm")
+            lines.append(
+                f"  {point}: max error {row['max_abs_deflection_m'] * 1e3:.4g} mm (3-D), max deviation "
+                f"{row['max_abs_deviation_m'] * 1e3:.4g} mm (in-plane normal)"
+            )
         else:
             lines.append(f"  {point}: {row['status']}")
     return lines
@@ -175,11 +204,11 @@ def _sweep_lines(sweep: dict[str, Any]) -> list[str]:
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Run a study over a grid of values; write the sweep file, a CSV and a plot (all or none)."""
     varies = [parse_vary(v) for v in args.vary]
-    study = load_study(args.study, _overrides(args.set))
+    study = _load(args)
     with OutputSet(study.files) as outputs:
-        json_out = outputs.file(args.json, "--json", stdout=True) if args.json else None
-        csv_out = outputs.file(args.csv, "--csv", stdout=True) if args.csv else None
-        plot_out = outputs.file(args.plot, "--plot") if args.plot else None
+        json_out = _output_file(outputs, args.json, "--json", stdout=True) if args.json else None
+        csv_out = _output_file(outputs, args.csv, "--csv", stdout=True) if args.csv else None
+        plot_out = _output_file(outputs, args.plot, "--plot") if args.plot else None
         progress = None
         if not args.quiet:
             from tqdm import tqdm
@@ -202,9 +231,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         if args.csv:
             outputs.stage(csv_out, sweep_csv(sweep))
         if plot_out is not None:
-            key = sweep["varied"][0]
+            key, *others = sweep["varied"]
             metrics = {m: np.array([r[m] for r in ok]) for m in SCALAR_METRICS}
-            stage_figure(outputs, sweep_plot(np.array([r[key] for r in ok]), metrics, key), plot_out)
+            groups = np.array([r[others[0]] for r in ok]) if others else None
+            x = np.array([r[key] for r in ok])
+            figure = sweep_plot(x, metrics, key, groups, others[0] if others else "")
+            stage_figure(outputs, figure, plot_out)
         say = _Console(to_stderr=outputs.stdout_flag is not None)
         for line in _sweep_lines(sweep):
             say(line)
@@ -214,9 +246,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def cmd_modes(args: argparse.Namespace) -> int:
     """Print the natural frequencies of the whole arm and of each link alone."""
-    study = load_study(args.study, _overrides(args.set))
+    study = _load(args)
     with OutputSet(study.files) as outputs:
-        json_out = outputs.file(args.json, "--json", stdout=True) if args.json else None
+        json_out = _output_file(outputs, args.json, "--json", stdout=True) if args.json else None
         modes = natural_frequencies(study)
         if args.json:
             outputs.stage(json_out, json_text(modes))
@@ -294,22 +326,21 @@ def cmd_animate(args: argparse.Namespace) -> int:
     The live server runs until Ctrl-C (exit 130) or SIGTERM (143), like every interrupted command.
     """
     check_playback(args.scale, args.speed, args.port)
-    study = load_study(args.study, _overrides(args.set))
+    study = _load(args)
     if args.html:
-        OutputSet(study.files).file(args.html, "--html")  # checked before the analysis
-    result = analyze(study)
-    data = animation_data(result, title=f"{Path(str(study.path)).name}")
-    say = _Console()
-    if args.html:
-        say.flush()
-        interrupt.arm_finish()
-        write_html(data, args.html, args.scale, args.speed)
+        with OutputSet(study.files) as outputs:
+            page = _output_file(outputs, args.html, "--html")  # checked before the analysis
+            data = animation_data(analyze(study), title=f"{Path(str(study.path)).name}")
+            outputs.stage(page, page_html(data, args.scale, args.speed))
+            say = _Console()
+            _commit(outputs, say)
         say(f"flexpin animate: wrote {args.html} (deflection x{args.scale:g}, speed x{args.speed:g})")
         if args.open:
             import webbrowser
 
             webbrowser.open(Path(args.html).resolve().as_uri())
         return 0
+    data = animation_data(analyze(study), title=f"{Path(str(study.path)).name}")
     serve(data, args.scale, args.speed, port=args.port, open_browser=args.open)
     return 0
 
@@ -357,6 +388,9 @@ def _study_args(p: argparse.ArgumentParser, optional: bool) -> None:
     else:
         p.add_argument("study", help="study file")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a study key")
+    p.add_argument(
+        "--unset", action="append", default=[], metavar="KEY", help="remove a study key (its default applies)"
+    )
     p.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
 
 
@@ -365,6 +399,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="flexpin", description="Kineto-elastodynamic analysis of robot arms."
     )
+    parser.add_argument("--version", action="version", version=f"flexpin {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="analyse one study")
     _study_args(run, optional=True)
@@ -399,7 +434,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("--json", metavar="OUT", help="write the sweep file")
     sweep.add_argument("--csv", metavar="OUT", help="write the runs as CSV")
-    sweep.add_argument("--plot", metavar="FILE", help="plot each metric against the first varied key (PNG)")
+    sweep.add_argument(
+        "--plot",
+        metavar="FILE",
+        help="plot each metric against the first varied key, a curve per value of the second (PNG)",
+    )
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     modes = sub.add_parser("modes", help="natural frequencies of the arm and of each link")
     _study_args(modes, optional=True)

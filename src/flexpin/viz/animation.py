@@ -10,7 +10,9 @@ What is drawn at sample k (all positions in the world frame):
 
 The animation has one keyframe per sample at frame ``(t_k - t_0) / dt`` and plays at
 ``fps = speed / dt`` frames per second, so one period takes ``period_s / speed`` seconds (speed 1 =
-real time). Meshcat and matplotlib are imported inside the functions, never at module import.
+real time). The offline page shows the motion's time ``t_0 + speed * clip time`` and a legend (the ghost,
+the links, the paths) in an overlay; the live page shows the clip time in meshcat's controls and the
+legend image in the scene. Meshcat and matplotlib are imported inside the functions, never at import.
 """
 
 from __future__ import annotations
@@ -24,10 +26,10 @@ from flexpin.errors import OutputError, UsageError
 from flexpin.io import atomic_write
 from flexpin.viz.data import AnimationData, check_playback, check_port
 from flexpin.viz.draw import draw
-from flexpin.viz.scene import SceneRecorder, import_meshcat, static_html
+from flexpin.viz.scene import LEGEND_LINES, SceneRecorder, import_meshcat, static_html
 from flexpin.viz.server import start_bridge, stop_bridge
 
-__all__ = ["build_animation", "write_html", "serve", "DEFAULT_PORT"]
+__all__ = ["build_animation", "page_html", "write_html", "serve", "DEFAULT_PORT"]
 
 DEFAULT_PORT = 7000
 """First web port tried by :func:`serve` (meshcat's own default)."""
@@ -71,6 +73,19 @@ def build_animation(
     return vis, draw(vis, data, scale, speed, tube_radius_m)
 
 
+def page_html(data: AnimationData, scale: float = 100.0, speed: float = 1.0) -> str:
+    """The self-contained page of :func:`write_html` as text (to write it through an ``OutputSet``).
+
+    Raises:
+        UsageError: Bad data, scale or speed.
+    """
+    _check_data(data)
+    scale, speed = check_playback(scale, speed)
+    vis, _ = build_animation(data, scale, speed)
+    clock = (float(data.time_s[0]), speed)
+    return static_html(vis.window.commands, data.title or "flexpin animation", clock, LEGEND_LINES)
+
+
 def write_html(
     data: AnimationData, path: str | os.PathLike[str], scale: float = 100.0, speed: float = 1.0
 ) -> Path:
@@ -101,8 +116,7 @@ def write_html(
         raise OutputError(f"cannot write the animation to {out}: it is a directory; give a file name")
     if not out.parent.is_dir():
         raise OutputError(f"cannot write the animation to {out}: directory {out.parent} does not exist")
-    vis, _ = build_animation(data, scale, speed)
-    html = static_html(vis.window.commands, title=data.title or "flexpin animation")
+    html = page_html(data, scale, speed)
     try:
         atomic_write(out, html)
     except OutputError as exc:
