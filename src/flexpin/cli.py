@@ -30,6 +30,7 @@ from flexpin.base import interrupt
 from flexpin.base.heap import retain_freed_memory
 from flexpin.base.interrupt import Terminated
 from flexpin.errors import FlexpinError, UsageError
+from flexpin.export import FORMATS, deck_files
 from flexpin.io import OutputSet, json_text
 from flexpin.plots import PLOT_NAMES, result_figures, stage_figure, sweep_plot
 from flexpin.seed_study import SEED_FILES, seed_study
@@ -228,6 +229,34 @@ def cmd_modes(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    """Write the whole-arm structure of one output sample as a CalculiX deck and an ANSYS script."""
+    study = load_study(args.study, _overrides(args.set))
+    formats = tuple(FORMATS) if args.format == "both" else (args.format,)
+    with OutputSet(study.files) as outputs:
+        folder = outputs.folder(args.out, "--out", [FORMATS[f] for f in formats])
+        result = analyze(study)
+        structure = result.flexible_parts("flexpin export").structure
+        files, notes = deck_files(
+            structure,
+            args.sample,
+            result.stride,
+            formats,
+            f"flexpin {Path(study.path).name if study.path else 'study'}",
+        )
+        for name, text in files.items():
+            outputs.stage(folder / name, text)
+        say = _Console(to_stderr=False)
+        t = float(result.time_s[args.sample])
+        say(f"flexpin export: {study.path}, output sample {args.sample} (t = {t:.6g} s)")
+        for name in files:
+            say(f"  wrote {folder / name}")
+        for note in notes:
+            say(f"  note: {note}")
+        _commit(outputs, say)
+    return 0
+
+
 def cmd_animate(args: argparse.Namespace) -> int:
     """Animate the bending arm: a self-contained HTML page, or a live meshcat server.
 
@@ -283,6 +312,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "run": cmd_run,
     "sweep": cmd_sweep,
     "modes": cmd_modes,
+    "export": cmd_export,
     "animate": cmd_animate,
     "seed-study": cmd_seed_study,
 }
@@ -343,6 +373,13 @@ def build_parser() -> argparse.ArgumentParser:
     modes = sub.add_parser("modes", help="natural frequencies of the arm and of each link")
     _study_args(modes, optional=True)
     modes.add_argument("--json", metavar="OUT", help="write the frequencies as JSON")
+    export = sub.add_parser("export", help="write one sample's beam model for CalculiX and ANSYS")
+    _study_args(export, optional=True)
+    export.add_argument("--sample", type=int, default=0, metavar="K", help="output sample index (default 0)")
+    export.add_argument(
+        "--format", choices=(*FORMATS, "both"), default="both", help="arm.inp (ccx), arm.apdl, or both"
+    )
+    export.add_argument("--out", required=True, metavar="DIR", help="folder for arm.inp / arm.apdl")
     anim = sub.add_parser("animate", help="animate the bending arm in the browser (meshcat)")
     _study_args(anim, optional=True)
     anim.add_argument("--html", metavar="OUT", help="write one self-contained HTML page instead of serving")

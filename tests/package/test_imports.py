@@ -21,7 +21,7 @@ LAYERS = [
     ["motion"],
     ["elastic"],
     ["analysis"],
-    ["plots", "viz", "sweep"],
+    ["plots", "viz", "sweep", "export"],
     ["seed_study"],
     ["__init__"],
     ["cli"],
