@@ -71,12 +71,12 @@ def _cantilever(elements: int = 8, length: float = 0.4) -> DeckModel:
 def test_cantilever_frequency_and_tip_deflection(tmp_path):
     model = _cantilever()
     u, freqs = run_ccx(ccx_deck(model)[0], tmp_path)
-    L, E, I, mu = 0.4, 200e9, SIDE**4 / 12, 7800.0 * SIDE**2
-    euler_bernoulli = 1.875104**2 / (2 * np.pi * L**2) * np.sqrt(E * I / mu)  # 114.32 Hz
+    L, E, inertia, mu = 0.4, 200e9, SIDE**4 / 12, 7800.0 * SIDE**2
+    euler_bernoulli = 1.875104**2 / (2 * np.pi * L**2) * np.sqrt(E * inertia / mu)  # 114.32 Hz
     assert euler_bernoulli == pytest.approx(114.32, abs=0.01)
     assert freqs[0] == pytest.approx(114.49, abs=0.01)
     assert abs(freqs[0] / euler_bernoulli - 1) < 0.002
-    assert u[-1, 1] == pytest.approx(10.0 * L**3 / (3 * E * I), rel=0.005)
+    assert u[-1, 1] == pytest.approx(10.0 * L**3 / (3 * E * inertia), rel=0.005)
 
 
 @needs_ccx

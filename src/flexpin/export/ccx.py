@@ -44,8 +44,8 @@ def _body_notes(model: DeckModel) -> tuple[list[str], list[str]]:
         rest = np.abs(m6[:3, 3:]).max() + np.abs(m6[3:, 3:]).max()
         if rest > _ZERO * max(1.0, mass):
             notes.append(
-                f"rigid body {b} on node {node + 1}: its rotary inertia and centre offset are not in the deck "
-                "(CalculiX has no rotary inertia element); only its mass is"
+                f"rigid body {b} on node {node + 1}: its rotary inertia and centre offset are not in "
+                "the deck (CalculiX has no rotary inertia element); only its mass is"
             )
         if mass > 0.0:
             cards += [f"*ELEMENT, TYPE=MASS, ELSET=BODY{b + 1}", f"{len(model.elements) + b + 1}, {node + 1}"]
