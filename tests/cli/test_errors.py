@@ -191,6 +191,16 @@ CASES: dict[str, tuple[str, list[str], str]] = {
         r"--scheduler 'localhost': give 'local'",
     ),
     "no workers": ("sweep", [*SWEEP, "--workers", "0"], r"--workers must be >= 1"),
+    "export sample out of range": (
+        "export",
+        ["export", "{study}", "--sample", "32", "--out", "{tmp}/keep"],
+        r"--sample must be an integer in \[0, 31\] \(the output samples\), got 32",
+    ),
+    "export of joint springs": (
+        "export",
+        ["export", "{study}", "--set", "joints.stiffness_nm_rad.j3=5e3", "--out", "{tmp}/keep"],
+        r"export: joint springs .* are not exported",
+    ),
 }
 
 
@@ -248,7 +258,7 @@ def test_user_error_exit_2_one_line_file_kept(name, tmp_path, capsys, monkeypatc
     for path, content in kept.items():
         path.write_bytes(content)
     args = _argv(argv, tmp_path)
-    if "--json" not in args:
+    if "--json" not in args and args[0] != "export":  # export writes into --out (the kept folder)
         args += ["--json", str(keep / "r.json")]
     if args[0] == "sweep" and "--vary" not in args:
         args += ["--vary", "section.area_m2=1e-4:2e-4:2"]

@@ -16,6 +16,7 @@ from flexpin.analysis.pipeline import analyze
 from flexpin.export import DeckModel, ccx_deck, deck_model, reference_solution
 from flexpin.study import load_study, with_overrides
 
+from ..helpers import three_link_study
 from ._ccx import needs_ccx, run_ccx
 
 SIDE = 500e-6**0.5
@@ -145,3 +146,19 @@ def test_loads_without_moments_still_agree(planar, tmp_path):
     F = fem.nodal_loads(planar.frame, loads[:, [0, 1, 5]])[0]
     u = fem.expand(planar.frame, fem.static(planar.K[8], F))[:, :2]
     assert np.max(_node_errors(u_ccx[:, :2], u)) < 0.02
+
+
+@needs_ccx
+def test_three_link_arm_with_gravity_and_bodies(tmp_path):
+    """Gravity in the plane and rigid bodies on nodes: the static deflection within 2 %.
+
+    The deck's bodies are point masses (CalculiX has no rotary inertia element; the notes say so), so
+    only the static step is compared.
+    """
+    study = with_overrides(load_study(three_link_study(tmp_path)), {"analysis.method": "quasistatic"})
+    structure = analyze(study).structure
+    text, notes = ccx_deck(deck_model(structure, 6))
+    assert "*MASS" in text and notes and all("rotary inertia" in n for n in notes)
+    u_ccx, _ = run_ccx(text, tmp_path / "ccx")
+    u, _ = reference_solution(structure, 6, 3)
+    assert np.max(_node_errors(u_ccx, u)) < 0.02

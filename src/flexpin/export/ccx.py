@@ -4,8 +4,8 @@ The deck (Abaqus-style keywords, SI units) holds the nodes, one element set of B
 its ``*BEAM SECTION`` (a solid rectangle or circle, the section's 1-axis along the element's local y),
 its material, the clamped base (``*BOUNDARY``), the rigid bodies as point masses (``*MASS``), a static
 step with the sample's nodal loads (``*CLOAD``, printing the displacements with ``*NODE PRINT``) and a
-frequency step. A planar arm's deck holds the out-of-plane translation (dof 3) of every node, and only
-that: CalculiX expands a beam into solid elements, and holding the rotations too would stiffen them.
+frequency step. A planar arm's deck holds the out-of-plane translation (dof 3) of every node but those
+of point masses (CalculiX refuses a hold on a beam node that carries a mass element), and no rotation.
 """
 
 from __future__ import annotations
@@ -99,8 +99,12 @@ def ccx_deck(model: DeckModel, frequencies: int = 6, title: str = "flexpin arm")
     out.append("*BOUNDARY")
     out += [f"{c + 1}, 1, 6" for c in model.clamped]
     if model.planar:
-        out.append("** planar arm: the out-of-plane translation of every node is held (not the rotations)")
-        out += [f"{i + 1}, 3, 3" for i in range(len(model.nodes_m)) if i not in model.clamped]
+        out.append("** planar arm: the out-of-plane translation of every node is held (not the rotations),")
+        out.append("** except at the nodes of point masses (CalculiX refuses the hold there)")
+        free = set(model.clamped) | {
+            n for n, m6 in zip(model.body_nodes, model.body_masses, strict=True) if m6[0, 0] > 0
+        }
+        out += [f"{i + 1}, 3, 3" for i in range(len(model.nodes_m)) if i not in free]
     out += ["*STEP", "*STATIC", "*CLOAD"]
     for i, f in enumerate(model.loads):
         if i in model.clamped:
