@@ -26,6 +26,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from flexpin.analysis.pipeline import analyze, natural_frequencies
+from flexpin.analysis.table import table_csv
 from flexpin.base import interrupt
 from flexpin.base.heap import retain_freed_memory
 from flexpin.base.interrupt import Terminated
@@ -138,7 +139,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     with OutputSet(study.files) as outputs:
         json_out = outputs.file(args.json, "--json", stdout=True) if args.json else None
         plots = outputs.folder(args.plots, "--plots", PLOT_NAMES) if args.plots else None
+        table_out = outputs.file(args.table, "--table", stdout=True) if args.table else None
         result = analyze(study)
+        if args.table:
+            outputs.stage(table_out, table_csv(result.table()))
         if args.json:
             data = result.to_json_dict()
             if not args.timing:
@@ -154,6 +158,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         say(f"  wrote {args.json}")
     if plots is not None:
         say(f"  wrote {len(PLOT_NAMES)} figures to {plots}")
+    if table_out is not None:
+        say(f"  wrote {args.table}")
     return 0
 
 
@@ -338,6 +344,11 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="analyse one study")
     _study_args(run, optional=True)
     run.add_argument("--json", metavar="OUT", help="write the result file")
+    run.add_argument(
+        "--table",
+        metavar="OUT",
+        help="write the seed program's table (angles, rates, torques, joint forces) as CSV",
+    )
     run.add_argument("--plots", metavar="DIR", help="write figures (path, deviation, torques, links) to DIR")
     run.add_argument(
         "--timing",

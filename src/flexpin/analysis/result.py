@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flexpin.base.arrays import readonly
+from flexpin.analysis.table import seed_table
 from flexpin.elastic.response import ElasticResponse
 from flexpin.elastic.whole_arm import ArmStructure
 from flexpin.errors import UsageError
@@ -96,6 +97,18 @@ class Result:
         if any(p is None for p in parts):
             raise UsageError(f"{use}: the result is rigid-only (analyze_rigid); this needs its flexible part")
         return FlexibleParts(*parts)  # type: ignore[arg-type]  # checked just above
+
+    def table(self) -> dict[str, NDArray[np.float64]]:
+        """The seed program's output table (``M2L.OUT``), column name with unit -> one value per sample.
+
+        See :func:`flexpin.analysis.table.seed_table`: per link its angle, angular rate and acceleration
+        and its centre of mass's acceleration; per joint the motor torque and the joint force in world
+        components and along and across the link. :class:`flexpin.errors.UsageError` for a non-planar
+        arm or a result without its rigid motion.
+        """
+        if self.arm is None or self.rigid is None:
+            raise UsageError("Result.table: the result has no arm and rigid motion (read from a file?)")
+        return seed_table(self.arm, self.rigid, self.stride)
 
     def to_json_dict(self) -> dict[str, Any]:
         """The result file's object: contract keys in a stable order, ``None`` fields left out."""
