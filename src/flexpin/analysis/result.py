@@ -13,8 +13,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from flexpin.base.arrays import readonly
 from flexpin.analysis.table import seed_table
+from flexpin.base.arrays import readonly
 from flexpin.elastic.response import ElasticResponse
 from flexpin.elastic.whole_arm import ArmStructure
 from flexpin.errors import UsageError
