@@ -19,6 +19,7 @@ STUDIES = {
     "seed_circle.toml": 4.02e-3,
     "seed_line.toml": 1.36e-3,
     "seed_inp.toml": 4.02e-3,
+    "seed_sys.toml": 4.02e-3,
     "ur5_line.toml": 5.42e-5,
     "panda_circle.toml": 1.04e-4,
 }
@@ -29,7 +30,7 @@ SCRIPTS = {
     "seed_study.py": (["--out", "{tmp}/figures", "--points", "2"], "circle_area"),
 }
 #: files that are data of another example, not examples themselves
-DATA = {"M2L.INP"}
+DATA = {"M2L.INP", "M2L.SYS"}
 
 
 def test_every_example_file_is_run_here():

@@ -23,6 +23,7 @@ from flexpin.study import ranges as rg
 from flexpin.study import registry
 from flexpin.study.files import MAX_FILE_BYTES, read_file
 from flexpin.study.sections import make_material, make_section
+from flexpin.study.seed_sys import SeedSystem, parse_seed_sys, sys_urdf
 from flexpin.study.spec import RobotSpec, Study
 from flexpin.study.tables import (
     Reader,
@@ -283,7 +284,7 @@ def _parse(
     material, section, raw["material"], raw["section"] = _materials(t)
     links, raw["links"] = resolve_links(ck.table(t.get("links", {}), "links"), raw["material"], _given(t))
     geometry, raw["geometry"] = _geometry(ck.table(t.get("geometry", {}), "geometry"))
-    robot, raw["robot"] = _robot(ck.table(t.get("robot", {}), "robot"), base, read, links, geometry)
+    robot, raw["robot"], system = _robot(ck.table(t.get("robot", {}), "robot"), base, read, links, geometry)
     stiffness, raw["joints"] = _joints(ck.table(t.get("joints", {}), "joints"))
     if "trajectory" not in t:
         raise StudyError(
@@ -298,7 +299,15 @@ def _parse(
         )
     default_payload = {"kind": "none"} if trajectory.kind == "seed_inp" else {}
     payload, raw["payload"] = resolve_payload(ck.table(t.get("payload", default_payload), "payload"))
-    ik, raw["ik"] = resolve_ik(ck.table(t.get("ik", {}), "ik"))
+    ik_table = ck.table(t.get("ik", {}), "ik")
+    if system is not None:  # the system file's Newton settings, unless the study gives its own
+        ik_table = {
+            "tolerance_rad": min(system.tolerances_rad),
+            "min_iterations": system.min_iterations,
+            "max_iterations": system.max_iterations,
+            **ik_table,
+        }
+    ik, raw["ik"] = resolve_ik(ik_table)
     analysis, raw["analysis"] = resolve_analysis(ck.table(t.get("analysis", {}), "analysis"))
     _check_finite(raw, "")
     return Study(
@@ -376,8 +385,13 @@ def _robot(
     read: Reader,
     links: dict[str, Any],
     geometry: tuple[dict[str, float], float | None],
-) -> tuple[RobotSpec, dict[str, Any]]:
-    """[robot] (with what the robot stage needs of [links] and [geometry]): the robot spec."""
+) -> tuple[RobotSpec, dict[str, Any], SeedSystem | None]:
+    """[robot] (with what the robot stage needs of [links] and [geometry]): the robot spec.
+
+    A ``robot.urdf`` ending in ``.SYS`` (any case) is the seed's system file: the arm is built from it
+    (:mod:`flexpin.study.seed_sys`), which is returned too, and its initial guess is the default
+    ``initial_q_rad``.
+    """
     ck.check_keys(r, ROBOT_KEYS, "robot")
     if "urdf" not in r:
         raise StudyError(
@@ -396,6 +410,23 @@ def _robot(
         if "initial_q_rad" in r
         else None
     )
+    urdf_bytes = read(urdf_path, "robot.urdf")
+    system = None
+    if urdf_path.suffix.lower() == ".sys":
+        try:
+            sys_text = urdf_bytes.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise StudyError(
+                f"robot.urdf: system file {short_text(str(urdf_path), 300)} is not UTF-8 text: {exc.reason} "
+                f"at byte {exc.start}",
+                key="robot.urdf",
+            ) from None
+        system = parse_seed_sys(
+            sys_text, str(urdf_path) if len(str(urdf_path)) <= 300 else short_text(str(urdf_path), 300)
+        )
+        if q0 is None:
+            q0 = list(system.initial_q_rad)
+        urdf_bytes = sys_urdf(system).encode()
     raw: dict[str, Any] = {"urdf": urdf, "end_frame": end_frame, "gravity_m_s2": gravity}
     if extra:
         raw["package_dirs"] = extra
@@ -404,7 +435,7 @@ def _robot(
     lengths, ratio = geometry
     spec = RobotSpec(
         urdf_path=urdf_path,
-        urdf_bytes=read(urdf_path, "robot.urdf"),
+        urdf_bytes=urdf_bytes,
         package_dirs=tuple((base / d).resolve() for d in extra) + package_dirs,
         end_frame=end_frame,
         gravity_m_s2=(gravity[0], gravity[1], gravity[2]),
@@ -416,7 +447,7 @@ def _robot(
         length_ratio=ratio,
         mass_mode=links["mass"],
     )
-    return spec, raw
+    return spec, raw, system
 
 
 def _urdf_location(urdf: str, base: Path) -> tuple[Path, tuple[Path, ...]]:
