@@ -84,6 +84,16 @@ CASES: dict[str, tuple[str, list[str], str]] = {
         ["run", "{tmp}/float.toml"],
         r"float.urdf: joint 'float' is 'floating': a floating",
     ),
+    "malformed system file": (
+        "robot",
+        ["run", "{tmp}/sys/seed_sys.toml"],
+        r"sys/M2L.SYS:6: element 2 length: '0.3x' is not a number",
+    ),
+    "system file with a closed loop": (
+        "robot",
+        ["run", "{tmp}/loop4/seed_sys.toml"],
+        r"loop4/M2L.SYS:17: 4 vectors: .*closed loops of other mechanisms are not supported",
+    ),
     "closed loop": (
         "robot",
         ["run", "{tmp}/loop.toml"],
@@ -228,6 +238,13 @@ def _fixtures(tmp: Path) -> None:
         '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
     )
     _urdf_study(tmp, "loop", urdf.replace("</robot>", loop))
+    system = (EXAMPLES / "M2L.SYS").read_text()
+    four_bar = system.replace("3 VECTORS\n", "4 VECTORS\n+, P, LL4, TH4\n")
+    for folder, text in (("sys", system.replace("0.3, 0.15", "0.3x, 0.15")), ("loop4", four_bar)):
+        (tmp / folder).mkdir()
+        (tmp / folder / "M2L.SYS").write_text(text)
+        for name in ("seed_sys.toml", "M2L.INP"):
+            (tmp / folder / name).write_bytes((EXAMPLES / name).read_bytes())
     os.mkfifo(tmp / "fifo")
     (tmp / "target.json").write_text("{}")
     (tmp / "link.json").symlink_to(tmp / "target.json")
