@@ -16,7 +16,7 @@ from flexpin.analysis.pipeline import analyze
 from flexpin.export import DeckModel, ccx_deck, deck_model, reference_solution
 from flexpin.study import load_study, with_overrides
 
-from ..helpers import three_link_study
+from ..helpers import EXAMPLES, three_link_study
 from ._ccx import needs_ccx, run_ccx
 
 SIDE = 500e-6**0.5
@@ -162,3 +162,40 @@ def test_three_link_arm_with_gravity_and_bodies(tmp_path):
     u_ccx, _ = run_ccx(text, tmp_path / "ccx")
     u, _ = reference_solution(structure, 6, 3)
     assert np.max(_node_errors(u_ccx, u)) < 0.02
+
+
+def _panda_square(tmp_path, section: str):
+    text = (EXAMPLES / "panda_circle.toml").read_text()
+    tube = 'shape = "tube"\nouter_diameter_m = 0.07\nwall_m = 0.004'
+    assert tube in text
+    (tmp_path / "panda.toml").write_text(text.replace(tube, section))
+    study = with_overrides(load_study(tmp_path / "panda.toml"), {"analysis.method": "quasistatic"})
+    return analyze(study).structure
+
+
+@needs_ccx
+def test_spatial_arm_with_a_rigid_link(tmp_path):
+    """The Panda (square links 2 and 4, a rigid link between them, gravity, payload, rigid bodies).
+
+    Its deck has the rigid link as a stiff massless beam. The static deflection agrees within 2 % at
+    the first pose and within 8 % over the path (6 % with J = A^2 / 6): CalculiX's solid sections twist
+    without warping and its beam junctions are rigid knots (docs/export.md).
+    """
+    side = 1e-3**0.5
+    square = _panda_square(tmp_path, 'shape = "square"\narea_m2 = 1e-3')
+    assert len(square.rigid_links) == 1 and not square.planar
+    text, notes = ccx_deck(deck_model(square, 0))
+    assert "ELSET=RIGID1" in text and notes
+    errors = {}
+    for k in (0, 22):
+        u_ccx, _ = run_ccx(ccx_deck(deck_model(square, k))[0], tmp_path / f"s{k}")
+        errors[k] = np.max(_node_errors(u_ccx, reference_solution(square, k)[0]))
+    assert errors[0] < 0.02
+    assert 0.05 < errors[22] < 0.085
+    polar = _panda_square(
+        tmp_path,
+        f'shape = "custom"\narea_m2 = 1e-3\niy_m4 = {side**4 / 12!r}\niz_m4 = {side**4 / 12!r}\n'
+        f"j_m4 = {side**4 / 6!r}\nextreme_y_m = {side / 2!r}\nextreme_z_m = {side / 2!r}",
+    )
+    u_ccx, _ = run_ccx(ccx_deck(deck_model(polar, 22))[0], tmp_path / "p22")
+    assert np.max(_node_errors(u_ccx, reference_solution(polar, 22)[0])) < 0.06

@@ -4,7 +4,8 @@ Each link gets its material (``MP``) and a general section (``SECTYPE, , BEAM, A
 and J: any section, not only solid ones); each element an orientation node ``K`` on its local z axis
 (the element's x-z plane holds K); the clamped base and, for a planar arm, the out-of-plane translation
 of every node are held (``D``); the sample's nodal loads are ``F``; rigid bodies are MASS21 elements
-with their mass and rotary inertia about the node (the centre offset coupling is left out, noted).
+with their mass and rotary inertia about the node (the centre offset coupling is left out, noted);
+rigid links are ``CERIG`` constraints.
 """
 
 from __future__ import annotations
@@ -88,6 +89,7 @@ def apdl_script(model: DeckModel, frequencies: int = 6, title: str = "flexpin ar
         ]
         if np.abs(inertia - np.diag(np.diag(inertia))).max() > _ZERO * max(1.0, np.abs(inertia).max()):
             notes.append(f"rigid body {b} on node {node + 1}: its products of inertia are not in the script")
+    out += [f"CERIG, {m + 1}, {sl + 1}, ALL  ! rigid link" for m, sl in model.rigid_links]
     out += [f"D, {c + 1}, ALL, 0" for c in model.clamped]
     if model.planar:
         out.append("! planar arm: the out-of-plane translation of every node is held (not the rotations)")

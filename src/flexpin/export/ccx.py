@@ -4,7 +4,9 @@ The deck (Abaqus-style keywords, SI units) holds the nodes, one element set of B
 its ``*BEAM SECTION`` (a solid rectangle or circle, the section's 1-axis along the element's local y),
 its material, the clamped base (``*BOUNDARY``), the rigid bodies as point masses (``*MASS``), a static
 step with the sample's nodal loads (``*CLOAD``, printing the displacements with ``*NODE PRINT``) and a
-frequency step. A planar arm's deck holds the out-of-plane translation (dof 3) of every node but those
+frequency step. A rigid link between two flexible links is a stiff, nearly massless beam
+(:data:`RIGID_FACTOR`), since CalculiX's ``*RIGID BODY`` ties only the translations of beam nodes. A planar
+arm's deck holds the out-of-plane translation (dof 3) of every node but those
 of point masses (CalculiX refuses a hold on a beam node that carries a mass element), and no rotation.
 """
 
@@ -96,6 +98,7 @@ def ccx_deck(model: DeckModel, frequencies: int = 6, title: str = "flexpin arm")
         ]
     cards, notes = _body_notes(model)
     out += cards
+    out += _rigid_links(model)
     out.append("*BOUNDARY")
     out += [f"{c + 1}, 1, 6" for c in model.clamped]
     if model.planar:
@@ -114,6 +117,42 @@ def ccx_deck(model: DeckModel, frequencies: int = 6, title: str = "flexpin arm")
     out += ["*STEP", "*FREQUENCY", str(int(frequencies)), "*END STEP"]
     out = out[:1] + [f"** note: {n}" for n in notes] + out[1:]
     return "\n".join(out) + "\n", notes
+
+
+#: How much stiffer than the stiffest link a rigid link's beam is (CalculiX's rigid bodies tie only the
+#: translations of beam nodes, so a rigid link is a stiff massless beam).
+RIGID_FACTOR = 1e4
+
+
+def _rigid_links(model: DeckModel) -> list[str]:
+    """Each rigid link as a stiff, nearly massless B31 beam from its master to its slave node."""
+    if not model.rigid_links:
+        return []
+    stiff = max(model.properties, key=lambda p: p.youngs_modulus_pa * min(p.iy_m4, p.iz_m4))
+    shape, dims = solid_section(stiff, "rigid link")
+    out = [
+        "** rigid links: stiff massless beams (CalculiX's rigid bodies leave beam nodes free to twist)",
+        "*MATERIAL, NAME=M_RIGID",
+        "*ELASTIC",
+        _line(stiff.youngs_modulus_pa * RIGID_FACTOR, poisson_ratio(stiff)),
+        "*DENSITY",
+        _line(density(stiff) * 1e-9),
+    ]
+    first = len(model.elements) + len(model.body_nodes) + 1
+    for r, (master, slave) in enumerate(model.rigid_links):
+        d = model.nodes_m[slave] - model.nodes_m[master]
+        x = d / np.linalg.norm(d)
+        ref = np.array([0.0, 0.0, 1.0]) if abs(x[2]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        n1 = np.cross(ref, x)
+        n1 /= np.linalg.norm(n1)
+        out += [
+            f"*ELEMENT, TYPE=B31, ELSET=RIGID{r + 1}",
+            _line(first + r, master + 1, slave + 1),
+            f"*BEAM SECTION, ELSET=RIGID{r + 1}, MATERIAL=M_RIGID, SECTION={shape}",
+            _line(*(dims if shape == "RECT" else (dims[0], dims[0]))),
+            _line(*n1),
+        ]
+    return out
 
 
 def _tag(name: str) -> str:

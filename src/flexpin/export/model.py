@@ -42,6 +42,8 @@ class DeckModel:
         body_nodes: (nb,) node of each rigid body.
         body_masses: (nb, 6, 6) spatial inertia of each body about its node, FE coordinates.
         loads: (n, 6) nodal forces [N] and moments [N m], FE coordinates.
+        rigid_links: (master, slave) node pairs of the rigid links between flexible links that do not
+            touch (the slave follows the master as one rigid body).
     """
 
     sample: int
@@ -55,6 +57,7 @@ class DeckModel:
     body_nodes: tuple[int, ...]
     body_masses: FloatArray
     loads: FloatArray
+    rigid_links: tuple[tuple[int, int], ...] = ()
 
 
 def _sample(structure: ArmStructure, k: int) -> int:
@@ -76,17 +79,13 @@ def deck_model(structure: ArmStructure, k: int) -> DeckModel:
 
     Raises:
         UsageError: ``k`` is not a sample of the structure.
-        ModelError: The structure has joint springs or rigid links between flexible links (not exported).
+        ModelError: The structure has joint springs (not exported).
     """
     k = _sample(structure, k)
     frame = structure.frame
     if frame.springs:
         raise ModelError(
             "export: joint springs (joints.stiffness_nm_rad) are not exported; remove them to export the deck"
-        )
-    if structure.rigid_links:
-        raise ModelError(
-            "export: rigid links between flexible links are not exported; make the links flexible to export"
         )
     P = structure.world_to_fe
     nodes = (structure.node_positions_m[k] - structure.node_positions_m[k, 0]) @ P.T
@@ -118,6 +117,7 @@ def deck_model(structure: ArmStructure, k: int) -> DeckModel:
         body_nodes=tuple(frame.body_nodes),
         body_masses=np.array(structure.body_masses[k], dtype=float),
         loads=loads,
+        rigid_links=tuple((int(r.master), int(r.slave)) for r in structure.rigid_links),
     )
 
 
