@@ -13,7 +13,7 @@ import pytest
 
 from flexpin import fem
 from flexpin.analysis.pipeline import analyze
-from flexpin.export import DeckModel, ccx_deck, deck_model, reference_solution
+from flexpin.export import DeckModel, apdl_script, ccx_deck, deck_model, reference_solution
 from flexpin.study import load_study, with_overrides
 
 from ..helpers import EXAMPLES, three_link_study
@@ -186,6 +186,8 @@ def test_spatial_arm_with_a_rigid_link(tmp_path):
     assert len(square.rigid_links) == 1 and not square.planar
     text, notes = ccx_deck(deck_model(square, 0))
     assert "ELSET=RIGID1" in text and notes
+    master, slave = square.rigid_links[0].master, square.rigid_links[0].slave
+    assert f"CERIG, {master + 1}, {slave + 1}, ALL" in apdl_script(deck_model(square, 0))[0]
     errors = {}
     for k in (0, 22):
         u_ccx, _ = run_ccx(ccx_deck(deck_model(square, k))[0], tmp_path / f"s{k}")
