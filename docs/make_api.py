@@ -25,6 +25,7 @@ FACES = (
     "flexpin.viz",
     "flexpin.plots",
     "flexpin.sweep",
+    "flexpin.export",
     "flexpin.io",
     "flexpin.errors",
 )
