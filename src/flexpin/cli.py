@@ -27,10 +27,12 @@ from threadpoolctl import threadpool_limits
 
 from flexpin import __version__
 from flexpin.analysis.pipeline import analyze, natural_frequencies
+from flexpin.analysis.table import table_csv
 from flexpin.base import interrupt
 from flexpin.base.heap import retain_freed_memory
 from flexpin.base.interrupt import Terminated
 from flexpin.errors import FlexpinError, StudyError, UsageError, one_line
+from flexpin.export import FORMATS, deck_files
 from flexpin.io import OutputSet, json_text
 from flexpin.motion.pose import arm_pose
 from flexpin.plots import PLOT_NAMES, result_figures, stage_figure, sweep_plot
@@ -165,7 +167,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     with OutputSet(study.files) as outputs:
         json_out = _output_file(outputs, args.json, "--json", stdout=True) if args.json else None
         plots = outputs.folder(args.plots, "--plots", PLOT_NAMES) if args.plots else None
+        table_out = outputs.file(args.table, "--table", stdout=True) if args.table else None
         result = analyze(study)
+        if args.table:
+            outputs.stage(table_out, table_csv(result.table()))
         if args.json:
             data = result.to_json_dict()
             if not args.timing:
@@ -181,6 +186,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         say(f"  wrote {args.json}")
     if plots is not None:
         say(f"  wrote {len(PLOT_NAMES)} figures to {plots}")
+    if table_out is not None:
+        say(f"  wrote {args.table}")
     return 0
 
 
@@ -278,7 +285,7 @@ def _angles(text: str | None) -> list[float] | None:
 def cmd_pose(args: argparse.Namespace) -> int:
     """Print the end frame's position and orientation at a pose, and the arm's reach."""
     angles = _angles(args.q)
-    study = load_study(args.study, _overrides(args.set))
+    study = _load(args)
     with OutputSet(study.files) as outputs:
         json_out = outputs.file(args.json, "--json", stdout=True) if args.json else None
         arm = build_arm(study)
@@ -316,6 +323,34 @@ def cmd_pose(args: argparse.Namespace) -> int:
             say(f"  note: {line}")
         for line in pose.beyond_limits:
             say(f"  warning: {line}")
+        _commit(outputs, say)
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    """Write the whole-arm structure of one output sample as a CalculiX deck and an ANSYS script."""
+    study = _load(args)
+    formats = tuple(FORMATS) if args.format == "both" else (args.format,)
+    with OutputSet(study.files) as outputs:
+        folder = outputs.folder(args.out, "--out", [FORMATS[f] for f in formats])
+        result = analyze(study)
+        structure = result.flexible_parts("flexpin export").structure
+        files, notes = deck_files(
+            structure,
+            args.sample,
+            result.stride,
+            formats,
+            f"flexpin {Path(study.path).name if study.path else 'study'}",
+        )
+        for name, text in files.items():
+            outputs.stage(folder / name, text)
+        say = _Console(to_stderr=False)
+        t = float(result.time_s[args.sample])
+        say(f"flexpin export: {study.path}, output sample {args.sample} (t = {t:.6g} s)")
+        for name in files:
+            say(f"  wrote {folder / name}")
+        for note in notes:
+            say(f"  note: {note}")
         _commit(outputs, say)
     return 0
 
@@ -375,6 +410,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "sweep": cmd_sweep,
     "modes": cmd_modes,
     "pose": cmd_pose,
+    "export": cmd_export,
     "animate": cmd_animate,
     "seed-study": cmd_seed_study,
 }
@@ -404,6 +440,11 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="analyse one study")
     _study_args(run, optional=True)
     run.add_argument("--json", metavar="OUT", help="write the result file")
+    run.add_argument(
+        "--table",
+        metavar="OUT",
+        help="write the seed program's table (angles, rates, torques, joint forces) as CSV",
+    )
     run.add_argument("--plots", metavar="DIR", help="write figures (path, deviation, torques, links) to DIR")
     run.add_argument(
         "--timing",
@@ -449,6 +490,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--q", metavar="Q1,Q2,...", help="one angle per joint [rad] (default robot.initial_q_rad)"
     )
     pose.add_argument("--json", metavar="OUT", help="write the pose as JSON")
+    export = sub.add_parser("export", help="write one sample's beam model for CalculiX and ANSYS")
+    _study_args(export, optional=True)
+    export.add_argument("--sample", type=int, default=0, metavar="K", help="output sample index (default 0)")
+    export.add_argument(
+        "--format", choices=(*FORMATS, "both"), default="both", help="arm.inp (ccx), arm.apdl, or both"
+    )
+    export.add_argument("--out", required=True, metavar="DIR", help="folder for arm.inp / arm.apdl")
     anim = sub.add_parser("animate", help="animate the bending arm in the browser (meshcat)")
     _study_args(anim, optional=True)
     anim.add_argument("--html", metavar="OUT", help="write one self-contained HTML page instead of serving")
