@@ -174,15 +174,19 @@ class _Builder:
     cuts: list[tuple[int, int]] = field(default_factory=list)
     body_nodes: list[int] = field(default_factory=list)
     body_inertias: list[FloatArray] = field(default_factory=list)  # (N, 6, 6) world, about the node
-    body_loads: list[tuple[int, FloatArray, int]] = field(default_factory=list)  # (node, wrench, owner)
+    body_loads: list[tuple[int, FloatArray, int | None]] = field(default_factory=list)  # (node, wrench, owner)
     rigid_links: list[tuple[int, int]] = field(default_factory=list)  # (master, slave) nodes
 
     def add_node(self, position: FloatArray) -> int:
         self.positions.append(position)
         return len(self.positions) - 1
 
-    def hang(self, node: int, inertia: FloatArray | None, wrench: FloatArray, owner: int) -> None:
-        """A rigid body on ``node``: its inertia (N, 6, 6) joins the mass, its wrench (N, 6) the loads."""
+    def hang(self, node: int, inertia: FloatArray | None, wrench: FloatArray, owner: int | None) -> None:
+        """A rigid body on ``node``: its inertia (N, 6, 6) joins the mass, its wrench (N, 6) the loads.
+
+        ``owner``: the flexible link whose cut the load belongs to when on its root node (``None``: no
+        link's, a rigid link upstream of the cut).
+        """
         if inertia is not None:
             self.body_nodes.append(node)
             self.body_inertias.append(inertia)
@@ -217,12 +221,15 @@ def build_structure(
             stiffness on a joint that joins no two flexible links.
         FrameNotFound: A joint stiffness names no joint of the arm.
     """
-    if not arm.beams:
-        raise RobotError("no flexible link: name at least one in links.flexible")
     stiffness = dict(joint_stiffness_nm_rad or {})
     for name in stiffness:
         if name not in arm.joint_names:
             raise FrameNotFound(name, arm.joint_names, what="joint", key="joints.stiffness_nm_rad")
+    if not arm.beams:
+        raise RobotError(
+            "no flexible link: name at least one in links.flexible (rigid links on compliant joints "
+            "need one flexible link in the chain)"
+        )
     planar = arm.plane_normal is not None and not spatial
     g_world = np.asarray(arm.gravity_m_s2, dtype=float)
     P = plane_basis(np.asarray(arm.plane_normal)) if planar else np.eye(3)
@@ -232,16 +239,19 @@ def build_structure(
             "analysis (set analysis.spatial = true)"
         )
     b = _Builder(arm, rigid, P, planar, stiffness, reuse or _make)
-    end_node = -1
+    end_node: int | None = None
     for k, beam in enumerate(arm.beams):
         nodes_world = _link_nodes(rigid, beam)
         root = _attach_root(b, k, beam, nodes_world[:, 0], end_node)
         nodes = _mesh_link(b, k, beam, nodes_world, root)
         _hang_remainder(b, k, beam, nodes, nodes_world)
         end_node = nodes[-1]
-    _hang_end(b, end_node)
+    end_node = _hang_end(b, end_node)
     if b.stiffness:
-        raise RobotError(f"joint stiffness given for {sorted(b.stiffness)}, which join no two flexible links")
+        raise RobotError(
+            f"joint stiffness given for {sorted(b.stiffness)}, which are not on the chain from the base "
+            "to the end frame (joints.stiffness_nm_rad)"
+        )
     return _assemble(b, end_node, timoshenko)
 
 
@@ -255,39 +265,112 @@ def _link_nodes(rigid: RigidMotion, beam: LinkBeam) -> FloatArray:
     return start[:, None, :] + s[None, :, None] * axis[:, None, :]
 
 
-def _attach_root(b: _Builder, k: int, beam: LinkBeam, root_world: FloatArray, upstream_end: int) -> int:
+def _attach_root(
+    b: _Builder, k: int, beam: LinkBeam, root_world: FloatArray, upstream_end: int | None
+) -> int:
     """The root node of link ``k``: clamped to the base, the upstream end node, or tied through a spring.
 
-    Between two flexible links that do not touch, the downstream root follows the upstream end node as
-    a rigid body (master-slave); the rigid links between them hang on the upstream end node.
+    The rigid links before it (between the base or the upstream flexible link and this one) are rigid
+    bodies: on the upstream end node, or on the node past a compliant joint among them
+    (:func:`_rigid_chain`). A root that does not touch the node before it follows that node as a rigid
+    body (master-slave); a compliant joint of the link itself adds a node tied to it by its spring.
     """
+    model = b.arm.model
     if k == 0:
-        return b.add_node(root_world)  # the clamped base node
-    gap = np.max(np.linalg.norm(b.positions[upstream_end] - root_world, axis=1))
-    attach = upstream_end
-    if gap > 1e-9 * max(1.0, beam.length_m):  # a rigid offset: master-slave constraint
-        attach = b.add_node(root_world)
-        b.rigid_links.append((upstream_end, attach))
-    upstream = b.arm.beams[k - 1]
-    if upstream.child_joint_id is not None and upstream.child_joint_id != beam.joint_id:
-        # rigid links between the two: their bodies ride on the upstream end node; their load is RNEA's
-        # wrench difference (their own d'Alembert wrench), exact
-        at = b.positions[upstream_end]
-        rest = joint_wrench_world(b.rigid, upstream.child_joint_id, at) - joint_wrench_world(
-            b.rigid, beam.joint_id, at
+        joints = _path(model, 0, beam.joint_id)
+    else:
+        upstream = b.arm.beams[k - 1]
+        c = upstream.child_joint_id
+        joints = _path(model, c, beam.joint_id, include_start=True) if c not in (None, beam.joint_id) else []
+    node = _rigid_chain(b, upstream_end, joints, beam.joint_id)
+    if node is None:  # nothing compliant before it: the clamped base node
+        node = b.add_node(root_world)
+    else:
+        node = _reach(b, node, root_world, beam.length_m)
+    if model.names[beam.joint_id] in b.stiffness:
+        node = _spring(b, node, beam.joint_id)
+    return node
+
+
+def _path(model: Any, start: int | None, stop: int, include_start: bool = False) -> list[int]:
+    """The joints between ``start`` and ``stop`` (exclusive; ``include_start``: with ``start``), root out.
+
+    ``start`` 0: from the first moving joint. ``stop`` must lie in the subtree of ``start``.
+    """
+    out = []
+    j = int(model.parents[stop])
+    while j > 0 and j != start:
+        out.append(j)
+        j = int(model.parents[j])
+    if include_start and start is not None and start > 0:
+        out.append(int(start))
+    return out[::-1]
+
+
+def _reach(b: _Builder, node: int, position: FloatArray, length_m: float = 1.0) -> int:
+    """``node``, or a new node at ``position`` (N, 3) that follows it as a rigid body (master-slave)."""
+    gap = np.max(np.linalg.norm(b.positions[node] - position, axis=1))
+    if gap <= 1e-9 * max(1.0, length_m):
+        return node
+    slave = b.add_node(position)
+    b.rigid_links.append((node, slave))
+    return slave
+
+
+def _spring(b: _Builder, node: int, joint_id: int) -> int:
+    """A new node at ``node``, joined to it by the torsional spring of joint ``joint_id``.
+
+    Raises:
+        RobotError: The joint is not revolute, or its axis turns during the motion (the spring's
+            axis is fixed in the structure: exact for the base joint and for planar arms).
+    """
+    model, rigid = b.arm.model, b.rigid
+    name = model.names[joint_id]
+    axis_joint = _joint_axis_in_joint(model, joint_id)
+    axes = (rigid.rotation_joint_to_world[:, joint_id] @ axis_joint) @ b.P.T  # (N, 3) FE coordinates
+    turn = float(np.max(np.linalg.norm(axes - axes[0], axis=1)))
+    if turn > 1e-6:
+        raise RobotError(
+            f"joints.stiffness_nm_rad.{name}: the axis of joint {name!r} turns by up to {turn:.3g} rad "
+            "during the motion (the joints before it move it); a spring's axis is fixed in the "
+            "structure: give stiffness only to joints whose axis stays fixed over the path (the base "
+            "joint, joints of a planar arm) or use a path that does not move the joints before it"
         )
-        inertia = subtree_inertia_world(
-            b.arm.model, b.rigid, upstream.child_joint_id, at, stop_joint=beam.joint_id
-        )
-        b.hang(upstream_end, inertia, -rest, k - 1)
-    name = b.arm.model.names[beam.joint_id]
-    if name not in b.stiffness:
-        return attach
-    root = b.add_node(root_world)
-    R0 = b.rigid.rotation_joint_to_world[0, beam.joint_id]
-    axis = b.P @ (R0 @ _joint_axis_in_joint(b.arm.model, beam.joint_id))
-    b.springs.append(fem.RotationalSpring(attach, root, np.array([b.stiffness.pop(name)]), axis))
-    return root
+    new = b.add_node(b.positions[node])
+    b.springs.append(fem.RotationalSpring(node, new, np.array([b.stiffness.pop(name)]), axes[0]))
+    return new
+
+
+def _rigid_chain(b: _Builder, node: int | None, joints: list[int], stop: int | None) -> int | None:
+    """Carry the rigid links of ``joints`` (root outward) from ``node``; the node they end on.
+
+    A compliant joint gets a node at its origin (reached from ``node`` as a rigid body) and a node tied
+    to that one by its spring; each run of rigid links from the start or from a compliant joint to the
+    next one (or to ``stop``, the joint after them; ``None``: their whole subtree, payload included)
+    hangs on the node it starts at, with RNEA's wrench difference as its load (its own d'Alembert
+    wrench, exact). ``node`` ``None``: the ground; links before the first compliant joint are then
+    clamped with the base and the first compliant joint's node becomes the clamped base node.
+    """
+    model, rigid = b.arm.model, b.rigid
+    compliant = [j for j in joints if model.names[j] in b.stiffness]
+    for i, j in enumerate(joints):
+        if j in compliant:
+            origin = rigid.position_joint_m[:, j]
+            node = b.add_node(origin) if node is None else _reach(b, node, origin)
+            node = _spring(b, node, j)
+        elif i > 0 or node is None:
+            continue  # inside a run (or on the ground)
+        if node is None:
+            continue
+        after = [c for c in compliant if joints.index(c) > i]
+        end = after[0] if after else stop
+        at = b.positions[node]
+        wrench = joint_wrench_world(rigid, j, at)
+        if end is not None:
+            wrench = wrench - joint_wrench_world(rigid, end, at)
+        inertia = subtree_inertia_world(model, rigid, j, at, stop_joint=end)
+        b.hang(node, inertia, -wrench, None)
+    return node
 
 
 def _mesh_link(b: _Builder, k: int, beam: LinkBeam, nodes_world: FloatArray, root: int) -> list[int]:
@@ -344,22 +427,37 @@ def _hang_remainder(b: _Builder, k: int, beam: LinkBeam, nodes: list[int], nodes
     b.hang(nodes[j], psd_part(about), wrench, k)
 
 
-def _hang_end(b: _Builder, end_node: int) -> None:
-    """What hangs beyond the last flexible link: the rigid subtree (through RNEA's wrench) or the payload."""
-    last, at = b.arm.beams[-1], b.positions[end_node]
-    owner = len(b.arm.beams) - 1
-    if last.child_joint_id is not None:
-        c = last.child_joint_id
-        b.hang(
-            end_node,
-            subtree_inertia_world(b.arm.model, b.rigid, c, at),
-            -joint_wrench_world(b.rigid, c, at),
-            owner,
+def _hang_end(b: _Builder, end_node: int | None) -> int:
+    """What hangs beyond the last flexible link: the rigid subtree (through RNEA's wrench) or the payload.
+
+    Compliant joints between the last flexible link and the end frame carry the rigid links past them
+    on springs (:func:`_rigid_chain`); an arm without flexible links is that chain from the base.
+    Returns the node the end frame follows.
+    """
+    model = b.arm.model
+    end_joint = int(model.frames[b.arm.end_frame_id].parentJoint)
+    c = b.arm.beams[-1].child_joint_id if b.arm.beams else 0
+    if c is None:  # the end frame on the last flexible link: the payload hangs on its end node
+        assert end_node is not None
+        F = b.rigid.payload_force_n
+        moment = b.rigid.payload_moment_nm + cross(b.rigid.end_position_m - b.positions[end_node], F)
+        b.hang(end_node, None, np.concatenate([F, moment], axis=1), len(b.arm.beams) - 1)
+        return end_node
+    if c == 0:
+        joints = _path(model, 0, end_joint) + ([end_joint] if end_joint > 0 else [])
+    elif c == end_joint:
+        joints = [c]
+    elif c in list(model.supports[end_joint]):
+        joints = _path(model, c, end_joint, include_start=True) + ([end_joint] if end_joint != c else [])
+    else:
+        joints = [c]
+    node = _rigid_chain(b, end_node, joints, None)
+    if node is None:
+        raise RobotError(
+            "no flexible link and no compliant joint on the chain to the end frame: name a link in "
+            "links.flexible or give a joint stiffness in joints.stiffness_nm_rad"
         )
-        return
-    F = b.rigid.payload_force_n
-    moment = b.rigid.payload_moment_nm + cross(b.rigid.end_position_m - at, F)
-    b.hang(end_node, None, np.concatenate([F, moment], axis=1), owner)
+    return node
 
 
 def _assemble(b: _Builder, end_node: int, timoshenko: bool) -> ArmStructure:
@@ -367,10 +465,15 @@ def _assemble(b: _Builder, end_node: int, timoshenko: bool) -> ArmStructure:
     P, planar, N = b.P, b.planar, b.rigid.time_s.shape[0]
     dpn = 3 if planar else 6
     node_world = np.stack(b.positions, axis=1)  # (N, nn, 3)
-    origin = b.rigid.position_joint_m[0, b.arm.beams[0].joint_id] + 0.0  # the first flexible joint at t_0
+    # the first flexible joint at t_0 (without flexible links: the base node)
+    origin = b.rigid.position_joint_m[0, b.arm.beams[0].joint_id] + 0.0 if b.arm.beams else b.positions[0][0]
     node_fe = (node_world - origin) @ P.T
     if planar:
         node_fe[..., 2] = 0.0
+    if not b.axes:  # springs and rigid bodies only
+        b.axes.append(np.zeros((N, 0, 3, 3)))
+        b.loads.append(np.zeros((N, 0, 2 * dpn)))
+        b.omega.append(np.zeros((N, 0, 3)))
     element_axes, element_loads = np.concatenate(b.axes, axis=1), np.concatenate(b.loads, axis=1)
     Pb = np.zeros((6, 6))
     Pb[:3, :3], Pb[3:, 3:] = P, P
@@ -385,7 +488,7 @@ def _assemble(b: _Builder, end_node: int, timoshenko: bool) -> ArmStructure:
         w_fe = wrench @ Pb.T
         w_fe = w_fe[:, [0, 1, 5]] if planar else w_fe
         nodal[:, node] += w_fe
-        if node == b.meshes[owner].nodes[0]:
+        if owner is not None and node == b.meshes[owner].nodes[0]:
             cut_loads[:, owner] += w_fe
     frame = _frame(b, node_fe[0], element_axes[0], bodies[0], timoshenko)
     K, M = fem.assemble_series(frame, element_axes, bodies)
