@@ -174,7 +174,8 @@ class _Builder:
     cuts: list[tuple[int, int]] = field(default_factory=list)
     body_nodes: list[int] = field(default_factory=list)
     body_inertias: list[FloatArray] = field(default_factory=list)  # (N, 6, 6) world, about the node
-    body_loads: list[tuple[int, FloatArray, int | None]] = field(default_factory=list)  # (node, wrench, owner)
+    # (node, wrench, owner)
+    body_loads: list[tuple[int, FloatArray, int | None]] = field(default_factory=list)
     rigid_links: list[tuple[int, int]] = field(default_factory=list)  # (master, slave) nodes
 
     def add_node(self, position: FloatArray) -> int:
@@ -283,10 +284,8 @@ def _attach_root(
         c = upstream.child_joint_id
         joints = _path(model, c, beam.joint_id, include_start=True) if c not in (None, beam.joint_id) else []
     node = _rigid_chain(b, upstream_end, joints, beam.joint_id)
-    if node is None:  # nothing compliant before it: the clamped base node
-        node = b.add_node(root_world)
-    else:
-        node = _reach(b, node, root_world, beam.length_m)
+    # nothing compliant before it: the clamped base node
+    node = b.add_node(root_world) if node is None else _reach(b, node, root_world, beam.length_m)
     if model.names[beam.joint_id] in b.stiffness:
         node = _spring(b, node, beam.joint_id)
     return node
