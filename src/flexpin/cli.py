@@ -94,6 +94,8 @@ def _print_summary(say: _Console, study: Any, result: Any) -> None:
         )
         freqs = ", ".join(f"{f:.4g}" for f in result.arm_frequencies_hz[:3])
         say(f"  arm frequencies: {freqs} Hz")
+        if result.model is not None:
+            say(f"  model: {result.model}" + (f" ({result.model_reason})" if result.model_reason else ""))
         for name, link in (result.links or {}).items():
             say(
                 f"  link {name:>8}: alone {link['first_frequency_hz']:8.4g} Hz, max stress "

@@ -297,8 +297,11 @@ def test_memory_refusal_names_elements_when_they_drive_it(capsys):
 )
 def test_fine_mesh_or_stiff_joint_is_not_a_false_mechanism(capsys, assignment):
     code, err = _run(capsys, ["run", SEED, "--set", assignment, "--set", "trajectory.samples=32"])
-    assert code == 0, err
     assert "singular" not in err
+    if code == 2:  # extreme stiffness ratios cost the solve the digits the equilibrium check needs
+        assert "ill-conditioned" in err and "equilibrium residual" in err, err
+    else:
+        assert code == 0, err
 
 
 # --- hypothesis: random numbers for every numeric key, random bytes as TOML, URDF and File 1 ---------

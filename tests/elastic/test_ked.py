@@ -258,8 +258,11 @@ def test_link_frequency_is_that_of_the_link_built_alone_and_rotated(over):
 
 
 def test_resonance_warning_names_the_harmonic_and_the_mode():
-    near = _run("circle")  # 600 cpm: the 5th harmonic, 50 Hz, lies within 2 % of the 49 Hz mode
-    assert any("harmonic 5" in w and "arm mode 1" in w for w in near.warnings)
+    # 600 cpm: the 5th harmonic, 50 Hz, lies within 2 % of the 49 Hz mode (the first in-plane mode, the
+    # second of the spatial model; the first, out of the plane at 42 Hz, is not excited: no warning)
+    near = _run("circle")
+    assert any("harmonic 5" in w and "arm mode 2" in w for w in near.warnings)
+    assert not any("arm mode 1 " in w for w in near.warnings)
     far = _run("circle", trajectory__speed_cpm=120.0)
     assert far.warnings == ()
 

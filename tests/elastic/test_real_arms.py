@@ -56,7 +56,9 @@ def test_l_arm_held_still_bends_both_links_and_twists_the_first(tmp_path):
 
 
 def test_planar_seed_through_the_spatial_model_equals_the_planar_result():
-    over = {"analysis.steps_per_period": 128, "analysis.modes": 12}
+    # a section tall out of the plane: its out-of-plane modes are the higher, the planar model runs
+    section = {"shape": "rectangle", "width_m": 0.01, "height_m": 0.05}
+    over = {"analysis.steps_per_period": 128, "analysis.modes": 12, "section": section}
     planar = flexpin.analyze(flexpin.load_study(None, over))
     spatial = flexpin.analyze(flexpin.load_study(None, {**over, "analysis.spatial": True}))
     assert planar.structure.planar and not spatial.structure.planar
@@ -73,8 +75,8 @@ def test_planar_seed_through_the_spatial_model_equals_the_planar_result():
     peak = full[0].stress_pa.max()
     assert np.abs(full[1].stress_pa - full[0].stress_pa).max() < 1e-9 * peak
     # every in-plane mode is a mode of the spatial model (which adds the out-of-plane ones)
-    for f in planar.arm_frequencies_hz[:4]:
-        assert np.min(np.abs(spatial.arm_frequencies_hz - f)) < 1e-9 * f
+    for f in planar.arm_frequencies_hz[:4]:  # (the tall section's eigenproblem: 1e-8)
+        assert np.min(np.abs(spatial.arm_frequencies_hz - f)) < 1e-8 * f
     assert spatial.equilibrium_residual < 1e-10
 
 

@@ -28,13 +28,20 @@ from flexpin import fem
 from flexpin.analysis.cache import AnalysisCache, content_key
 from flexpin.analysis.limits import check_memory
 from flexpin.analysis.result import Result, resolved_study
-from flexpin.analysis.warnings import large_deflection_warnings, link_table
+from flexpin.analysis.warnings import (
+    add_safety_factors,
+    large_deflection_warnings,
+    limit_warnings,
+    link_table,
+    safety_warnings,
+)
 from flexpin.base.fourier import resample
 from flexpin.elastic.deflection import deviation
 from flexpin.elastic.links import link_frequency_hz, resonance_warnings
 from flexpin.elastic.response import elastic_response, resolves_in_time
 from flexpin.elastic.whole_arm import ArmStructure, build_structure
 from flexpin.errors import ModelError, ResourceError, StudyError, UsageError
+from flexpin.fem.reduction import excited_modes
 from flexpin.motion.dynamics import RigidMotion, rigid_motion
 from flexpin.motion.ik import JointMotion, conditioning_warning, solve_ik
 from flexpin.motion.links import link_kinematics
@@ -66,6 +73,8 @@ class _Run:
     cache: AnalysisCache | None
     timing: dict[str, float] = field(default_factory=dict)
     joints: JointMotion | None = None  # the IK at the output samples (its conditioning is reported)
+    spatial: bool | None = None  # the model chosen (:func:`_choose_structure`); None: not yet
+    model_reason: str = ""  # why a planar arm runs the spatial model
 
     def reuse(self, stage: str, key: Hashable, make: Callable[[], T]) -> T:
         return make() if self.cache is None else self.cache.get(stage, key, make)
@@ -197,19 +206,66 @@ def _rigid_stage(run: _Run, n: int) -> tuple[TaskPath, RigidMotion]:
     return path, rigid
 
 
-def _structure(run: _Run, rigid: RigidMotion) -> ArmStructure:
+def _structure(run: _Run, rigid: RigidMotion, spatial: bool | None = None) -> ArmStructure:
     t0 = time.perf_counter()
     a = run.study.analysis
+    if spatial is None:
+        spatial = a.spatial if run.spatial is None else run.spatial
     structure = build_structure(
         run.arm,
         rigid,
         dict(run.study.joint_stiffness_nm_rad),
         a.timoshenko,
-        a.spatial,
+        spatial,
         reuse=None if run.cache is None else run.cache.get,
     )
     run.timed("structure", t0)
     return structure
+
+
+#: Relative margin by which the spatial model's first mode must lie below the planar one's for a planar
+#: arm to run the spatial model.
+MODE_MARGIN = 1e-6
+
+
+def _choose_structure(run: _Run, rigid: RigidMotion) -> ArmStructure:
+    """The structure at the output samples in the model that holds: planar or spatial.
+
+    A planar arm (parallel joint axes) runs the planar model only when its beams lie in the plane, its
+    loads and inertia act in it (gravity is checked by :func:`build_structure`) and its out-of-plane
+    modes are not the lower ones (the spatial model's first frequency at the first sample is not below
+    the planar one's); otherwise the spatial model runs and ``run.model_reason`` says why. Sets
+    ``run.spatial``.
+    """
+    a = run.study.analysis
+    if a.spatial or run.arm.plane_normal is None:
+        run.spatial = True
+        return _structure(run, rigid, True)
+    planar = _structure(run, rigid, False)
+    reason = planar.off_plane
+    if not reason:
+        try:
+            check_memory(run.arm, run.study.trajectory.samples, spatial=True)
+        except ResourceError:  # the planar model is exact for the in-plane response: it runs
+            run.spatial = False
+            run.model_reason = (
+                "the planar model runs: the spatial model, which would tell whether out-of-plane modes "
+                "lie lower, does not fit in memory"
+            )
+            return planar
+    spatial = _structure(run, rigid, True)
+    if not reason:
+        f_planar = float(fem.frequencies(planar.K[0], planar.M[0], 1)[0])
+        f_spatial = float(fem.frequencies(spatial.K[0], spatial.M[0], 1)[0])
+        if f_spatial >= f_planar * (1.0 - MODE_MARGIN):
+            run.spatial = False
+            return planar
+        reason = (
+            f"its first out-of-plane mode ({f_spatial:.4g} Hz) lies below its first in-plane mode "
+            f"({f_planar:.4g} Hz)"
+        )
+    run.spatial, run.model_reason = True, f"the planar model does not hold: {reason}"
+    return spatial
 
 
 def _arm_modes(study: Study, structure: ArmStructure) -> _Modes | None:
@@ -338,14 +394,50 @@ def analyze(study: Study, arm: ArmModel | None = None, cache: AnalysisCache | No
 
 
 def _check_finite_result(result: Result) -> None:
-    """Refuse a result with a non-finite deviation or stress (a guard behind the range checks)."""
-    fields = {"deviation": result.deviation_m, "deflection": result.deflection_m, "torques": result.tau_nm}
-    for name, values in fields.items():
-        if values is not None and not np.all(np.isfinite(values)):
-            raise ModelError(
-                f"the analysis gave a non-finite {name}: the study's values combine to numbers outside "
-                "float64 (material, section, speed, payload; docs/study.md gives the ranges)"
+    """Refuse a result with a non-finite number anywhere (every field of the result file but the study).
+
+    A safety factor of a link without stress is infinite by definition and allowed.
+
+    Raises:
+        ModelError: Naming the first field (and sample) with a NaN or infinity.
+    """
+    for name, value in result.to_json_dict().items():
+        if name == "study":
+            continue
+        bad = _non_finite(value, name)
+        if bad:
+            hint = (
+                " (a path that starts or stops at rest has no direction there: the deviation's normal is "
+                "undefined)"
+                if name.startswith("deviation") or name.endswith("deviation_m")
+                else ""
             )
+            raise ModelError(
+                f"the analysis gave a non-finite number in {bad}{hint}: the result is refused (the study's "
+                "values may combine to numbers outside float64: docs/study.md gives the ranges)"
+            )
+
+
+def _non_finite(value: Any, where: str) -> str:
+    """The place (``field[sample]`` or ``field.key``) of the first non-finite number in ``value``, or ""."""
+    if isinstance(value, dict):
+        for key, item in value.items():
+            if key == "safety_factor" and item == float("inf"):
+                continue
+            bad = _non_finite(item, f"{where}.{key}")
+            if bad:
+                return bad
+        return ""
+    if isinstance(value, str | bool) or value is None:
+        return ""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return ""
+    if np.all(np.isfinite(arr)):
+        return ""
+    first = np.argwhere(~np.isfinite(arr))[0]
+    return f"{where}[{', '.join(str(int(i)) for i in first)}]" if arr.ndim else where
 
 
 def _analyze(study: Study, arm: ArmModel | None, cache: AnalysisCache | None) -> Result:
@@ -354,7 +446,9 @@ def _analyze(study: Study, arm: ArmModel | None, cache: AnalysisCache | None) ->
     cycles = a.cycles if a.method == "transient" else 0
     check_memory(run.arm, n_out, spatial=a.spatial, cycles=cycles)
     path, rigid = _rigid_stage(run, n_out)
-    structure = _structure(run, rigid)
+    structure = _choose_structure(run, rigid)
+    if run.spatial and not a.spatial:
+        check_memory(run.arm, n_out, spatial=True, cycles=cycles)
     t0 = time.perf_counter()
     arm_modes = _arm_modes(study, structure)
     n_int, first_hz = _internal_steps(run, structure, arm_modes)
@@ -364,7 +458,14 @@ def _analyze(study: Study, arm: ArmModel | None, cache: AnalysisCache | None) ->
         cause, key = _steps_cause(study, n_int, first_hz)
         samples, what = (n_out, "trajectory.samples") if smooth else (n_int, key)
         check_memory(
-            run.arm, samples, what, a.spatial, steps=n_int, cycles=cycles, steps_cause=cause, steps_key=key
+            run.arm,
+            samples,
+            what,
+            bool(run.spatial),
+            steps=n_int,
+            cycles=cycles,
+            steps_cause=cause,
+            steps_key=key,
         )
         if not smooth:
             # abrupt loads: the rigid motion and the structure at every solver step; smooth ones are
@@ -408,8 +509,14 @@ def _result(
     frequencies = run.reuse("link frequencies", alone, lambda: _link_frequencies(structure))
     links = link_table(structure, response, frequencies)
     warnings = _ik_warnings(run, path)
-    warnings += resonance_warnings(structure, path.period_s, response.arm_frequencies_hz)
+    warnings += _residual_check(run, structure, rigid, response, path, stride)
+    excited = None
+    if run.arm.plane_normal is not None and not structure.planar:  # out-of-plane modes may rest
+        shapes = fem.modes(structure.K[0], structure.M[0], len(response.arm_frequencies_hz))[1]
+        excited = [int(m) for m in excited_modes(shapes, structure.F)]
+    warnings += resonance_warnings(structure, path.period_s, response.arm_frequencies_hz, excited)
     warnings += large_deflection_warnings(links)
+    warnings += _plausibility(run, structure, response, links, path, rigid, stride)
     run.timed("recovery", t0)
     names = run.arm.joint_names
     return Result(
@@ -432,6 +539,8 @@ def _result(
         arm_frequencies_hz=response.arm_frequencies_hz,
         links=links,
         warnings=tuple(warnings),
+        model="spatial" if run.spatial else "planar",
+        model_reason=run.model_reason or None,
         arm=run.arm,
         path=path,
         rigid=rigid,
@@ -440,6 +549,102 @@ def _result(
         stride=stride,
         steps=steps,
     )
+
+
+#: The largest equilibrium residual accepted (relative; round-off is about 1e-12): above it the analysis
+#: is refused unless ``analysis.allow_residual`` makes it a warning.
+RESIDUAL_LIMIT = 1e-6
+
+
+def _residual_check(
+    run: _Run, structure: ArmStructure, rigid: RigidMotion, response: Any, path: TaskPath, stride: int
+) -> list[str]:
+    """Refuse (or, with ``analysis.allow_residual``, warn of) an equilibrium residual above the limit.
+
+    The message names the sample, the joint and the likely cause.
+
+    Raises:
+        ModelError: The residual exceeds :data:`RESIDUAL_LIMIT` and ``analysis.allow_residual`` is false.
+    """
+    fe, free_body = float(response.equilibrium_residual), float(rigid.equilibrium_residual)
+    if max(fe, free_body) <= RESIDUAL_LIMIT:
+        return []
+    if fe > RESIDUAL_LIMIT:
+        k, joint = response.equilibrium_at
+        name = run.arm.model.names[joint]
+        where = f"at sample {k // stride} (t = {path.time_s[k]:.6g} s), the cut past joint {name!r}"
+        K0 = structure.K[0]
+        condition = float(np.linalg.cond(K0)) if K0.shape[0] <= 3000 else 0.0
+        if condition * np.finfo(float).eps > 0.1 * RESIDUAL_LIMIT:
+            cause = (
+                f"the stiffness matrix is ill-conditioned (condition number {condition:.2g}: stiffnesses "
+                "far apart, such as a joint stiffness far above or below the links' bending stiffness), "
+                "so the solve loses the digits the check needs"
+            )
+        elif run.study.robot.mass_mode == "urdf":
+            cause = (
+                "links.mass = 'urdf': part of a link's URDF inertia cannot ride on its beam as a rigid body "
+                "(try links.mass = 'section')"
+            )
+        else:
+            cause = (
+                "the beams' mass model differs from the link inertias of the Pinocchio model (a model "
+                "built or changed in code: pass the arm that flexpin.build_arm returns)"
+            )
+        rigid_too = (
+            f" (the rigid dynamics' own balance is off by {free_body:.3g} too)"
+            if free_body > RESIDUAL_LIMIT
+            else ""
+        )
+        text = (
+            f"equilibrium residual {fe:.3g} > {RESIDUAL_LIMIT:g} {where}: the structure's loads do not "
+            f"balance RNEA's joint wrench{rigid_too}; likely cause: {cause}"
+        )
+    else:
+        text = (
+            f"equilibrium residual {free_body:.3g} > {RESIDUAL_LIMIT:g} in the rigid dynamics (each body's "
+            "d'Alembert balance against RNEA's joint wrenches); likely cause: the beams' mass model differs "
+            "from the link inertias of the Pinocchio model, or a joint the serial-arm model does not follow "
+            "(a mimic joint or a closed chain)"
+        )
+    if run.study.analysis.allow_residual:
+        return [text + " (analysis.allow_residual = true)"]
+    raise ModelError(text + "; analysis.allow_residual = true reports it as a warning instead")
+
+
+def _plausibility(
+    run: _Run,
+    structure: ArmStructure,
+    response: Any,
+    links: dict[str, dict[str, float]],
+    path: TaskPath,
+    rigid: RigidMotion,
+    stride: int,
+) -> list[str]:
+    """Safety factors in the link table, and warnings of low ones and of the URDF's joint limits."""
+    out: list[str] = []
+    beams = {b.name: b for b in run.arm.beams}
+    strengths = [beams[m.name].material.yield_strength_pa for m in structure.links]
+    minimum = run.study.analysis.min_safety_factor
+    if any(s is not None for s in strengths):
+        add_safety_factors(links, structure, response, strengths, path.time_s)
+        out += safety_warnings(links, 1.0 if minimum is None else minimum)
+    elif minimum is not None:
+        raise StudyError(
+            "analysis.min_safety_factor needs a yield strength: give material.yield_strength_pa",
+            key="analysis.min_safety_factor",
+        )
+    if run.study.robot.check_limits:
+        model, out_s = run.arm.model, slice(None, None, stride)
+        out += limit_warnings(
+            run.arm.joint_names,
+            path.time_s[out_s],
+            rigid.tau[out_s],
+            rigid.v[out_s],
+            np.asarray(model.effortLimit, dtype=float),
+            np.asarray(model.velocityLimit, dtype=float),
+        )
+    return out
 
 
 def _ik_warnings(run: _Run, path: TaskPath) -> list[str]:
@@ -521,11 +726,12 @@ def _natural_frequencies(study: Study, arm: ArmModel | None) -> dict[str, Any]:
     run = _start(study, arm, None)
     check_memory(run.arm, study.trajectory.samples, spatial=study.analysis.spatial)
     _, rigid = _rigid_stage(run, study.trajectory.samples)
-    structure = _structure(run, rigid)
+    structure = _choose_structure(run, rigid)
     K, M = structure.K[0], structure.M[0]
     freqs, _ = fem.modes(K, M, min(study.analysis.modes, K.shape[0]))
     return {
         "schema": "flexpin.modes/1",
+        "model": "spatial" if run.spatial else "planar",
         "arm_frequencies_hz": [float(f) for f in freqs],
         "links": {
             mesh.name: {"first_frequency_hz": link_frequency_hz(structure, k)}

@@ -65,6 +65,10 @@ class Result:
     arm_frequencies_hz: NDArray[np.float64] | None = None
     links: dict[str, dict[str, float]] | None = None
     warnings: tuple[str, ...] = ()
+    #: The elastic model that ran: ``"planar"`` or ``"spatial"`` (``None``: rigid only).
+    model: str | None = None
+    #: Why a planar arm ran the spatial model (``None``: it did not, or it was asked to).
+    model_reason: str | None = None
     arm: ArmModel | None = field(default=None, repr=False, compare=False)
     path: TaskPath | None = field(default=None, repr=False, compare=False)
     rigid: RigidMotion | None = field(default=None, repr=False, compare=False)

@@ -16,7 +16,7 @@ from flexpin.elastic.loads import joint_wrench_world
 from flexpin.elastic.whole_arm import ArmStructure
 from flexpin.motion.dynamics import RigidMotion
 
-__all__ = ["cut_wrenches", "equilibrium_residual"]
+__all__ = ["cut_wrenches", "equilibrium_residual", "equilibrium_worst"]
 
 FloatArray = NDArray[np.float64]
 
@@ -86,6 +86,22 @@ def equilibrium_residual(
     planar structure is compared on what it carries (in-plane force, moment about the normal).
     ``every``, ``u_static``, ``end_forces``: as for :func:`cut_wrenches`.
     """
+    return equilibrium_worst(structure, rigid, every, u_static, end_forces)[0]
+
+
+def equilibrium_worst(
+    structure: ArmStructure,
+    rigid: RigidMotion,
+    every: int = 1,
+    u_static: FloatArray | None = None,
+    end_forces: FloatArray | None = None,
+) -> tuple[float, int, int]:
+    """The residual of :func:`equilibrium_residual` and where it is largest.
+
+    Returns:
+        ``(residual, sample, joint_id)``: the sample index (of the structure's samples) and the
+        Pinocchio joint of the cut with the largest relative difference.
+    """
     cut, ref = cut_wrenches(structure, rigid, every, u_static, end_forces)
     if structure.planar:
         P = structure.world_to_fe
@@ -94,8 +110,11 @@ def equilibrium_residual(
         groups = [slice(0, 2), slice(2, 3)]
     else:
         groups = [slice(0, 3), slice(3, 6)]
-    worst = 0.0
+    worst, where = 0.0, (0, 0)
     for g in groups:
         scale = max(float(np.max(np.linalg.norm(ref[..., g], axis=-1))), 1e-300)
-        worst = max(worst, float(np.max(np.linalg.norm(cut[..., g] - ref[..., g], axis=-1))) / scale)
-    return worst
+        err = np.linalg.norm(cut[..., g] - ref[..., g], axis=-1) / scale  # (N / every, n_links)
+        at = np.unravel_index(int(np.argmax(err)), err.shape)
+        if float(err[at]) > worst:
+            worst, where = float(err[at]), (int(at[0]), int(at[1]))
+    return worst, where[0] * every, structure.cuts[where[1]][0]

@@ -7,6 +7,7 @@ deflection warnings flag where the linear periodic analysis needs care.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -39,8 +40,16 @@ def link_frequency_hz(structure: ArmStructure, link: int) -> float:
     return float(fem.frequencies(K[dpn:, dpn:], M[dpn:, dpn:], 1)[0])
 
 
-def resonance_warnings(structure: ArmStructure, period_s: float, arm_frequencies_hz: FloatArray) -> list[str]:
+def resonance_warnings(
+    structure: ArmStructure,
+    period_s: float,
+    arm_frequencies_hz: FloatArray,
+    excited: Sequence[int] | None = None,
+) -> list[str]:
     """One warning per arm mode that harmonics of the load lie near.
+
+    ``excited``: the modes the loads excite (a planar arm analysed in 3-D keeps its out-of-plane modes
+    at rest: no harmonic rings them); ``None``: every mode.
 
     A harmonic counts when it carries > 1 % of the largest harmonic amplitude and lies within 20 % of
     the mode; the warning names the range of such harmonics and the strongest of them (a near-singular
@@ -53,6 +62,8 @@ def resonance_warnings(structure: ArmStructure, period_s: float, arm_frequencies
     strong = np.flatnonzero(amplitude > 0.01 * amplitude.max())
     out = []
     for m, f_m in enumerate(arm_frequencies_hz):
+        if excited is not None and m not in excited:
+            continue
         near = [int(k) for k in strong if abs((k + 1) / period_s - f_m) <= 0.2 * f_m]
         if not near:
             continue

@@ -20,7 +20,7 @@ from flexpin import fem
 from flexpin.base.fourier import resample, spectral_tail
 from flexpin.elastic.damping import corotational_damping
 from flexpin.elastic.deflection import end_deflection
-from flexpin.elastic.equilibrium import equilibrium_residual
+from flexpin.elastic.equilibrium import equilibrium_worst
 from flexpin.elastic.geometric import check_buckling, with_geometric
 from flexpin.elastic.whole_arm import ArmStructure
 from flexpin.errors import SingularStiffness
@@ -50,6 +50,7 @@ class ElasticResponse:
         damping_beta_s: The stiffness-proportional damping coefficient beta [s] (0 for the
             quasi-static method, where no damping acts).
         equilibrium_residual: Relative difference of the joint-cut wrenches from RNEA's.
+        equilibrium_at: ``(sample, joint_id)`` where that difference is largest.
     """
 
     translation_m: FloatArray
@@ -62,6 +63,7 @@ class ElasticResponse:
     arm_frequencies_hz: FloatArray
     damping_beta_s: float
     equilibrium_residual: float
+    equilibrium_at: tuple[int, int] = (0, 0)
 
 
 def world_fields(structure: ArmStructure, u_free: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -180,7 +182,7 @@ def elastic_response(
         raise ValueError(f"elastic_response: steps = {fine} is not a multiple of the {samples} samples")
     if method not in ("quasistatic", "periodic", "transient"):  # validated by the study; a guard
         raise ValueError(f"unknown analysis method {method!r}")
-    axial = None
+    axial, linear = None, structure
     if geometric_stiffness:  # K + K_G, factored below (a failure there is diagnosed as buckling)
         structure, axial = with_geometric(structure)
     try:  # K u = f: the quasi-static response, the Ritz basis, the equilibrium check
@@ -189,7 +191,9 @@ def elastic_response(
         if axial is not None:
             check_buckling(structure, structure.K, axial)  # names the most compressed link
         raise
-    u_static = u_qs[::check_every]
+    # the check holds for the linear statics K u = f (geometric stiffness adds second-order forces
+    # RNEA does not see): with K_G it solves K u = f again at the checked samples
+    u_static = u_qs[::check_every] if axial is None else None
     K0, M0 = structure.K[0], structure.M[0]
     count = min(modes, K0.shape[0])
     if method == "quasistatic":  # no damping acts: the arm's frequencies alone, for the result
@@ -206,7 +210,7 @@ def elastic_response(
     ends = fem.end_forces(
         structure.frame, structure.frame_dofs(u), structure.element_axes, structure.element_loads
     )
-    static_ends = ends if method == "quasistatic" and check_every == 1 else None  # for the check
+    static_ends = ends if method == "quasistatic" and check_every == 1 and axial is None else None
     stress = fem.stresses(structure.frame, ends)
     trans, rot = world_fields(structure, u)
     end = end_deflection(trans[:, structure.end_node], rot[:, structure.end_node], structure.end_offset_m)
@@ -214,6 +218,7 @@ def elastic_response(
     if fine > len(u):  # the resolved response between the samples
         peak_stress = fem.stresses(structure.frame, resample(ends, fine)).max(axis=0)
         peak_trans = np.linalg.norm(resample(trans, fine), axis=-1).max(axis=0)
+    residual, at_sample, at_joint = equilibrium_worst(linear, rigid, check_every, u_static, static_ends)
     return ElasticResponse(
         translation_m=trans,
         rotation_rad=rot,
@@ -224,5 +229,6 @@ def elastic_response(
         peak_translation_m=peak_trans,
         arm_frequencies_hz=np.asarray(freqs, dtype=float),
         damping_beta_s=float(beta),
-        equilibrium_residual=equilibrium_residual(structure, rigid, check_every, u_static, static_ends),
+        equilibrium_residual=residual,
+        equilibrium_at=(at_sample, at_joint),
     )

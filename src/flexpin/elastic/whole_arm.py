@@ -106,6 +106,8 @@ class ArmStructure:
             to the free dofs of ``frame`` (:class:`flexpin.fem.constraints.RigidLinkMap`; ``None`` when
             there is no rigid link: the same dofs).
         rigid_links: The rigid links between flexible links (master, slave nodes).
+        off_plane: For a planar structure, what of the arm leaves its plane (beams off the plane,
+            loads or inertia out of it), which the planar model drops; ``""``: nothing.
     """
 
     frame: fem.FrameStructure
@@ -126,6 +128,7 @@ class ArmStructure:
     cut_loads: FloatArray = field(default_factory=lambda: np.zeros((0, 0, 3)), repr=False)
     constraint: RigidLinkMap | None = field(default=None, repr=False)
     rigid_links: tuple[fem.RigidLink, ...] = ()
+    off_plane: str = ""
 
     def frame_dofs(self, u: FloatArray, k: slice = slice(None)) -> FloatArray:
         """Free-dof vectors (n, nf) of K, M, F at samples ``k`` as free dofs of ``frame``: T u."""
@@ -467,6 +470,7 @@ def _assemble(b: _Builder, end_node: int, timoshenko: bool) -> ArmStructure:
     # the first flexible joint at t_0 (without flexible links: the base node)
     origin = b.rigid.position_joint_m[0, b.arm.beams[0].joint_id] + 0.0 if b.arm.beams else b.positions[0][0]
     node_fe = (node_world - origin) @ P.T
+    off_plane = _off_plane(node_world, node_fe) if planar else ""
     if planar:
         node_fe[..., 2] = 0.0
     if not b.axes:  # springs and rigid bodies only
@@ -483,12 +487,21 @@ def _assemble(b: _Builder, end_node: int, timoshenko: bool) -> ArmStructure:
     )
     nodal = np.zeros((N, len(b.positions), dpn))
     cut_loads = np.zeros((N, len(b.meshes), dpn))  # loads at a link's root node that belong to the link
+    dropped, kept = 0.0, 1e-300
     for node, wrench, owner in b.body_loads:
         w_fe = wrench @ Pb.T
+        if planar:
+            dropped = max(dropped, float(np.abs(w_fe[:, 2:5]).max(initial=0.0)))
+            kept = max(kept, float(np.abs(w_fe[:, [0, 1, 5]]).max(initial=0.0)))
         w_fe = w_fe[:, [0, 1, 5]] if planar else w_fe
         nodal[:, node] += w_fe
         if owner is not None and node == b.meshes[owner].nodes[0]:
             cut_loads[:, owner] += w_fe
+    if planar and not off_plane and dropped > 1e-9 * kept:
+        off_plane = (
+            f"loads out of its plane (the payload or the rigid bodies' inertia: {dropped / kept:.3g} of "
+            "the in-plane load)"
+        )
     frame = _frame(b, node_fe[0], element_axes[0], bodies[0], timoshenko)
     K, M = fem.assemble_series(frame, element_axes, bodies)
     F = fem.element_loads_to_global(frame, element_loads, element_axes) + fem.nodal_loads(frame, nodal)
@@ -518,7 +531,18 @@ def _assemble(b: _Builder, end_node: int, timoshenko: bool) -> ArmStructure:
         cut_loads=cut_loads,
         constraint=T,
         rigid_links=links,
+        off_plane=off_plane,
     )
+
+
+def _off_plane(node_world: FloatArray, node_fe: FloatArray) -> str:
+    """What of a planar structure's nodes leaves the plane (the planar model projects them onto it)."""
+    out = node_fe[..., 2] - node_fe[:1, :1, 2]  # (N, nn) along the plane normal, from the first node
+    size = max(1.0, float(np.ptp(node_world.reshape(-1, 3), axis=0).max(initial=0.0)))
+    worst = float(np.abs(out).max(initial=0.0))
+    if worst <= 1e-9 * size:
+        return ""
+    return f"beams off its plane (by up to {worst:.3g} m along the joint axis)"
 
 
 def _frame(

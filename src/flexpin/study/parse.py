@@ -57,7 +57,7 @@ TABLES = (
     "ik",
     "analysis",
 )
-ROBOT_KEYS = ("urdf", "end_frame", "gravity_m_s2", "initial_q_rad", "package_dirs")
+ROBOT_KEYS = ("urdf", "end_frame", "gravity_m_s2", "initial_q_rad", "package_dirs", "check_limits")
 SEED_STEEL = {"youngs_modulus_pa": 200e9, "density_kg_m3": 7800.0, "poisson_ratio": 0.35}
 DEFAULT_SECTION = {"shape": "square", "area_m2": 500e-6}
 
@@ -327,7 +327,7 @@ def _given(t: Mapping[str, Any]) -> dict[str, Any]:
 def _materials(t: Mapping[str, Any]) -> tuple[Any, Any, dict[str, Any], dict[str, Any]]:
     """[material] and [section]: the default material and section, and their resolved tables."""
     given = _given(t)
-    ck.check_keys(given, (*SEED_STEEL, "shear_modulus_pa"), "material")
+    ck.check_keys(given, (*SEED_STEEL, "shear_modulus_pa", "yield_strength_pa"), "material")
     table = {**SEED_STEEL, **given}
     material = make_material(table, "material")
     section_table = ck.table(t.get("section", {}), "section")
@@ -396,7 +396,9 @@ def _robot(
         if "initial_q_rad" in r
         else None
     )
+    check_limits = ck.boolean(r.get("check_limits", True), "robot.check_limits")
     raw: dict[str, Any] = {"urdf": urdf, "end_frame": end_frame, "gravity_m_s2": gravity}
+    raw["check_limits"] = check_limits
     if extra:
         raw["package_dirs"] = extra
     if q0 is not None:
@@ -415,6 +417,7 @@ def _robot(
         link_lengths_m=lengths,
         length_ratio=ratio,
         mass_mode=links["mass"],
+        check_limits=check_limits,
     )
     return spec, raw
 

@@ -36,6 +36,8 @@ __all__ = [
     "MAGNITUDE_N",
     "TOLERANCE_RAD",
     "DAMPING_RATIO",
+    "YIELD_STRENGTH_PA",
+    "SAFETY_FACTOR",
     "SAMPLES",
     "ELEMENTS",
     "STEPS",
@@ -121,6 +123,8 @@ MAGNITUDE_N = Range(0.0, 1e8, "N")
 #: Any positive tolerance (a tiny one is never met: Newton then runs to ``ik.max_iterations``).
 TOLERANCE_RAD = Range(0.0, 10.0, "rad", low_open=True)
 DAMPING_RATIO = Range(0.0, 1.0, "", high_open=True)
+YIELD_STRENGTH_PA = Range(1e3, 1e12, "Pa")
+SAFETY_FACTOR = Range(0.0, 1e3, "", low_open=True)
 
 SAMPLES = IntRange(4, 10**8)
 ELEMENTS = IntRange(1, 10**5)
@@ -143,6 +147,7 @@ RANGES: dict[str, Range] = {
     "material.shear_modulus_pa": MODULUS_PA,
     "material.density_kg_m3": DENSITY_KG_M3,
     "material.poisson_ratio": POISSON,
+    "material.yield_strength_pa": YIELD_STRENGTH_PA,
     "section.area_m2": AREA_M2,
     "section.side_m": SECTION_SIZE_M,
     "section.diameter_m": SECTION_SIZE_M,
@@ -174,6 +179,7 @@ RANGES: dict[str, Range] = {
     "payload.moment_nm": MOMENT_NM,
     "ik.tolerance_rad": TOLERANCE_RAD,
     "analysis.damping_ratio": DAMPING_RATIO,
+    "analysis.min_safety_factor": SAFETY_FACTOR,
 }
 
 #: Every integer study key and its range.

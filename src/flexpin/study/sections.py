@@ -22,6 +22,7 @@ from flexpin.study.ranges import (
     POISSON,
     SECOND_MOMENT_M4,
     SECTION_SIZE_M,
+    YIELD_STRENGTH_PA,
     Range,
 )
 
@@ -47,12 +48,14 @@ class Material:
         density_kg_m3: rho [kg/m^3].
         poisson_ratio: nu [-].
         shear_modulus_pa: G [Pa], by default E / (2 (1 + nu)).
+        yield_strength_pa: Yield strength [Pa] for the links' safety factors, or ``None``.
     """
 
     youngs_modulus_pa: float
     density_kg_m3: float
     poisson_ratio: float
     shear_modulus_pa: float
+    yield_strength_pa: float | None = None
 
 
 @dataclass(frozen=True)
@@ -121,7 +124,12 @@ def make_material(table: Mapping[str, Any], where: str = "material") -> Material
     rho = _positive(table, "density_kg_m3", where)
     nu = bounded(table.get("poisson_ratio", 0.3), f"{where}.poisson_ratio", POISSON)
     G = _positive(table, "shear_modulus_pa", where) if "shear_modulus_pa" in table else E / (2 * (1 + nu))
-    return Material(E, rho, nu, G)
+    yield_pa = (
+        bounded(table["yield_strength_pa"], f"{where}.yield_strength_pa", YIELD_STRENGTH_PA)
+        if "yield_strength_pa" in table
+        else None
+    )
+    return Material(E, rho, nu, G, yield_pa)
 
 
 def _rect_torsion(b: float, h: float) -> tuple[float, float]:

@@ -48,6 +48,7 @@ class RobotSpec:
         link_lengths_m: Link name to new beam length [m].
         length_ratio: l_last / l_first of the two flexible links at constant total length, or ``None``.
         mass_mode: ``"section"`` (link inertia rebuilt from the beam) or ``"urdf"`` (kept).
+        check_limits: Warn when a joint's torque or velocity exceeds its URDF effort or velocity limit.
     """
 
     urdf_path: Path
@@ -62,6 +63,7 @@ class RobotSpec:
     link_lengths_m: Mapping[str, float]
     length_ratio: float | None
     mass_mode: str
+    check_limits: bool = True
 
     @cached_property
     def digest(self) -> str:
@@ -146,6 +148,10 @@ class AnalysisOptions:
     timoshenko: bool = False
     geometric_stiffness: bool = False
     spatial: bool = False
+    #: An equilibrium residual above the check's limit is a warning instead of an error.
+    allow_residual: bool = False
+    #: Links whose safety factor is below this are warned about (``None``: 1.0 with a yield strength).
+    min_safety_factor: float | None = None
 
 
 @dataclass(frozen=True)

@@ -69,7 +69,8 @@ def resolve_links(
             sec = make_section(entry["section"], f"{where}.section")
         if "material" in sub:
             given = ck.table(sub["material"], f"{where}.material")
-            ck.check_keys(given, tuple(material_table) + ("shear_modulus_pa",), f"{where}.material")
+            keys = tuple(material_table) + ("shear_modulus_pa", "yield_strength_pa")
+            ck.check_keys(given, tuple(dict.fromkeys(keys)), f"{where}.material")
             base = {k: v for k, v in material_table.items() if k != "shear_modulus_pa"}
             if "shear_modulus_pa" in material_given and not (
                 {"youngs_modulus_pa", "poisson_ratio"} & set(given)
@@ -290,6 +291,8 @@ def resolve_analysis(t: dict[str, Any]) -> tuple[AnalysisOptions, dict[str, Any]
         "timoshenko",
         "geometric_stiffness",
         "spatial",
+        "allow_residual",
+        "min_safety_factor",
     )
     ck.check_keys(t, keys, "analysis")
     method = ck.choice(
@@ -309,5 +312,14 @@ def resolve_analysis(t: dict[str, Any]) -> tuple[AnalysisOptions, dict[str, Any]
     raw: dict[str, Any] = {"method": method, "damping_ratio": zeta}
     if steps is not None:
         raw["steps_per_period"] = steps
+    allow = ck.boolean(t.get("allow_residual", False), "analysis.allow_residual")
+    safety = (
+        ck.bounded(t["min_safety_factor"], "analysis.min_safety_factor", rg.SAFETY_FACTOR)
+        if "min_safety_factor" in t
+        else None
+    )
     raw.update(cycles=cycles, modes=modes, timoshenko=timo, geometric_stiffness=geo, spatial=spatial)
-    return AnalysisOptions(method, zeta, steps, cycles, modes, timo, geo, spatial), raw
+    raw["allow_residual"] = allow
+    if safety is not None:
+        raw["min_safety_factor"] = safety
+    return AnalysisOptions(method, zeta, steps, cycles, modes, timo, geo, spatial, allow, safety), raw
