@@ -101,6 +101,7 @@ def _print_summary(say: _Console, study: Any, result: Any) -> None:
                 f"  link {name:>8}: alone {link['first_frequency_hz']:8.4g} Hz, max stress "
                 f"{link['max_stress_pa'] / 1e6:8.4g} MPa, max tip deflection "
                 f"{link['max_tip_deflection_m'] * 1e3:.4g} mm"
+                + (f", safety factor {link['safety_factor']:.3g}" if "safety_factor" in link else "")
             )
     rigid = getattr(result.arm, "rigid_links", ())
     if rigid:

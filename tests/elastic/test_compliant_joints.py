@@ -175,3 +175,34 @@ def test_stiffness_on_a_joint_off_the_chain_is_refused(tmp_path):
 def test_no_flexible_link_is_refused(tmp_path):
     with pytest.raises(RobotError, match="no flexible link"):
         flexpin.analyze(flexpin.load_study(_study(tmp_path, "[]", 1e4, tip_mass_kg=1.0)))
+
+
+@pytest.mark.parametrize(
+    "flexible, springs",
+    [
+        (["l1", "l3"], ["q1", "q2", "q3"]),  # l2 rigid between springs: a rigid body on q2, q3 after it
+        (["l1"], ["q2", "q3"]),  # rigid links past the last flexible one, on springs
+        (["l2"], ["q1", "q3"]),  # a rigid link on the base spring before the first flexible one
+    ],
+)
+def test_rigid_links_on_springs_keep_equilibrium_and_tend_to_the_rigid_joints(tmp_path, flexible, springs):
+    from tests.helpers import three_link_study
+
+    path = three_link_study(tmp_path, mass="section")
+    over = {"links.flexible": flexible, "trajectory.samples": 12, "analysis.method": "quasistatic"}
+    rigid = flexpin.analyze(flexpin.load_study(path, over))
+    soft = flexpin.analyze(
+        flexpin.load_study(path, {**over, "joints.stiffness_nm_rad": dict.fromkeys(springs, 2e3)})
+    )
+    stiff = flexpin.analyze(
+        flexpin.load_study(path, {**over, "joints.stiffness_nm_rad": dict.fromkeys(springs, 1e9)})
+    )
+    for r in (rigid, soft, stiff):
+        assert r.equilibrium_residual < 1e-9
+    assert len(soft.structure.frame.springs) == len(springs)
+    f_rigid, f_soft, f_stiff = (r.arm_frequencies_hz[0] for r in (rigid, soft, stiff))
+    assert f_soft < 0.9 * f_rigid
+    assert f_stiff == pytest.approx(f_rigid, rel=1e-3)
+    d_rigid, d_soft = (np.abs(r.deflection_m).max() for r in (rigid, soft))
+    assert d_soft > 1.1 * d_rigid
+    np.testing.assert_allclose(stiff.deflection_m, rigid.deflection_m, atol=1e-3 * d_rigid)
