@@ -9,7 +9,7 @@ import pytest
 
 import flexpin
 from flexpin.analysis.pipeline import RESIDUAL_LIMIT, _check_finite_result
-from flexpin.errors import ModelError, StudyError
+from flexpin.errors import ModelError, RobotError, StudyError
 from flexpin.robot import build_arm
 from flexpin.study import registry as reg
 from tests.helpers import EXAMPLES, ROOT
@@ -72,7 +72,9 @@ def test_a_non_finite_link_value_is_refused():
 
 def _double_pendulum(tmp_path: Path) -> Path:
     """example-robot-data's simple double pendulum (joint limits opened: it ships [0, 0])."""
-    urdf = reg.share_dir() / "double_pendulum_description" / "urdf" / "double_pendulum_simple.urdf"
+    urdf, _ = reg.resolve_urdf(
+        "example-robot-data:double_pendulum_description/urdf/double_pendulum_simple.urdf"
+    )
     text = urdf.read_text().replace('lower="0"', 'lower="-6.3"').replace('upper="0"', 'upper="6.3"')
     (tmp_path / "dp.urdf").write_text(text)
     study = tmp_path / "dp.toml"
@@ -106,7 +108,10 @@ method = "quasistatic"
 
 
 def test_double_pendulum_runs_the_spatial_model_and_says_why(tmp_path):
-    pytest.importorskip("example_robot_data", reason="example-robot-data is not installed")
+    try:
+        reg.share_dir()
+    except RobotError:
+        pytest.skip("example-robot-data is not installed")
     study = flexpin.load_study(_double_pendulum(tmp_path))
     assert study.robot.urdf_path.exists()
     result = flexpin.analyze(study)

@@ -75,6 +75,7 @@ class _Run:
     joints: JointMotion | None = None  # the IK at the output samples (its conditioning is reported)
     spatial: bool | None = None  # the model chosen (:func:`_choose_structure`); None: not yet
     model_reason: str = ""  # why a planar arm runs the spatial model
+    planar_fallback: ArmStructure | None = None  # the exact planar model, when the modes chose spatial
 
     def reuse(self, stage: str, key: Hashable, make: Callable[[], T]) -> T:
         return make() if self.cache is None else self.cache.get(stage, key, make)
@@ -260,12 +261,45 @@ def _choose_structure(run: _Run, rigid: RigidMotion) -> ArmStructure:
         if f_spatial >= f_planar * (1.0 - MODE_MARGIN):
             run.spatial = False
             return planar
+        run.planar_fallback = planar
         reason = (
             f"its first out-of-plane mode ({f_spatial:.4g} Hz) lies below its first in-plane mode "
             f"({f_planar:.4g} Hz)"
         )
     run.spatial, run.model_reason = True, f"the planar model does not hold: {reason}"
     return spatial
+
+
+def _resolution(
+    run: _Run, structure: ArmStructure, cycles: int
+) -> tuple[ArmStructure, _Modes | None, int, float, bool]:
+    """The arm modes, the solver steps, the first frequency and smoothness, after the memory checks.
+
+    Raises:
+        ResourceError: The analysis would not fit in memory.
+    """
+    study, n_out = run.study, run.study.trajectory.samples
+    check_memory(run.arm, n_out, spatial=not structure.planar, cycles=cycles)
+    t0 = time.perf_counter()
+    arm_modes = _arm_modes(study, structure)
+    n_int, first_hz = _internal_steps(run, structure, arm_modes)
+    run.timed("solve", t0)
+    smooth = True
+    if n_int != n_out:
+        smooth = resolves_in_time(structure)
+        cause, key = _steps_cause(study, n_int, first_hz)
+        samples, what = (n_out, "trajectory.samples") if smooth else (n_int, key)
+        check_memory(
+            run.arm,
+            samples,
+            what,
+            not structure.planar,
+            steps=n_int,
+            cycles=cycles,
+            steps_cause=cause,
+            steps_key=key,
+        )
+    return structure, arm_modes, n_int, first_hz, smooth
 
 
 def _arm_modes(study: Study, structure: ArmStructure) -> _Modes | None:
@@ -447,32 +481,24 @@ def _analyze(study: Study, arm: ArmModel | None, cache: AnalysisCache | None) ->
     check_memory(run.arm, n_out, spatial=a.spatial, cycles=cycles)
     path, rigid = _rigid_stage(run, n_out)
     structure = _choose_structure(run, rigid)
-    if run.spatial and not a.spatial:
-        check_memory(run.arm, n_out, spatial=True, cycles=cycles)
-    t0 = time.perf_counter()
-    arm_modes = _arm_modes(study, structure)
-    n_int, first_hz = _internal_steps(run, structure, arm_modes)
-    run.timed("solve", t0)
-    if n_int != n_out:
-        smooth = resolves_in_time(structure)
-        cause, key = _steps_cause(study, n_int, first_hz)
-        samples, what = (n_out, "trajectory.samples") if smooth else (n_int, key)
-        check_memory(
-            run.arm,
-            samples,
-            what,
-            bool(run.spatial),
-            steps=n_int,
-            cycles=cycles,
-            steps_cause=cause,
-            steps_key=key,
-        )
-        if not smooth:
-            # abrupt loads: the rigid motion and the structure at every solver step; smooth ones are
-            # interpolated between the output samples by the solver
-            path, rigid = _rigid_stage(run, n_int)
-            structure = _structure(run, rigid)
-            arm_modes = _arm_modes(study, structure)
+    while True:  # the spatial model chosen by the modes alone falls back to the exact planar one
+        try:
+            structure, arm_modes, n_int, first_hz, smooth = _resolution(run, structure, cycles)
+            break
+        except ResourceError:
+            if run.planar_fallback is None:
+                raise
+            structure, run.planar_fallback, run.spatial = run.planar_fallback, None, False
+            run.model_reason = (
+                "the planar model runs: the spatial model, whose first (out-of-plane) mode lies lower, "
+                "does not fit in memory"
+            )
+    if n_int != n_out and not smooth:
+        # abrupt loads: the rigid motion and the structure at every solver step; smooth ones are
+        # interpolated between the output samples by the solver
+        path, rigid = _rigid_stage(run, n_int)
+        structure = _structure(run, rigid)
+        arm_modes = _arm_modes(study, structure)
     stride = path.time_s.size // n_out
     t0 = time.perf_counter()
     response = elastic_response(
