@@ -107,11 +107,14 @@ def _print_summary(say: _Console, study: Any, result: Any) -> None:
         say(f"  end rotation: max {turn * 1e3:.4g} mrad (elastic, small-angle)")
         freqs = ", ".join(f"{f:.4g}" for f in result.arm_frequencies_hz[:3])
         say(f"  arm frequencies: {freqs} Hz")
+        if result.model is not None:
+            say(f"  model: {result.model}" + (f" ({result.model_reason})" if result.model_reason else ""))
         for name, link in (result.links or {}).items():
             say(
                 f"  link {name:>8}: alone {link['first_frequency_hz']:8.4g} Hz, max stress "
                 f"{link['max_stress_pa'] / 1e6:8.4g} MPa, max tip deflection "
                 f"{link['max_tip_deflection_m'] * 1e3:.4g} mm"
+                + (f", safety factor {link['safety_factor']:.3g}" if "safety_factor" in link else "")
             )
     rigid = getattr(result.arm, "rigid_links", ())
     if rigid:

@@ -51,6 +51,7 @@ class RobotSpec:
         length_ratio: l_last / l_first of the two flexible links at constant total length, or ``None``.
         mass_mode: ``"section"`` (link inertia rebuilt from the beam) or ``"urdf"`` (kept).
         joint_limits_rad: Joint name to ``(lower, upper)`` replacing the model's position limits.
+        check_limits: Warn when a joint's torque or velocity exceeds its URDF effort or velocity limit.
     """
 
     urdf_path: Path | None
@@ -66,6 +67,7 @@ class RobotSpec:
     length_ratio: float | None
     mass_mode: str
     joint_limits_rad: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    check_limits: bool = True
 
     @cached_property
     def digest(self) -> str:
@@ -150,6 +152,10 @@ class AnalysisOptions:
     timoshenko: bool = False
     geometric_stiffness: bool = False
     spatial: bool = False
+    #: An equilibrium residual above the check's limit is a warning instead of an error.
+    allow_residual: bool = False
+    #: Links whose safety factor is below this are warned about (``None``: 1.0 with a yield strength).
+    min_safety_factor: float | None = None
 
 
 @dataclass(frozen=True)
