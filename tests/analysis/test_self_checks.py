@@ -135,6 +135,26 @@ def test_a_planar_arm_stiff_out_of_its_plane_runs_planar():
     assert result.model == "planar" and result.model_reason is None and result.structure.planar
 
 
+def test_in_plane_only_runs_the_planar_model_and_says_so():
+    quick = {"trajectory.samples": 16, "analysis.method": "quasistatic"}
+    auto = flexpin.analyze(flexpin.load_study(SEED, quick))
+    planar = flexpin.analyze(flexpin.load_study(SEED, {**quick, "analysis.in_plane_only": True}))
+    assert auto.model == "spatial" and planar.model == "planar" and planar.structure.planar
+    assert "in_plane_only" in planar.model_reason
+    # the in-plane response is the same; only the spatial model sees the lower out-of-plane mode
+    np.testing.assert_allclose(planar.deviation_m, auto.deviation_m, rtol=1e-8, atol=1e-12)
+    assert planar.arm_frequencies_hz[0] == pytest.approx(auto.arm_frequencies_hz[1], rel=1e-6)
+    assert auto.arm_frequencies_hz[0] < 0.9 * planar.arm_frequencies_hz[0]
+
+
+def test_in_plane_only_is_refused_with_the_spatial_model_or_on_a_spatial_arm():
+    with pytest.raises(StudyError, match="exclude each other"):
+        flexpin.load_study(SEED, {"analysis.in_plane_only": True, "analysis.spatial": True})
+    study = flexpin.load_study(EXAMPLES / "ur5_line.toml", {"analysis.in_plane_only": True})
+    with pytest.raises(StudyError, match="not planar"):
+        flexpin.analyze(study)
+
+
 def _weak_seed(tmp_path: Path, effort: float, velocity: float) -> Path:
     text = (ROOT / "robots" / "two_link.urdf").read_text()
     text = text.replace('effort="1000" velocity="100"', f'effort="{effort}" velocity="{velocity}"')

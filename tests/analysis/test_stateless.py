@@ -69,9 +69,6 @@ def test_a_urdf_rewritten_in_place_changes_the_second_result(tmp_path):
 UNCHANGED = {
     "robot.initial_q_rad[0]": "the IK's first guess: the same elbow branch is found from a guess 10 % off",
     "robot.initial_q_rad[1]": "the IK's first guess: the same elbow branch is found from a guess 10 % off",
-    "material.poisson_ratio": "it only sets the default shear modulus, and the planar Euler-Bernoulli "
-    "model has neither shear (no Timoshenko) nor torsion",
-    "material.shear_modulus_pa": "the planar Euler-Bernoulli model has neither shear nor torsion",
     "ik.tolerance_rad": "Newton runs on until the residual is below 1e-12 m whatever the step tolerance",
     "ik.min_iterations": "ditto: more iterations past convergence change nothing",
     "ik.max_iterations": "a bound that the converging Newton does not reach",

@@ -48,7 +48,10 @@ def test_export_out_is_a_file(tmp_path, capsys):
 
 @needs_ccx
 def test_exported_deck_runs_in_calculix(tmp_path):
-    assert main(["export", "--format", "ccx", "--out", str(tmp_path)]) == 0
+    assert (
+        main(["export", "--set", "analysis.in_plane_only=true", "--format", "ccx", "--out", str(tmp_path)])
+        == 0
+    )
     u, freqs = run_ccx((tmp_path / "arm.inp").read_text(), tmp_path / "run")
     np.testing.assert_allclose(freqs[:3], [49.21, 138.31, 578.27], rtol=2e-4)
     assert np.abs(u).max() > 1e-4

@@ -23,7 +23,10 @@ SIDE = 500e-6**0.5
 
 
 def _seed(**overrides: object):
-    study = with_overrides(load_study(None), {"analysis.method": "quasistatic", **overrides})
+    """The seed arm at one sample: its planar model (the in-plane response, as the paper's FE model)
+    unless ``analysis.spatial`` is given."""
+    planar = {} if "analysis.spatial" in overrides else {"analysis.in_plane_only": True}
+    study = with_overrides(load_study(None), {"analysis.method": "quasistatic", **planar, **overrides})
     return analyze(study).structure
 
 

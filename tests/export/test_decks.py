@@ -41,7 +41,9 @@ DAT = """
 
 @pytest.fixture(scope="module")
 def seed():
-    return analyze(with_overrides(load_study(None), {"analysis.method": "quasistatic"}))
+    return analyze(
+        with_overrides(load_study(None), {"analysis.method": "quasistatic", "analysis.in_plane_only": True})
+    )
 
 
 def test_read_dat_takes_the_static_block_and_the_eigenvalues():
@@ -119,7 +121,12 @@ def test_sections_other_than_solid_ones_are_refused_by_name():
 
 def test_joint_springs_are_refused(tmp_path):
     study = with_overrides(
-        load_study(None), {"analysis.method": "quasistatic", "joints.stiffness_nm_rad": {"j3": 5e3}}
+        load_study(None),
+        {
+            "analysis.method": "quasistatic",
+            "analysis.in_plane_only": True,
+            "joints.stiffness_nm_rad": {"j3": 5e3},
+        },
     )
     structure = analyze(study).structure
     with pytest.raises(ModelError, match="joint springs"):

@@ -244,11 +244,28 @@ def _choose_structure(run: _Run, rigid: RigidMotion) -> ArmStructure:
     ``run.spatial``.
     """
     a = run.study.analysis
+    if a.in_plane_only and run.arm.plane_normal is None:
+        raise StudyError(
+            "analysis.in_plane_only: the arm is not planar (its joint axes are not parallel)",
+            key="analysis.in_plane_only",
+        )
     if a.spatial or run.arm.plane_normal is None:
         run.spatial = True
         return _structure(run, rigid, True)
     planar = _structure(run, rigid, False)
     reason = planar.off_plane
+    if a.in_plane_only:
+        if reason:
+            raise StudyError(
+                f"analysis.in_plane_only: the planar model does not hold ({reason})",
+                key="analysis.in_plane_only",
+            )
+        run.spatial = False
+        run.model_reason = (
+            "the planar model runs by analysis.in_plane_only: the in-plane response only, out-of-plane "
+            "modes are not computed"
+        )
+        return planar
     if not reason:
         try:
             check_memory(run.arm, run.study.trajectory.samples, spatial=True)

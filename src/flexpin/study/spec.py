@@ -156,6 +156,9 @@ class AnalysisOptions:
     allow_residual: bool = False
     #: Links whose safety factor is below this are warned about (``None``: 1.0 with a yield strength).
     min_safety_factor: float | None = None
+    #: A planar arm runs the planar model (the in-plane response only) even when its out-of-plane
+    #: modes lie lower, as the seed paper's own FE model did.
+    in_plane_only: bool = False
 
 
 @dataclass(frozen=True)

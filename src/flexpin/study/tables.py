@@ -293,6 +293,7 @@ def resolve_analysis(t: dict[str, Any]) -> tuple[AnalysisOptions, dict[str, Any]
         "spatial",
         "allow_residual",
         "min_safety_factor",
+        "in_plane_only",
     )
     ck.check_keys(t, keys, "analysis")
     method = ck.choice(
@@ -322,4 +323,13 @@ def resolve_analysis(t: dict[str, Any]) -> tuple[AnalysisOptions, dict[str, Any]
     raw["allow_residual"] = allow
     if safety is not None:
         raw["min_safety_factor"] = safety
-    return AnalysisOptions(method, zeta, steps, cycles, modes, timo, geo, spatial, allow, safety), raw
+    in_plane = ck.boolean(t.get("in_plane_only", False), "analysis.in_plane_only")
+    if in_plane and spatial:
+        raise StudyError(
+            "analysis.in_plane_only and analysis.spatial exclude each other: choose one model",
+            key="analysis.in_plane_only",
+        )
+    if in_plane:
+        raw["in_plane_only"] = True
+    options = AnalysisOptions(method, zeta, steps, cycles, modes, timo, geo, spatial, allow, safety, in_plane)
+    return options, raw
