@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import base64
 import importlib.util
+import os
 import re
+import subprocess
+import sys
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -24,6 +27,23 @@ def synthetic_module() -> Any:
     assert spec.loader is not None
     spec.loader.exec_module(module)
     return module
+
+
+def live_server(port: int) -> subprocess.Popen[str]:
+    """A ``flexpin.viz.serve`` of the synthetic motion asked for ``port``, in its own process (pipes open).
+
+    The server prints its URL once it listens; read ``stdout`` to wait for it, and terminate the process.
+    """
+    script = (
+        f"import sys; sys.path.insert(0, {str(ROOT)!r})\n"
+        "from tests.viz.helpers import synthetic_module\n"
+        "from flexpin.viz import serve\n"
+        f"serve(synthetic_module().synthetic_data(n_samples=8), speed=0.1, port={port})\n"
+    )
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
+    return subprocess.Popen(
+        [sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env
+    )
 
 
 def decode_commands(commands: list[tuple[str, str, bytes]]) -> list[dict[str, Any]]:

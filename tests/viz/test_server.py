@@ -11,14 +11,12 @@ import base64
 import os
 import re
 import socket
-import subprocess
-import sys
 from collections.abc import Iterator
 
 import pytest
 
 from flexpin.viz.server import allowed_hosts
-from tests.viz.helpers import ROOT
+from tests.viz.helpers import live_server
 
 TIMEOUT_S = 30.0
 
@@ -29,16 +27,7 @@ def server() -> Iterator[tuple[int, int]]:
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
-    script = (
-        f"import sys; sys.path.insert(0, {str(ROOT)!r})\n"
-        "from tests.viz.helpers import synthetic_module\n"
-        "from flexpin.viz import serve\n"
-        f"serve(synthetic_module().synthetic_data(n_samples=8), speed=0.1, port={port})\n"
-    )
-    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
-    proc = subprocess.Popen(
-        [sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env
-    )
+    proc = live_server(port)
     try:
         assert proc.stdout is not None
         line = proc.stdout.readline()  # printed once the server listens

@@ -32,6 +32,7 @@ from tests.viz.helpers import (
     commands_in_page,
     decode_commands,
     hostile_package,
+    live_server,
     mesh_urdf,
     references_in_commands,
     synthetic_module,
@@ -310,16 +311,7 @@ def test_serve_on_a_taken_port_picks_another(tmp_path):
         busy.bind(("127.0.0.1", 0))
         busy.listen()
         port = busy.getsockname()[1]
-        script = (
-            f"import sys; sys.path.insert(0, {str(ROOT / 'tests')!r})\n"
-            "from tests.viz.helpers import synthetic_module\n"
-            "from flexpin.viz import serve\n"
-            f"serve(synthetic_module().synthetic_data(n_samples=8), speed=0.1, port={port})\n"
-        )
-        env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
-        proc = subprocess.Popen(
-            [sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env
-        )
+        proc = live_server(port)
         try:
             lines = [proc.stdout.readline() for _ in range(2)]
             assert f"port {port} on 127.0.0.1 is taken" in lines[0], lines
