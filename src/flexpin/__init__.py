@@ -17,6 +17,7 @@ __version__ = "0.1.0"
 __all__ = [
     "AnalysisCache",
     "FlexpinError",
+    "JointTrajectory",
     "Result",
     "Study",
     "analyze",
@@ -29,6 +30,7 @@ __all__ = [
 _HOMES = {
     "AnalysisCache": "flexpin.analysis",
     "FlexpinError": "flexpin.errors",
+    "JointTrajectory": "flexpin.motion",
     "Result": "flexpin.analysis",
     "Study": "flexpin.study",
     "analyze": "flexpin.analysis",

@@ -92,21 +92,51 @@ def _stdout_closed() -> None:
         os.close(devnull)
 
 
-def _print_summary(say: _Console, study: Any, result: Any) -> None:
-    say(
-        f"flexpin run: {study.path}  ({result.time_s.size} samples, period {result.path.period_s:g} s, "
-        f"method {study.analysis.method})"
+def _move_lines(study: Any, result: Any) -> list[str]:
+    """The summary lines of a move from rest: during the move, the ringing after it, the settling."""
+    tol = study.analysis.settle_tolerance_m
+    settle = (
+        f"{result.settling_time_s * 1e3:.4g} ms after the move (band {tol * 1e3:.3g} mm)"
+        if result.settling_time_s is not None
+        else f"not within the hold (band {tol * 1e3:.3g} mm)"
     )
+    freqs_end = ", ".join(f"{f:.4g}" for f in result.arm_frequencies_end_hz[:3])
+    return [
+        f"  during the move (0 to {result.move_end_s:g} s): largest deflection "
+        f"{result.max_deflection_during_move_m * 1e3:.4g} mm",
+        f"  residual vibration after it: {result.residual_vibration_m * 1e3:.4g} mm",
+        f"  settled: {settle}",
+        f"  arm frequencies at the last pose: {freqs_end} Hz",
+    ]
+
+
+def _print_summary(say: _Console, study: Any, result: Any) -> None:
+    move = result.motion == "move"
+    span = (
+        f"{result.time_s.size} samples every {result.time_s[1] - result.time_s[0]:g} s over "
+        f"{result.time_s[-1]:g} s"
+        if move
+        else f"{result.time_s.size} samples, period {result.path.period_s:g} s"
+    )
+    say(f"flexpin run: {study.path}  ({span}, method {study.analysis.method})")
     if result.max_abs_deflection_m is not None:
         turn = np.linalg.norm(result.end_rotation_rad, axis=1).max()
         say(f"  end-point error |FB - RB|: max {result.max_abs_deflection_m * 1e3:.4g} mm (3-D)")
+        if move:
+            for line in _move_lines(study, result):
+                say(line)
+        what = (
+            "|deflection| (a joint motion)"
+            if study.trajectory.in_joint_space
+            else "its in-plane normal component"
+        )
         say(
             f"  deviation: max {result.max_abs_deviation_m * 1e3:.4g} mm, "
-            f"rms {result.rms_deviation_m * 1e3:.4g} mm (its in-plane normal component)"
+            f"rms {result.rms_deviation_m * 1e3:.4g} mm ({what})"
         )
         say(f"  end rotation: max {turn * 1e3:.4g} mrad (elastic, small-angle)")
         freqs = ", ".join(f"{f:.4g}" for f in result.arm_frequencies_hz[:3])
-        say(f"  arm frequencies: {freqs} Hz")
+        say(f"  arm frequencies{' at the first pose' if move else ''}: {freqs} Hz")
         if result.model is not None:
             say(f"  model: {result.model}" + (f" ({result.model_reason})" if result.model_reason else ""))
         for name, link in (result.links or {}).items():

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from flexpin import fem
 from flexpin.analysis.cache import AnalysisCache, content_key
 from flexpin.analysis.limits import check_memory
+from flexpin.analysis.moves import move_metrics, rest_joint_motion, rest_path, rigid_joints, with_motion
 from flexpin.analysis.result import Result, resolved_study
 from flexpin.analysis.warnings import (
     add_safety_factors,
@@ -36,15 +37,22 @@ from flexpin.analysis.warnings import (
     safety_warnings,
 )
 from flexpin.base.fourier import resample
-from flexpin.elastic.deflection import deviation
+from flexpin.elastic.deflection import deviation, end_deflection
 from flexpin.elastic.links import link_frequency_hz, resonance_warnings
-from flexpin.elastic.response import elastic_response, resolves_in_time
+from flexpin.elastic.response import elastic_response, resolves_in_time, world_fields
 from flexpin.elastic.whole_arm import ArmStructure, build_structure
 from flexpin.errors import ModelError, ResourceError, StudyError, UsageError
 from flexpin.fem.reduction import excited_modes
 from flexpin.motion.dynamics import RigidMotion, rigid_motion
 from flexpin.motion.ik import JointMotion, conditioning_warning, solve_ik
 from flexpin.motion.links import link_kinematics
+from flexpin.motion.moves import (
+    JointTrajectory,
+    joint_motion,
+    joint_task_path,
+    move_task_path,
+    trajectory_spec,
+)
 from flexpin.motion.path import TaskPath, sample_path
 from flexpin.robot.arm import build_arm, kinematic_arm
 from flexpin.robot.beams import beam_specs, section_arm
@@ -176,7 +184,7 @@ def _joint_motion(run: _Run, path: TaskPath, n: int) -> JointMotion:
     """
     study, arm = run.study, run.arm
     n_out = study.trajectory.samples
-    if n <= n_out or n % n_out or study.trajectory.kind == "seed_inp":
+    if n <= n_out or n % n_out or study.trajectory.kind in ("seed_inp", "move"):
         return solve_ik(arm, path, study.ik, study.initial_q_rad)
     coarse_path = sample_path(study.trajectory, study.payload, n_out)
     coarse = run.reuse(
@@ -195,15 +203,33 @@ def _joint_motion(run: _Run, path: TaskPath, n: int) -> JointMotion:
 def _rigid_stage(run: _Run, n: int) -> tuple[TaskPath, RigidMotion]:
     """Task path, IK and RNEA at n samples per period (times added to the run's timing)."""
     study, arm = run.study, run.arm
-    t0 = time.perf_counter()
-    path = sample_path(study.trajectory, study.payload, n)
-    run.timed("trajectory", t0)
+    traj = study.trajectory
     t0 = time.perf_counter()
     ik_key = _ik_key(run, n)
+    if traj.in_joint_space:  # the joint motion is given: the path is its forward kinematics
+        joints = run.reuse("ik", ik_key, lambda: joint_motion(arm, traj, n))
+        path = run.reuse(
+            "path", (ik_key, run.payload_key), lambda: joint_task_path(arm, traj, study.payload, joints)
+        )
+        run.timed("trajectory", t0)
+        return _rigid_of(run, path, joints, n, ik_key)
+    path = (
+        move_task_path(traj, study.payload, n) if traj.kind == "move" else sample_path(traj, study.payload, n)
+    )
+    run.timed("trajectory", t0)
+    t0 = time.perf_counter()
     joints = run.reuse("ik", ik_key, lambda: _joint_motion(run, path, n))
-    if n == study.trajectory.samples:
-        run.joints = joints
     run.timed("kinematics", t0)
+    return _rigid_of(run, path, joints, n, ik_key)
+
+
+def _rigid_of(
+    run: _Run, path: TaskPath, joints: JointMotion, n: int, ik_key: Hashable
+) -> tuple[TaskPath, RigidMotion]:
+    """Link kinematics and RNEA along a joint motion (reused by the content of what they read)."""
+    arm = run.arm
+    if n == run.study.trajectory.samples and not run.study.trajectory.in_joint_space:
+        run.joints = joints
     t0 = time.perf_counter()
     links = run.reuse("link kinematics", ik_key, lambda: link_kinematics(arm, joints))
     rnea_key = (arm.digest, ik_key, run.payload_key)
@@ -376,7 +402,22 @@ def _steps_cause(study: Study, steps: int, first_hz: float) -> tuple[str, str]:
 
 def _smooth(run: _Run) -> bool:
     key = (run.path_key, run.payload_key)
+    if run.study.trajectory.in_joint_space:  # the path is the forward kinematics of the joint motion
+        return run.reuse("smooth loads", key, lambda: _joint_loads_smooth(run))
     return run.reuse("smooth loads", key, lambda: loads_are_smooth(run.study))
+
+
+def _joint_loads_smooth(run: _Run, harmonics: int = 16, share: float = 1e-6) -> bool:
+    """:func:`loads_are_smooth` for a periodic joint motion: its joint and end accelerations, the payload."""
+    traj, n = run.study.trajectory, 4096
+    joints = joint_motion(run.arm, traj, n)
+    path = joint_task_path(run.arm, traj, run.study.payload, joints)
+    for signal in (joints.a, path.acceleration_m_s2, path.payload_force_n, path.payload_moment_nm):
+        power = np.sum(np.abs(np.fft.rfft(signal, axis=0)[1:]) ** 2, axis=1)
+        total = float(power.sum())
+        if total > 0.0 and float(power[harmonics:].sum()) > share * total:
+            return False
+    return True
 
 
 def loads_are_smooth(study: Study, harmonics: int = 16, share: float = 1e-6) -> bool:
@@ -424,7 +465,12 @@ def steps_per_period(
     return n
 
 
-def analyze(study: Study, arm: ArmModel | None = None, cache: AnalysisCache | None = None) -> Result:
+def analyze(
+    study: Study,
+    arm: ArmModel | None = None,
+    cache: AnalysisCache | None = None,
+    motion: JointTrajectory | None = None,
+) -> Result:
     """Run a study: rigid motion, the whole arm's elastic response, the deviation of the path.
 
     Args:
@@ -435,17 +481,24 @@ def analyze(study: Study, arm: ArmModel | None = None, cache: AnalysisCache | No
             ``robot.urdf``); by default built from the study.
         cache: Reuse of stage results across related analyses (a sweep's points); ``None``: nothing is
             reused and the call depends on its arguments only.
+        motion: A joint motion that replaces the study's trajectory (:class:`JointTrajectory`: a move
+            from rest, or one period of a cycle with ``periodic=True``).
 
     Returns:
-        The result with every field of the result contract.
+        The result with every field of the result contract (a move from rest adds its own: the
+        largest deflection during the move, the residual vibration, the settling time).
 
     Raises:
         FlexpinError: The study cannot be analysed (the message says why); ``UsageError`` for
             arguments of the wrong type; ``ResourceError`` when it would not fit in memory.
     """
     _check_arguments("analyze", study, arm, cache)
+    if motion is not None and not isinstance(motion, JointTrajectory):
+        raise UsageError(
+            f"analyze: motion must be a flexpin JointTrajectory or None, got {type(motion).__name__}"
+        )
     with _numerics():
-        result = _analyze(study, arm, cache)
+        result = _analyze(study, arm, cache, motion)
     _check_finite_result(result)
     return result
 
@@ -497,8 +550,14 @@ def _non_finite(value: Any, where: str) -> str:
     return f"{where}[{', '.join(str(int(i)) for i in first)}]" if arr.ndim else where
 
 
-def _analyze(study: Study, arm: ArmModel | None, cache: AnalysisCache | None) -> Result:
+def _analyze(
+    study: Study, arm: ArmModel | None, cache: AnalysisCache | None, motion: JointTrajectory | None = None
+) -> Result:
     run = _start(study, arm, cache)
+    if motion is not None:
+        run.study = study = with_motion(study, trajectory_spec(motion, run.arm), motion)
+    if study.trajectory.from_rest:
+        return _analyze_move(run)
     a, n_out = study.analysis, study.trajectory.samples
     cycles = a.cycles if a.method == "transient" else 0
     check_memory(run.arm, n_out, spatial=a.spatial, cycles=cycles)
@@ -541,6 +600,66 @@ def _analyze(study: Study, arm: ArmModel | None, cache: AnalysisCache | None) ->
     return _result(run, path, rigid, structure, response, stride, n_int)
 
 
+#: Newmark steps per period of the third arm mode of a move (the highest of the few modes that carry its
+#: response; halving the step then changes the residual vibration by < 0.5 % on the seed arm).
+MOVE_STEPS_PER_MODE = 96
+
+
+def _move_substeps(study: Study, frequencies_hz: NDArray[np.float64]) -> int:
+    """Newmark steps per output step of a move: ``analysis.time_step_s``, else 96 per third-mode period."""
+    step = study.trajectory.period_s / study.trajectory.samples
+    given = study.analysis.time_step_s
+    if given is not None:
+        return max(1, int(np.ceil(step / given - 1e-9)))
+    f = float(frequencies_hz[min(2, len(frequencies_hz) - 1)])
+    return max(1, int(np.ceil(MOVE_STEPS_PER_MODE * f * step - 1e-9)))
+
+
+def _analyze_move(run: _Run) -> Result:
+    """A move from rest: marched once from static equilibrium at its first pose, output at every sample."""
+    study = run.study
+    a, n = study.analysis, study.trajectory.samples
+    check_memory(run.arm, n, spatial=a.spatial)
+    path, rigid = _rigid_stage(run, n)
+    structure = _choose_structure(run, rigid)
+    check_memory(run.arm, n, spatial=not structure.planar)
+    t0 = time.perf_counter()
+    arm_modes = _arm_modes(study, structure)
+    rest_load = None
+    substeps = 1
+    if a.method == "transient":
+        freqs = (arm_modes or fem.modes(structure.K[0], structure.M[0], min(3, structure.K.shape[1])))[0]
+        first_hz = float(freqs[0])
+        if not np.isfinite(first_hz) or first_hz <= 0.0:
+            raise ModelError(
+                f"the arm's first natural frequency is {first_hz:g} Hz: a dynamic analysis needs a "
+                "positive one"
+            )
+        substeps = _move_substeps(study, freqs)
+        check_memory(run.arm, n, spatial=not structure.planar, steps=n * substeps)
+        rest_rigid = rigid_motion(
+            run.arm, rest_path(path, study.payload), rest_joint_motion(rigid_joints(rigid))
+        )
+        rest_load = _structure(run, rest_rigid, not structure.planar).F[0]
+    run.timed("structure", t0)
+    t0 = time.perf_counter()
+    response = elastic_response(
+        structure,
+        rigid,
+        path.period_s,
+        a.method,
+        a.damping_ratio,
+        a.modes,
+        1,
+        geometric_stiffness=a.geometric_stiffness,
+        steps=n * substeps,
+        arm_modes=arm_modes,
+        rest_load=rest_load,
+    )
+    run.timed("solve", t0)
+    return _result(run, path, rigid, structure, response, 1, n * substeps)
+
+
 def _result(
     run: _Run,
     path: TaskPath,
@@ -553,11 +672,19 @@ def _result(
     """The result at the output samples, with the link table and the warnings."""
     t0 = time.perf_counter()
     out = slice(None, None, stride)
+    traj = run.study.trajectory
+    normal = traj.normal
+    if traj.in_joint_space:  # no path plane given: the arm's plane, or world z
+        normal = run.arm.plane_normal
     dev = deviation(
         rigid.end_position_m[out],
         response.end_deflection_m[out],
         path.deviation_direction[out],
-        run.study.trajectory.normal,
+        normal,
+        magnitude=traj.in_joint_space,
+    )
+    move = (
+        _move_fields(run, structure, response, path.time_s[out], dev.deflection_m) if traj.from_rest else {}
     )
     alone = (run.arm.digest, run.study.analysis.timoshenko, structure.planar)
     frequencies = run.reuse("link frequencies", alone, lambda: _link_frequencies(structure))
@@ -568,7 +695,8 @@ def _result(
     if run.arm.plane_normal is not None and not structure.planar:  # out-of-plane modes may rest
         shapes = fem.modes(structure.K[0], structure.M[0], len(response.arm_frequencies_hz))[1]
         excited = [int(m) for m in excited_modes(shapes, structure.F)]
-    warnings += resonance_warnings(structure, path.period_s, response.arm_frequencies_hz, excited)
+    if not traj.from_rest:  # a move has no period whose harmonics could meet a mode
+        warnings += resonance_warnings(structure, path.period_s, response.arm_frequencies_hz, excited)
     warnings += large_deflection_warnings(links)
     warnings += _plausibility(run, structure, response, links, path, rigid, stride)
     run.timed("recovery", t0)
@@ -598,6 +726,7 @@ def _result(
         warnings=tuple(warnings),
         model="spatial" if run.spatial else "planar",
         model_reason=run.model_reason or None,
+        **move,
         arm=run.arm,
         path=path,
         rigid=rigid,
@@ -606,6 +735,36 @@ def _result(
         stride=stride,
         steps=steps,
     )
+
+
+def _move_fields(
+    run: _Run,
+    structure: ArmStructure,
+    response: Any,
+    time_s: NDArray[np.float64],
+    deflection: NDArray[np.float64],
+) -> dict[str, Any]:
+    """The result fields of a move: its metrics and the arm's frequencies at the last pose."""
+    K, M, F = structure.K[-1], structure.M[-1], structure.F[-1]
+    u_end = fem.static(K, F)
+    trans, rot = world_fields(structure, u_end[None])
+    static_end = end_deflection(
+        trans[:, structure.end_node], rot[:, structure.end_node], structure.end_offset_m[-1:]
+    )[0]
+    move = run.study.trajectory.move
+    assert move is not None
+    metrics = move_metrics(
+        time_s, deflection, static_end, move.move_end_s, run.study.analysis.settle_tolerance_m
+    )
+    count = min(run.study.analysis.modes, K.shape[0])
+    return {
+        "motion": "move",
+        "move_end_s": metrics.move_end_s,
+        "max_deflection_during_move_m": metrics.max_deflection_during_move_m,
+        "residual_vibration_m": metrics.residual_vibration_m,
+        "settling_time_s": metrics.settling_time_s,
+        "arm_frequencies_end_hz": fem.frequencies(K, M, count),
+    }
 
 
 #: The largest equilibrium residual accepted (relative; round-off is about 1e-12): above it the analysis

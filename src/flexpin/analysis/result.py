@@ -74,6 +74,19 @@ class Result:
     model: str | None = None
     #: Why a planar arm ran the spatial model (``None``: it did not, or it was asked to).
     model_reason: str | None = None
+    #: ``"periodic"`` (a cycle, its steady state) or ``"move"`` (a motion from rest, marched in time).
+    motion: str = "periodic"
+    #: A move: when the (last) move ends [s].
+    move_end_s: float | None = None
+    #: A move: the largest |deflection| while it moves [m].
+    max_deflection_during_move_m: float | None = None
+    #: A move: the largest distance of the deflection from the final static one after it ends [m].
+    residual_vibration_m: float | None = None
+    #: A move: the time after its end until the vibration stays in the settle band [s] (``None``: not
+    #: within the hold; written as null).
+    settling_time_s: float | None = None
+    #: A move: the arm's natural frequencies at the last pose [Hz].
+    arm_frequencies_end_hz: NDArray[np.float64] | None = None
     arm: ArmModel | None = field(default=None, repr=False, compare=False)
     path: TaskPath | None = field(default=None, repr=False, compare=False)
     rigid: RigidMotion | None = field(default=None, repr=False, compare=False)
@@ -125,7 +138,7 @@ class Result:
             if f.name in _INTERNAL or f.name == "schema":
                 continue
             value = getattr(self, f.name)
-            if value is not None:
+            if value is not None or (f.name == "settling_time_s" and self.motion == "move"):
                 out[f.name] = list(value) if isinstance(value, tuple) else value
         return out
 

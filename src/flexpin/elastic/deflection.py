@@ -125,6 +125,7 @@ def deviation(
     deflection_m: FloatArray,
     direction: FloatArray,
     plane_normal: FloatArray | None = None,
+    magnitude: bool = False,
 ) -> Deviation:
     """Flexible path, its path-frame split and the signed deviation along the path normal.
 
@@ -133,12 +134,14 @@ def deviation(
         deflection_m: (N, 3) elastic displacement of the end frame [m].
         direction: (N, 3) unit normal of the path at each sample (radial outward for a circle).
         plane_normal: (3,) normal of the path plane; ``None``: world z.
+        magnitude: The deviation is |deflection| (a joint motion, which has no path plane) instead of
+            its signed in-plane normal component.
 
     Returns:
         The :class:`Deviation`.
     """
     d = np.asarray(deflection_m, dtype=float)
-    dev = np.einsum("ij,ij->i", d, direction)
+    dev = np.linalg.norm(d, axis=1) if magnitude else np.einsum("ij,ij->i", d, direction)
     frame = path_frame(direction, np.array([0.0, 0.0, 1.0]) if plane_normal is None else plane_normal)
     split = np.einsum("kij,kj->ki", frame, d)
     return Deviation(

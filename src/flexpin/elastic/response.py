@@ -110,10 +110,13 @@ def _dynamic_u(
     cycles: int,
     steps: int,
     reduced: bool,
+    rest_load: FloatArray | None = None,
 ) -> FloatArray:
     """The displacements at the samples: the periodic orbit, or the transient's last period from rest.
 
-    Reduced: solved on the Ritz basis, u recovered by the mode-acceleration method.
+    With ``rest_load`` (a move): marched once from rest in static equilibrium under that load, the
+    matrices and loads linear in time between the samples. Reduced: solved on the Ritz basis, u recovered
+    by the mode-acceleration method.
     """
     K, M, F = structure.K, structure.M, structure.F
     basis = fem.ritz_basis(K, M, F, static_u=u_qs, factors=factors) if reduced else None
@@ -128,7 +131,12 @@ def _dynamic_u(
         Kd, Cd = Kr + Gr, beta * Kr
     n = F.shape[0]
     sub, between = steps // n, "trigonometric"
-    if method == "periodic":
+    if rest_load is not None:  # the reduced system's own static equilibrium under the rest load
+        K0 = K[0] if basis is None else Kr[0]
+        f0 = rest_load if basis is None else rest_load @ basis
+        u0 = np.linalg.solve(K0, f0)
+        orbit = fem.transient_series(Md, Cd, Kd, Fd, period_s, 1, u0=u0, substeps=sub, interpolation="linear")
+    elif method == "periodic":
         orbit = fem.periodic_series(Md, Cd, Kd, Fd, period_s, sub, interpolation=between)
     else:
         orbit = fem.transient_series(Md, Cd, Kd, Fd, period_s, cycles, substeps=sub, interpolation=between)
@@ -152,6 +160,7 @@ def elastic_response(
     check_every: int = 1,
     steps: int | None = None,
     arm_modes: tuple[FloatArray, FloatArray] | None = None,
+    rest_load: FloatArray | None = None,
 ) -> ElasticResponse:
     """Solve the arm's elastic motion and recover what the result needs.
 
@@ -175,6 +184,9 @@ def elastic_response(
             response is kept at the N samples.
         arm_modes: ``fem.modes(K[0], M[0], min(modes, nf))`` of the structure solved (after the
             geometric stiffness), when the caller has it already.
+        rest_load: (nf,) for a move from rest (``transient``): the load on the arm at rest before the
+            motion starts (gravity, a payload force); the march starts at rest in static equilibrium
+            under it and runs once over the N samples (not periodic: linear in time between them).
 
     Returns:
         The :class:`ElasticResponse`.
@@ -208,7 +220,7 @@ def elastic_response(
         # keeps its out-of-plane modes at rest, and they do not set the damping)
         excited = excited_modes(shapes, structure.F)
         beta = 2.0 * damping_ratio / (2.0 * np.pi * float(freqs[excited[0] if excited.size else 0]))
-        u = _dynamic_u(structure, u_qs, factors, beta, period_s, method, cycles, fine, reduced)
+        u = _dynamic_u(structure, u_qs, factors, beta, period_s, method, cycles, fine, reduced, rest_load)
     del factors  # N factors of nf^2 values: not kept through the recovery
     ends = fem.end_forces(
         structure.frame, structure.frame_dofs(u), structure.element_axes, structure.element_loads
@@ -218,7 +230,7 @@ def elastic_response(
     trans, rot = world_fields(structure, u)
     end = end_deflection(trans[:, structure.end_node], rot[:, structure.end_node], structure.end_offset_m)
     peak_stress, peak_trans = stress.max(axis=0), np.linalg.norm(trans, axis=-1).max(axis=0)
-    if fine > len(u):  # the resolved response between the samples
+    if fine > len(u) and rest_load is None:  # the resolved response between the samples
         peak_stress = fem.stresses(structure.frame, resample(ends, fine)).max(axis=0)
         peak_trans = np.linalg.norm(resample(trans, fine), axis=-1).max(axis=0)
     residual, at_sample, at_joint = equilibrium_worst(linear, rigid, check_every, u_static, static_ends)

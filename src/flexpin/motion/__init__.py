@@ -9,6 +9,7 @@ and the arm's reach (``flexpin pose``).
 from flexpin.motion.dynamics import RigidMotion, rigid_motion
 from flexpin.motion.ik import JointMotion, solve_ik
 from flexpin.motion.links import LinkKinematics, link_kinematics
+from flexpin.motion.moves import JointTrajectory
 from flexpin.motion.path import TaskPath, payload_force, rpy_matrix, sample_path
 from flexpin.motion.pose import ArmPose, arm_pose
 from flexpin.motion.task import posture_rows, reach
@@ -16,6 +17,7 @@ from flexpin.motion.task import posture_rows, reach
 __all__ = [
     "ArmPose",
     "JointMotion",
+    "JointTrajectory",
     "LinkKinematics",
     "RigidMotion",
     "TaskPath",

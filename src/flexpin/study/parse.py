@@ -22,6 +22,7 @@ from flexpin.study import checks as ck
 from flexpin.study import ranges as rg
 from flexpin.study import registry
 from flexpin.study.files import MAX_FILE_BYTES, read_file
+from flexpin.study.moves import MOVE_KEYS
 from flexpin.study.sections import make_material, make_section
 from flexpin.study.seed_sys import SeedSystem, parse_seed_sys, sys_urdf
 from flexpin.study.spec import RobotSpec, Study
@@ -146,12 +147,13 @@ def _switch_kind(tables: dict[str, Any], overrides: Mapping[str, Any]) -> None:
     """
     new = overrides.get("trajectory.kind")
     traj = tables.get("trajectory")
-    if not isinstance(new, str) or new not in KIND_KEYS or not isinstance(traj, dict):
+    kinds = {**{k: COMMON_TRAJ + v for k, v in KIND_KEYS.items()}, **MOVE_KEYS}
+    if not isinstance(new, str) or new not in kinds or not isinstance(traj, dict):
         return
     if traj.get("kind") == new:
         return
-    keep = set(COMMON_TRAJ) | set(KIND_KEYS[new])
-    shaped = {k for keys in KIND_KEYS.values() for k in keys}
+    keep = set(kinds[new])
+    shaped = {k for keys in kinds.values() for k in keys} - {"kind"}
     for k in [k for k in traj if k in shaped and k not in keep]:
         del traj[k]
 
@@ -349,7 +351,8 @@ def _parse(
     stiffness, raw["joints"] = _joints(ck.table(t.get("joints", {}), "joints"))
     if "trajectory" not in t:
         raise StudyError(
-            "the study needs a [trajectory] table (kind = circle | line | waypoints | seed_inp)",
+            "the study needs a [trajectory] table (kind = circle | line | waypoints | seed_inp | joint | "
+            "joint_file | move)",
             key="trajectory",
         )
     trajectory, raw["trajectory"] = resolve_trajectory(ck.table(t["trajectory"], "trajectory"), base, read)
@@ -369,7 +372,7 @@ def _parse(
             **ik_table,
         }
     ik, raw["ik"] = resolve_ik(ik_table)
-    analysis, raw["analysis"] = resolve_analysis(ck.table(t.get("analysis", {}), "analysis"))
+    analysis, raw["analysis"] = resolve_analysis(ck.table(t.get("analysis", {}), "analysis"), trajectory)
     _check_finite(raw, "")
     return Study(
         raw={k: raw[k] for k in TABLES},

@@ -125,6 +125,12 @@ TOLERANCE_RAD = Range(0.0, 10.0, "rad", low_open=True)
 DAMPING_RATIO = Range(0.0, 1.0, "", high_open=True)
 YIELD_STRENGTH_PA = Range(1e3, 1e12, "Pa")
 SAFETY_FACTOR = Range(0.0, 1e3, "", low_open=True)
+BLEND_FRACTION = Range(0.0, 0.5, "", low_open=True)
+MOVE_S = Range(1e-4, 1e5, "s")
+HOLD_S = Range(0.0, 1e5, "s")
+OUTPUT_STEP_S = Range(1e-6, 10.0, "s")
+TIME_STEP_S = Range(1e-7, 10.0, "s")
+SETTLE_TOLERANCE_M = Range(0.0, 10.0, "m", low_open=True)
 
 SAMPLES = IntRange(4, 10**8)
 ELEMENTS = IntRange(1, 10**5)
@@ -174,12 +180,21 @@ RANGES: dict[str, Range] = {
     "trajectory.normal": DIRECTION,
     "trajectory.start_direction": DIRECTION,
     "trajectory.orientation_rpy_rad": ANGLE_RAD,
+    "trajectory.q_start_rad": JOINT_Q,
+    "trajectory.q_end_rad": JOINT_Q,
+    "trajectory.waypoints_rad": JOINT_Q,
+    "trajectory.move_s": MOVE_S,
+    "trajectory.hold_s": HOLD_S,
+    "trajectory.blend_fraction": BLEND_FRACTION,
+    "trajectory.output_step_s": OUTPUT_STEP_S,
     "payload.magnitude_n": MAGNITUDE_N,
     "payload.force_n": FORCE_N,
     "payload.moment_nm": MOMENT_NM,
     "ik.tolerance_rad": TOLERANCE_RAD,
     "analysis.damping_ratio": DAMPING_RATIO,
     "analysis.min_safety_factor": SAFETY_FACTOR,
+    "analysis.settle_tolerance_m": SETTLE_TOLERANCE_M,
+    "analysis.time_step_s": TIME_STEP_S,
 }
 
 #: Every integer study key and its range.

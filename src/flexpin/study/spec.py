@@ -25,6 +25,8 @@ __all__ = [
     "RobotSpec",
     "LinkOverride",
     "TrajectorySpec",
+    "MoveSpec",
+    "JointTable",
     "PayloadSpec",
     "IKOptions",
     "AnalysisOptions",
@@ -88,13 +90,77 @@ class LinkOverride:
 
 
 @dataclass(frozen=True)
-class TrajectorySpec:
-    """The task path of the end frame.
+class JointTable:
+    """A joint trajectory read from a file (``trajectory.kind = "joint_file"``).
 
     Attributes:
-        kind: ``circle``, ``line``, ``waypoints`` or ``seed_inp`` (the seed paper's File 1 format).
-        period_s: T = 60 / speed_cpm [s].
-        samples: Samples per period of the output.
+        source: The file name, for messages.
+        names: The joint column names, in file order.
+        time_s: (n,) strictly increasing instants [s].
+        q: (n, len(names)) joint angles [rad] (m for a prismatic joint).
+        v: (n, len(names)) rates, or ``None`` (from the spline).
+        a: (n, len(names)) accelerations, or ``None`` (from the spline).
+        lines: The file line of each data row (for messages).
+    """
+
+    source: str
+    names: tuple[str, ...]
+    time_s: NDArray[np.float64]
+    q: NDArray[np.float64]
+    v: NDArray[np.float64] | None = None
+    a: NDArray[np.float64] | None = None
+    lines: tuple[int, ...] = ()
+
+
+@dataclass(frozen=True)
+class MoveSpec:
+    """A motion in time rather than a cycle: a joint or task-space move from rest, or a joint table.
+
+    Attributes:
+        law: ``"quintic"`` or ``"trapezoid"`` (kinds ``joint`` and ``move``), ``"file"`` (``joint_file``).
+        blend_fraction: Share of a trapezoid move spent accelerating (and decelerating), in (0, 0.5].
+        move_s: Duration of each segment [s] (one per pair of consecutive poses).
+        hold_s: Time held still after the last segment [s].
+        output_step_s: Spacing of the output samples [s].
+        poses_rad: (P, nv) joint poses passed through at rest (kind ``joint``), else ``None``.
+        points_m: (2, 3) start and end of a task-space move (kind ``move``), else ``None``.
+        table: The joint table (kind ``joint_file``), else ``None``.
+        periodic: The table is one period of a cycle (the last row wraps to the first).
+    """
+
+    law: str
+    blend_fraction: float
+    move_s: tuple[float, ...]
+    hold_s: float
+    output_step_s: float
+    poses_rad: NDArray[np.float64] | None = None
+    points_m: NDArray[np.float64] | None = None
+    table: JointTable | None = None
+    periodic: bool = False
+
+    @property
+    def move_end_s(self) -> float:
+        """When the (last) move ends [s]: the sum of the segments, or the table's last instant."""
+        if self.table is not None:
+            return float(self.table.time_s[-1])
+        return float(sum(self.move_s))
+
+    @property
+    def duration_s(self) -> float:
+        """The move and the hold [s]."""
+        return self.move_end_s + self.hold_s
+
+
+@dataclass(frozen=True)
+class TrajectorySpec:
+    """The motion: a periodic task path of the end frame, or a move in time.
+
+    Attributes:
+        kind: ``circle``, ``line``, ``waypoints`` or ``seed_inp`` (the seed paper's File 1 format):
+            periodic paths; ``joint``, ``joint_file`` or ``move``: motions in time (``move``).
+        period_s: T = 60 / speed_cpm [s]; for a move from rest, the span the samples cover
+            (``samples * output_step_s``); for a periodic joint file, its period.
+        samples: Samples per period of the output (a move: its output samples, hold included).
         orientation: ``free`` (only the position is prescribed) or ``fixed`` (the end frame keeps one
             orientation: ``orientation_rpy_rad`` if given, else its orientation at the initial
             configuration).
@@ -104,6 +170,7 @@ class TrajectorySpec:
         start_m, end_m: Line ends [m] (p = mid + (start - mid) cos(2 pi t / T)).
         points_m: (n, 3) waypoints of a closed periodic spline [m].
         inp: The samples read from a ``seed_inp`` file (path, rates and payload).
+        move: The motion in time (kinds ``joint``, ``joint_file``, ``move``), else ``None``.
     """
 
     kind: str
@@ -119,6 +186,17 @@ class TrajectorySpec:
     points_m: NDArray[np.float64] | None = None
     inp: Any = None
     orientation_rpy_rad: NDArray[np.float64] | None = None
+    move: MoveSpec | None = None
+
+    @property
+    def from_rest(self) -> bool:
+        """A move that starts at rest (analysed by marching in time), not a periodic cycle."""
+        return self.move is not None and not self.move.periodic
+
+    @property
+    def in_joint_space(self) -> bool:
+        """The joint motion is given (kinds ``joint`` and ``joint_file``): no inverse kinematics."""
+        return self.kind in ("joint", "joint_file")
 
 
 @dataclass(frozen=True)
@@ -159,6 +237,10 @@ class AnalysisOptions:
     #: A planar arm runs the planar model (the in-plane response only) even when its out-of-plane
     #: modes lie lower, as the seed paper's own FE model did.
     in_plane_only: bool = False
+    #: A move has settled once its end-point vibration stays below this [m].
+    settle_tolerance_m: float = 5e-5
+    #: The Newmark step of a move [s] (``None``: automatic, from the output step and the first mode).
+    time_step_s: float | None = None
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ from flexpin.base.arrays import readonly
 from flexpin.errors import StudyError
 from flexpin.study import checks as ck
 from flexpin.study import ranges as rg
+from flexpin.study.moves import MOVE_KINDS, resolve_move
 from flexpin.study.sections import make_material, make_section
 from flexpin.study.seed_inp import parse_seed_inp
 from flexpin.study.spec import AnalysisOptions, IKOptions, LinkOverride, PayloadSpec, TrajectorySpec
@@ -213,9 +214,12 @@ def resolve_trajectory(t: dict[str, Any], base: Path, read: Reader) -> tuple[Tra
     """Validate [trajectory]; a ``seed_inp`` file is read by ``read`` relative to the folder ``base``."""
     if "kind" not in t:
         raise StudyError(
-            "trajectory.kind is required (circle | line | waypoints | seed_inp)", key="trajectory.kind"
+            "trajectory.kind is required (circle | line | waypoints | seed_inp | joint | joint_file | move)",
+            key="trajectory.kind",
         )
-    kind = ck.choice(t["kind"], "trajectory.kind", tuple(KIND_KEYS))
+    kind = ck.choice(t["kind"], "trajectory.kind", tuple(KIND_KEYS) + MOVE_KINDS)
+    if kind in MOVE_KINDS:
+        return resolve_move(kind, t, base, read)
     if kind == "seed_inp":
         return _resolve_seed_inp(t, base, read)
     ck.check_keys(t, COMMON_TRAJ + KIND_KEYS[kind], "trajectory")
@@ -280,8 +284,10 @@ def resolve_ik(t: dict[str, Any]) -> tuple[IKOptions, dict[str, Any]]:
     return IKOptions(tol, lo, hi), {"tolerance_rad": tol, "min_iterations": lo, "max_iterations": hi}
 
 
-def resolve_analysis(t: dict[str, Any]) -> tuple[AnalysisOptions, dict[str, Any]]:
-    """Validate [analysis]."""
+def resolve_analysis(
+    t: dict[str, Any], trajectory: TrajectorySpec | None = None
+) -> tuple[AnalysisOptions, dict[str, Any]]:
+    """Validate [analysis]; a move from rest defaults to (and needs) a method marching from rest."""
     keys = (
         "method",
         "damping_ratio",
@@ -294,11 +300,24 @@ def resolve_analysis(t: dict[str, Any]) -> tuple[AnalysisOptions, dict[str, Any]
         "allow_residual",
         "min_safety_factor",
         "in_plane_only",
+        "settle_tolerance_m",
+        "time_step_s",
     )
     ck.check_keys(t, keys, "analysis")
+    from_rest = trajectory is not None and trajectory.from_rest
     method = ck.choice(
-        t.get("method", "periodic"), "analysis.method", ("periodic", "quasistatic", "transient")
+        t.get("method", "transient" if from_rest else "periodic"),
+        "analysis.method",
+        ("periodic", "quasistatic", "transient"),
     )
+    if from_rest:
+        _check_move_options(t, method, trajectory.kind)  # type: ignore[union-attr]
+    elif "settle_tolerance_m" in t or "time_step_s" in t:
+        key = "settle_tolerance_m" if "settle_tolerance_m" in t else "time_step_s"
+        raise StudyError(
+            f"analysis.{key} applies to a move from rest (trajectory.kind joint, joint_file or move)",
+            key=f"analysis.{key}",
+        )
     zeta = ck.bounded(t.get("damping_ratio", 0.02), "analysis.damping_ratio", rg.DAMPING_RATIO)
     steps = (
         ck.integer(t["steps_per_period"], "analysis.steps_per_period", rg.STEPS)
@@ -331,5 +350,36 @@ def resolve_analysis(t: dict[str, Any]) -> tuple[AnalysisOptions, dict[str, Any]
         )
     if in_plane:
         raw["in_plane_only"] = True
-    options = AnalysisOptions(method, zeta, steps, cycles, modes, timo, geo, spatial, allow, safety, in_plane)
+    settle = ck.bounded(
+        t.get("settle_tolerance_m", 5e-5), "analysis.settle_tolerance_m", rg.SETTLE_TOLERANCE_M
+    )
+    time_step = (
+        ck.bounded(t["time_step_s"], "analysis.time_step_s", rg.TIME_STEP_S) if "time_step_s" in t else None
+    )
+    if from_rest:
+        del raw["cycles"]
+        raw["settle_tolerance_m"] = settle
+        if time_step is not None:
+            raw["time_step_s"] = time_step
+    options = AnalysisOptions(
+        method, zeta, steps, cycles, modes, timo, geo, spatial, allow, safety, in_plane, settle, time_step
+    )
     return options, raw
+
+
+def _check_move_options(t: dict[str, Any], method: str, kind: str) -> None:
+    """A move from rest is marched in time: no periodic orbit, no cycles, no steps per period."""
+    if method == "periodic":
+        raise StudyError(
+            f"analysis.method = 'periodic': a {kind!r} motion starts and ends at rest, it is not a cycle; "
+            "use 'transient' (the default for it) or 'quasistatic' (or trajectory.periodic = true for a "
+            "joint file that is one period)",
+            key="analysis.method",
+        )
+    for key in ("cycles", "steps_per_period"):
+        if key in t:
+            raise StudyError(
+                f"analysis.{key} applies to periodic motions; a move is marched once from rest "
+                "(analysis.time_step_s sets its step)",
+                key=f"analysis.{key}",
+            )

@@ -1,0 +1,213 @@
+"""Moves from rest (kinds joint, joint_file, move; JointTrajectory) against each other and physics."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import flexpin
+from flexpin.errors import StudyError, UsageError
+from flexpin.io import json_text
+from flexpin.study import load_study, with_overrides
+from tests.contract import contract_errors
+from tests.helpers import EXAMPLES
+
+#: A quick version of the seed arm's move: coarser output, 4 elements per link.
+QUICK = {"trajectory.output_step_s": 0.002, "links.elements": 4}
+
+
+@pytest.fixture(scope="module")
+def seed_move():
+    return load_study(EXAMPLES / "seed_move.toml")
+
+
+def _write_csv(path, result, names, rows=None):
+    rows = slice(None) if rows is None else rows
+    header = ["t_s", *names, *(f"{n}_v" for n in names), *(f"{n}_a" for n in names)]
+    table = np.column_stack(
+        [result.time_s[rows], result.q_rad[rows], result.v_rad_s[rows], result.a_rad_s2[rows]]
+    )
+    path.write_text(
+        ",".join(header) + "\n" + "\n".join(",".join(f"{x:.17g}" for x in r) for r in table) + "\n"
+    )
+
+
+def test_move_result_keeps_the_contract_and_its_metrics_hold(seed_move):
+    r = flexpin.analyze(with_overrides(seed_move, QUICK))
+    data = json.loads(json_text(r.to_json_dict()))
+    assert not contract_errors(data)
+    assert data["motion"] == "move" and "settling_time_s" in data
+    size = np.linalg.norm(r.deflection_m, axis=1)
+    during = r.time_s <= r.move_end_s + 1e-12
+    assert r.max_deflection_during_move_m == pytest.approx(size[during].max())
+    assert r.residual_vibration_m == pytest.approx(size[~during].max())  # no gravity: static end is 0
+    np.testing.assert_allclose(r.deviation_m, size)  # a joint motion: deviation is |deflection|
+    # starts at rest and undeformed (no gravity, no payload), ends where the move says
+    assert size[0] < 1e-12
+    np.testing.assert_allclose(r.q_rad[-1], [1.8470321, 4.1102931], atol=1e-12)
+    assert len(r.arm_frequencies_end_hz) >= 3
+    assert r.arm_frequencies_end_hz[0] != pytest.approx(r.arm_frequencies_hz[0], rel=1e-3)
+
+
+def test_joint_file_of_a_move_gives_the_move(seed_move, tmp_path):
+    move = with_overrides(seed_move, {**QUICK, "trajectory.law": "trapezoid"})
+    r = flexpin.analyze(move)
+    _write_csv(tmp_path / "m.csv", r, r.joint_names, rows=r.time_s <= r.move_end_s + 1e-12)  # the move
+    study = tmp_path / "file.toml"
+    text = (
+        (EXAMPLES / "seed_move.toml")
+        .read_text()
+        .replace('"../robots', f'"{(EXAMPLES.parent / "robots").as_posix()}')
+    )
+    study.write_text(text)
+    f = load_study(
+        study,
+        {
+            "trajectory.kind": "joint_file",
+            "trajectory.file": str(tmp_path / "m.csv"),
+            "trajectory.hold_s": 0.25,
+            **QUICK,
+        },
+    )
+    rf = flexpin.analyze(f)
+    assert rf.time_s.size == r.time_s.size
+    for key in ("max_deflection_during_move_m", "residual_vibration_m", "max_abs_deflection_m"):
+        assert getattr(rf, key) == pytest.approx(getattr(r, key), rel=1e-6), key
+    np.testing.assert_allclose(rf.deflection_m, r.deflection_m, rtol=0, atol=1e-6 * r.max_abs_deflection_m)
+
+
+def test_joint_trajectory_api_gives_the_joint_file(seed_move):
+    move = with_overrides(seed_move, QUICK)
+    r = flexpin.analyze(move)
+    k = r.time_s <= r.move_end_s + 1e-12
+    motion = flexpin.JointTrajectory(
+        r.time_s[k], r.q_rad[k], r.v_rad_s[k], r.a_rad_s2[k], hold_s=0.25, output_step_s=0.002
+    )
+    ra = flexpin.analyze(move, motion=motion)
+    assert ra.study["trajectory"]["kind"] == "joint_array"
+    assert ra.max_deflection_during_move_m == pytest.approx(r.max_deflection_during_move_m, rel=1e-6)
+    assert ra.residual_vibration_m == pytest.approx(r.residual_vibration_m, rel=1e-6)
+    # a move from rest needs a method that marches it: the seed circle's periodic one is refused
+    circle = load_study(EXAMPLES / "seed_circle.toml")
+    with pytest.raises(UsageError, match="periodic"):
+        flexpin.analyze(circle, motion=motion)
+
+
+def test_task_space_move_agrees_with_its_joint_motion(seed_move):
+    """A straight end-point move solved by IK, and the same joint motion given directly, agree."""
+    task = with_overrides(
+        seed_move,
+        {
+            **QUICK,
+            "trajectory.kind": "move",
+            "trajectory.start_m": [0.496, 0.059, 0.0],
+            "trajectory.end_m": [0.396, 0.159, 0.0],
+            "trajectory.move_s": 0.25,
+            "robot.initial_q_rad": [1.047, 4.703],
+        },
+    )
+    rt = flexpin.analyze(task)
+    np.testing.assert_allclose(rt.rigid_path_m[0], [0.496, 0.059, 0.0], atol=1e-7)
+    np.testing.assert_allclose(rt.rigid_path_m[-1], [0.396, 0.159, 0.0], atol=1e-7)
+    # the end point moves on the straight line, at rest at both ends
+    d = rt.rigid_path_m - rt.rigid_path_m[0]
+    line = np.array([-0.1, 0.1, 0.0]) / np.sqrt(0.02)
+    assert np.abs(d - np.outer(d @ line, line)).max() < 1e-7
+    assert np.abs(rt.v_rad_s[0]).max() < 1e-9 and np.abs(rt.v_rad_s[-1]).max() < 1e-9
+    motion = flexpin.JointTrajectory(
+        rt.time_s, rt.q_rad, rt.v_rad_s, rt.a_rad_s2, hold_s=0.0, output_step_s=0.002
+    )
+    rj = flexpin.analyze(task, motion=motion)
+    np.testing.assert_allclose(rj.deflection_m, rt.deflection_m, atol=1e-6 * rt.max_abs_deflection_m)
+    np.testing.assert_allclose(rj.tau_nm, rt.tau_nm, atol=1e-8)
+
+
+def test_very_slow_move_is_quasi_static_and_a_held_pose_is_static(seed_move):
+    slow = {
+        **QUICK,
+        "robot.gravity_m_s2": [0.0, -9.81, 0.0],
+        "trajectory.move_s": 20.0,
+        "trajectory.hold_s": 0.5,
+        "trajectory.output_step_s": 0.01,
+    }
+    rt = flexpin.analyze(with_overrides(seed_move, slow))
+    rq = flexpin.analyze(with_overrides(seed_move, {**slow, "analysis.method": "quasistatic"}))
+    size = np.linalg.norm(rq.deflection_m, axis=1)
+    assert size.min() > 1e-5  # gravity sags the arm all along
+    err = np.linalg.norm(rt.deflection_m - rq.deflection_m, axis=1) / size
+    assert err.max() < 0.01, err.max()
+    # at rest at the start: the static sag exactly (the march starts in static equilibrium)
+    assert err[0] < 1e-9
+    # the hold at the last pose: the vibration about the static deflection is small
+    assert rt.residual_vibration_m < 0.01 * size[-1]
+
+
+def test_move_errors_are_clear(seed_move):
+    with pytest.raises(StudyError, match="'periodic': a 'joint' motion"):
+        with_overrides(seed_move, {"analysis.method": "periodic"})
+    with pytest.raises(StudyError, match="analysis.cycles applies to periodic"):
+        with_overrides(seed_move, {"analysis.cycles": 3})
+    with pytest.raises(StudyError, match="lists 2 durations for the 1 segment"):
+        with_overrides(seed_move, {"trajectory.move_s": [0.1, 0.2]})
+    with pytest.raises(StudyError, match="blend_fraction"):
+        with_overrides(seed_move, {"trajectory.law": "trapezoid", "trajectory.blend_fraction": 0.6})
+    with pytest.raises(StudyError, match="3 joint values, the arm has 2"):
+        flexpin.analyze(
+            with_overrides(
+                seed_move, {"trajectory.q_start_rad": [0, 0, 0], "trajectory.q_end_rad": [1, 1, 1]}
+            )
+        )
+    with pytest.raises(StudyError, match="settle_tolerance_m applies to a move"):
+        load_study(EXAMPLES / "seed_circle.toml", {"analysis.settle_tolerance_m": 1e-4})
+
+
+def test_joint_file_columns_and_limits_are_checked(seed_move, tmp_path):
+    base = {"trajectory.kind": "joint_file", "trajectory.file": str(tmp_path / "m.csv"), **QUICK}
+    (tmp_path / "m.csv").write_text("t_s,j2,jX\n0,1,2\n0.1,1.1,2.1\n")
+    with pytest.raises(StudyError, match=r"column 'jX' names no moving joint"):
+        flexpin.analyze(with_overrides(seed_move, base))
+    (tmp_path / "m.csv").write_text("t_s,j2\n0,1\n0.1,1.1\n")
+    with pytest.raises(StudyError, match=r"no column for joint 'j3'"):
+        flexpin.analyze(with_overrides(seed_move, base))
+    (tmp_path / "m.csv").write_text("t_s,j2,j3\n0,1,2\n0.1,1.1,2.1\n0.2,1.2,2.2\n")
+    limited = {**base, "robot.joint_limits_rad": {"j3": [0.0, 2.15]}}
+    with pytest.raises(StudyError, match=r"m.csv, line 4, column 'j3': 2.2 is beyond the joint's limit"):
+        flexpin.analyze(with_overrides(seed_move, limited))
+
+
+def test_periodic_joint_file_runs_the_periodic_solver(tmp_path):
+    """One period of the seed circle's joint motion, as a periodic joint file, gives the circle's error."""
+    circle = load_study(EXAMPLES / "seed_circle.toml", {"links.elements": 4})
+    rc = flexpin.analyze(circle)
+    _write_csv(tmp_path / "c.csv", rc, rc.joint_names)
+    rf = flexpin.analyze(
+        with_overrides(
+            circle,
+            {
+                "trajectory.kind": "joint_file",
+                "trajectory.file": str(tmp_path / "c.csv"),
+                "trajectory.periodic": True,
+                "payload.kind": "tangential",
+            },
+        )
+    )
+    assert rf.motion == "periodic" and rf.time_s.size == rc.time_s.size
+    assert rf.study["trajectory"]["speed_cpm"] == pytest.approx(600.0)
+    assert rf.max_abs_deflection_m == pytest.approx(rc.max_abs_deflection_m, rel=1e-3)
+    np.testing.assert_allclose(rf.tau_nm, rc.tau_nm, rtol=0, atol=1e-6 * np.abs(rc.tau_nm).max())
+
+
+@pytest.mark.slow
+def test_fast_move_converges_in_elements_and_time_step(seed_move):
+    """The seed arm's fast moves: < 0.5 % change when the elements double and when the step halves."""
+    for law in ("quintic", "trapezoid"):
+        base = with_overrides(seed_move, {"trajectory.law": law})
+        r0 = flexpin.analyze(base)
+        h = (r0.time_s[1] - r0.time_s[0]) / (r0.steps / r0.time_s.size)
+        r_el = flexpin.analyze(with_overrides(base, {"links.elements": 16}))
+        r_dt = flexpin.analyze(with_overrides(base, {"analysis.time_step_s": h / 2}))
+        for r in (r_el, r_dt):
+            for key in ("max_deflection_during_move_m", "residual_vibration_m"):
+                assert getattr(r, key) == pytest.approx(getattr(r0, key), rel=5e-3), (law, key)

@@ -1,0 +1,125 @@
+"""The move laws, joint tables and their interpolation (motion.moves, study.joint_file)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flexpin.errors import StudyError, UsageError
+from flexpin.motion.moves import JointTrajectory, _TableMotion, law
+from flexpin.study.joint_file import parse_joint_file
+from flexpin.study.spec import JointTable
+
+
+@pytest.mark.parametrize(
+    "name,b", [("quintic", 0.25), ("trapezoid", 0.25), ("trapezoid", 0.1), ("trapezoid", 0.5)]
+)
+def test_law_rates_are_the_exact_derivatives(name, b):
+    u = np.linspace(0.003, 0.997, 400)
+    h = 1e-6
+    s, ds, dds = law(name, u, b)
+    sp, dsp, _ = law(name, u + h, b)
+    sm, dsm, _ = law(name, u - h, b)
+    np.testing.assert_allclose(ds, (sp - sm) / (2 * h), atol=1e-7)
+    near_kink = (
+        np.min(np.abs(u[:, None] - np.array([b, 1 - b])[None]), axis=1) < 2 * h
+        if name == "trapezoid"
+        else np.zeros(u.size, bool)
+    )
+    np.testing.assert_allclose(dds[~near_kink], ((dsp - dsm) / (2 * h))[~near_kink], atol=1e-5)
+
+
+@pytest.mark.parametrize("name", ["quintic", "trapezoid"])
+def test_law_goes_rest_to_rest(name):
+    s, ds, _ = law(name, np.array([0.0, 1.0]), 0.25)
+    np.testing.assert_allclose(s, [0.0, 1.0], atol=1e-15)
+    np.testing.assert_allclose(ds, [0.0, 0.0], atol=1e-15)
+    # the trapezoid cruises at V = 1 / (1 - b) and reaches it at u = b
+    if name == "trapezoid":
+        _, ds_mid, _ = law(name, np.array([0.25, 0.5]), 0.25)
+        np.testing.assert_allclose(ds_mid, [1 / 0.75, 1 / 0.75])
+
+
+def _smooth(t):
+    w = 2 * np.pi * 1.3
+    q = np.stack([0.4 * np.sin(w * t) + 0.1 * t**2, 0.2 * np.cos(0.5 * w * t)], axis=1)
+    v = np.stack([0.4 * w * np.cos(w * t) + 0.2 * t, -0.1 * w * np.sin(0.5 * w * t)], axis=1)
+    a = np.stack([-0.4 * w**2 * np.sin(w * t) + 0.2, -0.05 * w**2 * np.cos(0.5 * w * t)], axis=1)
+    return q, v, a
+
+
+def test_spline_of_a_sampled_smooth_motion_reproduces_its_rates():
+    """Without rate columns: the C2 spline's v to ~1e-6 and a to ~1e-3 of their size at a 1 ms spacing."""
+    t = np.arange(0, 1.0001, 1e-3)
+    q, v, a = _smooth(t)
+    motion = _TableMotion(JointTable("f", ("a", "b"), t, q), np.array([0, 1]), periodic=False)
+    tm = np.linspace(0.05, 0.95, 301) + 3e-4  # between the rows, away from the free ends
+    qs, vs, as_ = motion.at(tm)
+    q_ref, v_ref, a_ref = _smooth(tm)
+    assert np.abs(qs - q_ref).max() < 1e-9
+    assert np.abs(vs - v_ref).max() < 1e-6 * np.abs(v_ref).max()
+    assert np.abs(as_ - a_ref).max() < 1e-3 * np.abs(a_ref).max()
+
+
+def test_rate_columns_are_kept_exactly_at_the_rows():
+    t = np.arange(0, 0.5, 0.01)
+    q, v, a = _smooth(t)
+    motion = _TableMotion(JointTable("f", ("a", "b"), t, q, v, a), np.array([0, 1]), periodic=False)
+    qs, vs, as_ = motion.at(t)
+    np.testing.assert_allclose(qs, q, atol=1e-12)
+    np.testing.assert_allclose(vs, v, atol=1e-10)
+    np.testing.assert_allclose(as_, a, atol=1e-8)
+    # after the last row the last pose is held at rest
+    q_after, v_after, a_after = motion.at(np.array([t[-1] + 0.1]))
+    np.testing.assert_allclose(q_after[0], q[-1], atol=1e-12)
+    assert not v_after.any() and not a_after.any()
+
+
+def _csv(rows, header="t_s,j2,j3"):
+    return (header + "\n" + "\n".join(",".join(str(x) for x in r) for r in rows) + "\n").encode()
+
+
+def test_joint_file_parses_names_rates_and_lines():
+    data = b"# a comment\nt_s,j2,j3,j2_v,j3_v\n0,1,2,0,0\n\n0.1,1.1,2.1,0.5,0.5\n"
+    table = parse_joint_file(data, "m.csv")
+    assert table.names == ("j2", "j3")
+    assert table.v is not None and table.a is None
+    assert table.lines == (3, 5)
+
+
+@pytest.mark.parametrize(
+    "data,words",
+    [
+        (_csv([[0, 1, 2], [0.1, 1, 2], [0.1, 1, 2]]), ["line 4", "'t_s'", "repeats"]),
+        (_csv([[0, 1, 2], [0.2, 1, 2], [0.1, 1, 2]]), ["line 4", "is before"]),
+        (_csv([[0, 1, 2], [0.1, "nan", 2]]), ["line 3", "'j2'", "finite"]),
+        (_csv([[0, 1, 2], [0.1, "x", 2]]), ["line 3", "'j2'", "not a number"]),
+        (_csv([[0, 1, 2], [0.1, 1]]), ["line 3", "2 values"]),
+        (_csv([[0, 1]], header="time,j2"), ["'t_s'"]),
+        (_csv([[0, 1, 2, 0]], header="t_s,j2,j3,j2_v"), ["every joint or none"]),
+        (b"\xff\xfe", ["UTF-8"]),
+    ],
+)
+def test_bad_joint_files_name_file_line_and_column(data, words):
+    with pytest.raises(StudyError) as err:
+        parse_joint_file(data, "m.csv")
+    text = str(err.value)
+    assert "m.csv" in text
+    for w in words:
+        assert w in text, text
+
+
+@pytest.mark.parametrize(
+    "kwargs,words",
+    [
+        ({"time_s": [0, 1], "q": [[0, 0], [np.nan, 0]]}, "non-finite"),
+        ({"time_s": [0, 0], "q": [[0, 0], [0, 0]]}, "strictly increase"),
+        ({"time_s": [1, 2], "q": [[0, 0], [0, 0]]}, "start at 0"),
+        ({"time_s": [0, 1], "q": [0, 0]}, "(n=2"),
+        ({"time_s": [0, 1], "q": [[0, 0], [0, 0]], "a": [[0, 0], [0, 0]]}, "needs v"),
+        ({"time_s": [0, 1], "q": [[0, 0], [0, 0]], "hold_s": -1.0}, "hold_s"),
+    ],
+)
+def test_joint_trajectory_refuses_bad_arrays(kwargs, words):
+    with pytest.raises(UsageError, match=words.replace("(", r"\(")):
+        JointTrajectory(**kwargs)
