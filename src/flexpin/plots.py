@@ -28,6 +28,7 @@ __all__ = [
     "path_overlay",
     "draw_path_overlay",
     "deviation_plot",
+    "move_plot",
     "torque_plot",
     "link_diagram_plot",
     "sweep_plot",
@@ -148,6 +149,58 @@ def deviation_plot(
     ax.legend(loc="best", fontsize=8)
     default = "End-point error" if deflection_path_m is not None else "Deviation (in-plane normal component)"
     ax.set_title(plain_text(title) if title else default)
+    return fig
+
+
+def move_plot(
+    time_s: FloatArray,
+    deflection_m: FloatArray,
+    move_end_s: float,
+    tolerance_m: float,
+    static_end_m: FloatArray | None = None,
+    settling_time_s: float | None = None,
+) -> Figure:
+    """A move's end-point deflection against time [mm], the move phase shaded and the settle band drawn.
+
+    Args:
+        time_s: (N,) sample instants [s].
+        deflection_m: (N, 3) the end point's deflection [m].
+        move_end_s: When the move ends [s].
+        tolerance_m: The settle band's half-width about the final static deflection [m].
+        static_end_m: (3,) the final pose's static deflection [m] (default zero).
+        settling_time_s: When it settles after the move end [s], or ``None``.
+
+    Returns:
+        The figure.
+    """
+    fig = _figure(6.4, 3.6)
+    ax = fig.add_subplot()
+    t_ms = np.asarray(time_s) * 1e3
+    d = np.asarray(deflection_m) * 1e3
+    static = np.zeros(3) if static_end_m is None else np.asarray(static_end_m) * 1e3
+    ax.axvspan(0.0, move_end_s * 1e3, color="C0", alpha=0.08, label="move")
+    ax.plot(t_ms, np.linalg.norm(d, axis=1), "-", lw=2.0, color="k", label="|deflection| (3-D)")
+    for i, axis in enumerate("xyz"):
+        ax.plot(t_ms, d[:, i], lw=1.0, color=f"C{i + 1}", label=f"{axis} (world)")
+    after = t_ms >= move_end_s * 1e3
+    ring = np.linalg.norm(d[after] - static, axis=1)
+    ax.plot(t_ms[after], ring, "--", lw=1.2, color="C4", label="distance from the final static deflection")
+    ax.fill_between(
+        [move_end_s * 1e3, t_ms[-1]],
+        0.0,
+        tolerance_m * 1e3,
+        color="C2",
+        alpha=0.25,
+        label=f"settle band {tolerance_m * 1e3:.3g} mm",
+    )
+    if settling_time_s is not None:
+        ax.axvline((move_end_s + settling_time_s) * 1e3, color="C2", lw=1.0, ls="--", label="settled")
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("time [ms]")
+    ax.set_ylabel("end-point deflection [mm]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=7)
+    ax.set_title("End-point deflection during and after the move")
     return fig
 
 
@@ -278,12 +331,27 @@ def result_figures(result: Result, scale: float = 100.0) -> dict[str, Figure]:
     diagrams = link_diagrams(flexible.structure, flexible.elastic, worst * result.stride)
     figures = {
         "path.png": path_overlay(result.rigid_path_m, flexible.flexible_path_m, scale),
-        "deviation.png": deviation_plot(result.time_s, flexible.deviation_m, deflection_path_m=split),
+        "deviation.png": _error_figure(result, flexible.deviation_m, split),
         "torques.png": torque_plot(result.time_s, result.tau_nm, result.joint_names),
         "links.png": link_diagram_plot(diagrams, float(result.time_s[worst])),
     }
     assert tuple(figures) == PLOT_NAMES
     return figures
+
+
+def _error_figure(result: Result, deviation_m: FloatArray, split: FloatArray | None) -> Figure:
+    """The end-point error against time: a cycle's path-frame split, or a move's phases and settle band."""
+    if result.motion == "move" and result.deflection_m is not None and result.move_end_s is not None:
+        tolerance = float(result.study.get("analysis", {}).get("settle_tolerance_m", 5e-5))
+        return move_plot(
+            result.time_s,
+            result.deflection_m,
+            result.move_end_s,
+            tolerance,
+            result.static_end_deflection_m,
+            result.settling_time_s,
+        )
+    return deviation_plot(result.time_s, deviation_m, deflection_path_m=split)
 
 
 def write_plots(result: Result, directory: str | os.PathLike[str], scale: float = 100.0) -> list[Path]:

@@ -763,6 +763,7 @@ def _move_fields(
         "max_deflection_during_move_m": metrics.max_deflection_during_move_m,
         "residual_vibration_m": metrics.residual_vibration_m,
         "settling_time_s": metrics.settling_time_s,
+        "static_end_deflection_m": metrics.static_end_deflection_m,
         "arm_frequencies_end_hz": fem.frequencies(K, M, count),
     }
 

@@ -85,6 +85,8 @@ class Result:
     #: A move: the time after its end until the vibration stays in the settle band [s] (``None``: not
     #: within the hold; written as null).
     settling_time_s: float | None = None
+    #: A move: the static deflection of the end point at the final pose [m] (the vibration's rest).
+    static_end_deflection_m: NDArray[np.float64] | None = None
     #: A move: the arm's natural frequencies at the last pose [Hz].
     arm_frequencies_end_hz: NDArray[np.float64] | None = None
     arm: ArmModel | None = field(default=None, repr=False, compare=False)
