@@ -105,7 +105,9 @@ def arm_of(study: Study, cache: AnalysisCache | None = None) -> ArmModel:
         return build_arm(study)
     kin = cache.get("kinematic arm", study.robot.digest, lambda: kinematic_arm(study))
     specs = beam_specs(study, [s.name for s in kin.segments])
-    return cache.get("arm", (kin.digest, specs), lambda: section_arm(kin, specs))
+    p = study.payload
+    body = content_key((p.mass_kg, p.com_m, p.inertia_kg_m2)) if p.has_body else None
+    return cache.get("arm", (kin.digest, specs, body), lambda: section_arm(kin, specs, study.payload))
 
 
 def _check_arguments(what: str, study: Any, arm: Any = None, cache: Any = None) -> None:

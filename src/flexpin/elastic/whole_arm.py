@@ -413,24 +413,58 @@ def _hang_remainder(b: _Builder, k: int, beam: LinkBeam, nodes: list[int], nodes
     rem = np.asarray(beam.remainder_inertia_in_joint, dtype=float)
     if not np.any(np.abs(rem) > 1e-12 * max(1.0, np.abs(rem).max())):
         return
-    rigid, i, N = b.rigid, beam.joint_id, nodes_world.shape[0]
-    R, p = rigid.rotation_joint_to_world[:, i], rigid.position_joint_m[:, i]
+    i = beam.joint_id
     s = np.arange(beam.elements + 1) * (beam.length_m / beam.elements)
     s[-1] = beam.length_m
     along = s[:, None] * beam.rotation_beam_in_joint[:, 0] + beam.start_in_joint_m
-    j = int(np.argmin(np.linalg.norm(along - b.arm.model.inertias[i].lever, axis=1)))
-    at = nodes_world[:, j]
-    r = (at - p)[:, None, :]
-    w, al = rigid.omega_world[:, i], rigid.alpha_world[:, i]
-    about = shift_inertia(rotate_inertia(np.broadcast_to(rem, (N, 6, 6)), R), at - p)
-    v_node = point_velocity(rigid.velocity_origin_world[:, i], w, r)[:, 0]
-    acc = point_acceleration(rigid.acceleration_origin_world[:, i], w, al, r)[:, 0]
-    wrench = dalembert_wrench(about, v_node, w, acc - np.asarray(b.arm.gravity_m_s2), al)
+    j = int(np.argmin(np.linalg.norm(along - _link_lever(b.arm, i), axis=1)))
+    about, wrench = _rigid_body_on(b, i, rem, nodes_world[:, j])
     b.hang(nodes[j], psd_part(about), wrench, k)
+
+
+def _link_lever(arm: ArmModel, joint_id: int) -> FloatArray:
+    """Centre of mass of a link's body in its joint frame, the payload body left out."""
+    Y = arm.model.inertias[joint_id]
+    if joint_id == arm.payload_joint and arm.payload_mass_kg > 0.0:
+        params = Y.toDynamicParameters() - _dynamic_parameters(arm.payload_inertia_in_joint)
+        if params[0] <= 0.0:
+            return np.asarray(Y.lever, dtype=float)
+        return np.asarray(params[1:4] / params[0], dtype=float)
+    return np.asarray(Y.lever, dtype=float)
+
+
+def _dynamic_parameters(Y: FloatArray) -> FloatArray:
+    """The (10,) dynamic parameters (m, m c, I about the origin) of a (6, 6) Pinocchio spatial inertia."""
+    m = Y[0, 0]
+    mc = np.array([Y[5, 1], Y[3, 2], Y[4, 0]])  # lower-left block is m [c]_x
+    Io = Y[3:, 3:]
+    return np.array([m, *mc, Io[0, 0], Io[0, 1], Io[1, 1], Io[0, 2], Io[1, 2], Io[2, 2]])
+
+
+def _rigid_body_on(
+    b: _Builder, joint_id: int, Y: FloatArray, at: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """A rigid body riding on joint ``joint_id``'s frame, about the point ``at`` (N, 3).
+
+    ``Y``: (6, 6) its Pinocchio spatial inertia in the joint frame. Returns its spatial inertia about
+    ``at`` in world axes (N, 6, 6) and its d'Alembert wrench (weight included) about ``at`` (N, 6).
+    """
+    rigid, N = b.rigid, at.shape[0]
+    R, p = rigid.rotation_joint_to_world[:, joint_id], rigid.position_joint_m[:, joint_id]
+    r = (at - p)[:, None, :]
+    w, al = rigid.omega_world[:, joint_id], rigid.alpha_world[:, joint_id]
+    about = shift_inertia(rotate_inertia(np.broadcast_to(Y, (N, 6, 6)), R), at - p)
+    v_node = point_velocity(rigid.velocity_origin_world[:, joint_id], w, r)[:, 0]
+    acc = point_acceleration(rigid.acceleration_origin_world[:, joint_id], w, al, r)[:, 0]
+    wrench = dalembert_wrench(about, v_node, w, acc - np.asarray(b.arm.gravity_m_s2), al)
+    return about, wrench
 
 
 def _hang_end(b: _Builder, end_node: int | None) -> int:
     """What hangs beyond the last flexible link: the rigid subtree (through RNEA's wrench) or the payload.
+
+    The payload body on the last flexible link is a rigid body on its end node (its inertia joins the
+    mass, its d'Alembert wrench and weight the loads); beyond it, it is part of the rigid subtree.
 
     Compliant joints between the last flexible link and the end frame carry the rigid links past them
     on springs (:func:`_rigid_chain`); an arm without flexible links is that chain from the base.
@@ -443,7 +477,13 @@ def _hang_end(b: _Builder, end_node: int | None) -> int:
         assert end_node is not None
         F = b.rigid.payload_force_n
         moment = b.rigid.payload_moment_nm + cross(b.rigid.end_position_m - b.positions[end_node], F)
-        b.hang(end_node, None, np.concatenate([F, moment], axis=1), len(b.arm.beams) - 1)
+        owner = len(b.arm.beams) - 1
+        b.hang(end_node, None, np.concatenate([F, moment], axis=1), owner)
+        if b.arm.payload_mass_kg > 0.0:  # the payload body: a rigid body on the end node
+            about, wrench = _rigid_body_on(
+                b, end_joint, np.asarray(b.arm.payload_inertia_in_joint), b.positions[end_node]
+            )
+            b.hang(end_node, about, wrench, owner)
         return end_node
     if c == 0:
         joints = _path(model, 0, end_joint) + ([end_joint] if end_joint > 0 else [])

@@ -2,6 +2,8 @@
 
 ``tau = M(q) a + b(q, v) - sum_i J_i^T f_ext,i`` (``pin.rnea``), with the payload ``(F, M)`` acting at the
 end frame, transported to the end frame's parent joint: ``f = R^T F``, ``m = R^T (M + (p - o) x F)``.
+A payload body is part of that joint's inertia in ``arm.model`` (:func:`flexpin.robot.section_arm`),
+so its weight and inertia enter ``tau`` and ``data.f`` through RNEA itself.
 Every body's loads are checked against its rate of momentum (:mod:`flexpin.motion.freebody`).
 """
 

@@ -4,8 +4,9 @@ Free body of the body of joint i (world frame, about its origin ``o_i``):
 ``f_i + f_ext,i - sum_c X_c f_c = h_i``, with ``f_i`` the wrench its parent applies (RNEA's ``data.f``),
 ``f_ext,i`` the payload (on the end frame's body), the children's wrenches transported to ``o_i``, and
 ``h_i`` the rate of momentum minus gravity of the beam (``mu`` along the segment,
-``a(r) = a_O - g + alpha x r + omega x (omega x r)``), its torsional inertia and the remainder inertia (or
-the whole Pinocchio body inertia of a link without beam).
+``a(r) = a_O - g + alpha x r + omega x (omega x r)``), its torsional inertia and the remainder inertia
+(plus the payload body on the end frame's link), or the whole Pinocchio body inertia of a link without
+beam (the payload body included).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ def body_load_world(
     a_origin: NDArray[np.float64],
     alpha: NDArray[np.float64],
     g_world: NDArray[np.float64],
+    extra: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """Rate of momentum minus gravity of the body of one joint, world frame, about the joint origin.
 
@@ -46,12 +48,16 @@ def body_load_world(
         a_origin: (N, 3) classical acceleration of the joint origin [m/s^2].
         alpha: (N, 3) angular acceleration [rad/s^2].
         g_world: Gravity [m/s^2].
+        extra: (6, 6) a rigid body on a beam link besides its remainder (the payload body), joint
+            frame; part of ``Y_body`` already when ``beam`` is ``None``.
 
     Returns:
         (N, 6) wrench (force, moment about the joint origin).
     """
     a0 = a_origin - g_world
     rigid_part = Y_body if beam is None else np.asarray(beam.remainder_inertia_in_joint)
+    if beam is not None and extra is not None:
+        rigid_part = rigid_part + extra
     if beam is not None and not np.any(rigid_part):  # the beam carries all of the body's inertia
         out = np.zeros((R.shape[0], 6))
     else:
@@ -120,6 +126,7 @@ def free_body_residual(
             kin.acceleration_origin_world[:, i],
             kin.alpha_world[:, i],
             g,
+            arm.payload_inertia_in_joint if i == joint_end else None,
         )
         sums[:, i] = bal
     f_scale = max(np.abs(f_local[..., :3]).max(), np.abs(Fp).max(), 1e-300)

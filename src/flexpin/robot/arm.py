@@ -40,6 +40,7 @@ def build_arm(study: Study, model: Any = None, visual_model: Any = None) -> ArmM
     With ``model`` (a ``pin.Model``, e.g. from ``pin.buildModelsFromUrdf`` or a ``RobotWrapper``'s
     ``.model``) the arm uses that model's kinematics and inertias instead of reading ``robot.urdf``
     (copied; joints off the chain to the end frame are locked at neutral; ``geometry`` edits refused).
+    The study's payload body (``[payload] mass_kg``) joins the end frame's body.
 
     Args:
         study: The validated study.
@@ -56,4 +57,4 @@ def build_arm(study: Study, model: Any = None, visual_model: Any = None) -> ArmM
         UsageError: An argument of the wrong type.
     """
     kinematic = kinematic_arm(study, model, visual_model)
-    return section_arm(kinematic, beam_specs(study, [s.name for s in kinematic.segments]))
+    return section_arm(kinematic, beam_specs(study, [s.name for s in kinematic.segments]), study.payload)

@@ -19,9 +19,9 @@ from flexpin.errors import StudyError
 from flexpin.robot.model import ArmModel, KinematicArm, LinkBeam, beam_inertia
 from flexpin.robot.segments import LinkSegment
 from flexpin.study.sections import Material, Section
-from flexpin.study.spec import Study
+from flexpin.study.spec import PayloadSpec, Study
 
-__all__ = ["BeamSpec", "beam_specs", "section_arm"]
+__all__ = ["BeamSpec", "beam_specs", "section_arm", "payload_body_inertia"]
 
 
 @dataclass(frozen=True)
@@ -48,10 +48,12 @@ def beam_specs(study: Study, links: Sequence[str]) -> tuple[BeamSpec, ...]:
     return tuple(out)
 
 
-def section_arm(arm: KinematicArm, specs: Sequence[BeamSpec]) -> ArmModel:
+def section_arm(arm: KinematicArm, specs: Sequence[BeamSpec], payload: PayloadSpec | None = None) -> ArmModel:
     """The :class:`ArmModel` of a kinematic arm whose flexible links get the beams ``specs`` (in order).
 
-    The kinematic arm is not changed (its model is copied before the beam inertias are added).
+    The kinematic arm is not changed (its model is copied before the beam inertias are added). A
+    payload body (``payload.mass_kg > 0``) joins the inertia of the end frame's parent joint, placed by
+    the end frame's placement (:func:`payload_body_inertia`); the beams' remainders leave it out.
 
     Raises:
         StudyError: Mass mode "urdf" and a flexible link without mass.
@@ -79,6 +81,12 @@ def section_arm(arm: KinematicArm, specs: Sequence[BeamSpec]) -> ArmModel:
                 )
             mu = mass / L
         beams.append(_link_beam(model, seg, spec, mu))
+    body = payload_body_inertia(model, arm.end_frame_id, payload)
+    digest = content_digest(arm.digest, [repr(s) for s in specs])
+    if body is not None:
+        joint = int(model.frames[arm.end_frame_id].parentJoint)
+        model.inertias[joint] = model.inertias[joint] + body
+        digest = content_digest(digest, body.toDynamicParameters())
     return ArmModel(
         model=model,
         urdf_xml=arm.urdf_xml,
@@ -94,9 +102,28 @@ def section_arm(arm: KinematicArm, specs: Sequence[BeamSpec]) -> ArmModel:
         rigid_links=arm.rigid_links,
         visual_model=arm.visual_model,
         kinematic_digest=arm.kinematics_digest,
-        digest=content_digest(arm.digest, [repr(s) for s in specs]),
+        digest=digest,
         notes=arm.notes,
+        payload_inertia_in_joint=np.zeros((6, 6)) if body is None else body.matrix(),
     )
+
+
+def payload_body_inertia(model: Any, end_frame_id: int, payload: PayloadSpec | None) -> Any:
+    """The payload body as a ``pin.Inertia`` in the frame of the end frame's parent joint, or ``None``.
+
+    ``I = X.act(Inertia(m, c, I_c))``, ``X`` the end frame's placement in its joint, ``c`` and ``I_c``
+    the study's centre of mass and inertia about it in end-frame axes.
+    """
+    import pinocchio as pin
+
+    if payload is None or not payload.has_body:
+        return None
+    local = pin.Inertia(
+        float(payload.mass_kg),
+        np.array(payload.com_m, dtype=float),
+        np.array(payload.inertia_kg_m2, dtype=float),
+    )
+    return model.frames[end_frame_id].placement.act(local)
 
 
 def _link_beam(model: Any, seg: LinkSegment, spec: BeamSpec, mu: float) -> LinkBeam:

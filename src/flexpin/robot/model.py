@@ -119,7 +119,10 @@ class ArmModel:
     the ``pin.GeometryModel`` given with a user's model (``None``: load it from the URDF when needed);
     ``kinematic_digest`` and ``digest``: the content of the kinematics, and of the whole arm (they key
     the reuse of the rigid stages across sweep points); ``notes``: what the robot stage decided for the
-    user (see :class:`KinematicArm`), repeated in the result's warnings.
+    user (see :class:`KinematicArm`), repeated in the result's warnings; ``payload_inertia_in_joint``:
+    (6, 6) Pinocchio spatial inertia of the payload body in the frame of the end frame's parent joint
+    (zeros: no body). It is part of ``model.inertias`` of that joint (so RNEA carries it) but not of
+    the beam's ``remainder_inertia_in_joint``: the elastic model hangs it on the end node.
     """
 
     model: Any
@@ -138,18 +141,35 @@ class ArmModel:
     kinematic_digest: str = ""
     digest: str = ""
     notes: tuple[str, ...] = ()
+    payload_inertia_in_joint: NDArray[np.float64] = field(default_factory=lambda: np.zeros((6, 6)))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "gravity_m_s2", readonly(self.gravity_m_s2, (3,), "ArmModel.gravity_m_s2"))
+        object.__setattr__(
+            self,
+            "payload_inertia_in_joint",
+            readonly(self.payload_inertia_in_joint, (6, 6), "ArmModel.payload_inertia_in_joint"),
+        )
         if self.plane_normal is not None:
             object.__setattr__(
                 self, "plane_normal", readonly(self.plane_normal, (3,), "ArmModel.plane_normal")
             )
 
+    @property
+    def payload_joint(self) -> int:
+        """The joint the end frame (and the payload body) rides on."""
+        return int(self.model.frames[self.end_frame_id].parentJoint)
+
+    @property
+    def payload_mass_kg(self) -> float:
+        """The payload body's mass [kg] (0: none)."""
+        return float(self.payload_inertia_in_joint[0, 0])
+
     def __repr__(self) -> str:
+        body = f", payload_body={self.payload_mass_kg:g} kg" if self.payload_mass_kg > 0.0 else ""
         return (
             f"ArmModel(joints={list(self.joint_names)}, end_frame={self.end_frame!r}, "
-            f"beams={[b.name for b in self.beams]}, planar={self.plane_normal is not None})"
+            f"beams={[b.name for b in self.beams]}, planar={self.plane_normal is not None}{body})"
         )
 
 

@@ -26,6 +26,7 @@ from flexpin.study.sections import make_material, make_section
 from flexpin.study.seed_sys import SeedSystem, parse_seed_sys, sys_urdf
 from flexpin.study.spec import RobotSpec, Study
 from flexpin.study.tables import (
+    BODY_KEYS,
     COMMON_TRAJ,
     KIND_KEYS,
     Reader,
@@ -353,13 +354,17 @@ def _parse(
             key="trajectory",
         )
     trajectory, raw["trajectory"] = resolve_trajectory(ck.table(t["trajectory"], "trajectory"), base, read)
-    if trajectory.kind == "seed_inp" and "payload" in t:
-        raise StudyError(
-            "payload: with trajectory.kind = 'seed_inp' the payload comes from the file; remove [payload]",
-            key="payload",
-        )
-    default_payload = {"kind": "none"} if trajectory.kind == "seed_inp" else {}
-    payload, raw["payload"] = resolve_payload(ck.table(t.get("payload", default_payload), "payload"))
+    payload_table = ck.table(t.get("payload", {}), "payload")
+    if trajectory.kind == "seed_inp":
+        force_keys = sorted(k for k in payload_table if k not in BODY_KEYS and payload_table[k] != "none")
+        if force_keys:
+            raise StudyError(
+                f"payload.{force_keys[0]}: with trajectory.kind = 'seed_inp' the payload force comes from "
+                "the file; [payload] may give only a payload body (mass_kg, com_m, inertia_kg_m2)",
+                key=f"payload.{force_keys[0]}",
+            )
+        payload_table = {"kind": "none", **payload_table}
+    payload, raw["payload"] = resolve_payload(payload_table)
     ik_table = ck.table(t.get("ik", {}), "ik")
     if system is not None:  # the system file's Newton settings, unless the study gives its own
         ik_table = {

@@ -34,6 +34,8 @@ __all__ = [
     "FORCE_N",
     "MOMENT_NM",
     "MAGNITUDE_N",
+    "MASS_KG",
+    "INERTIA_KG_M2",
     "TOLERANCE_RAD",
     "DAMPING_RATIO",
     "YIELD_STRENGTH_PA",
@@ -120,6 +122,8 @@ ANGLE_RAD = Range(0.0, 1e3, "rad", symmetric=True)
 FORCE_N = Range(0.0, 1e8, "N", symmetric=True)
 MOMENT_NM = Range(0.0, 1e8, "N m", symmetric=True)
 MAGNITUDE_N = Range(0.0, 1e8, "N")
+MASS_KG = Range(0.0, 1e6, "kg")
+INERTIA_KG_M2 = Range(0.0, 1e6, "kg m^2", symmetric=True)
 #: Any positive tolerance (a tiny one is never met: Newton then runs to ``ik.max_iterations``).
 TOLERANCE_RAD = Range(0.0, 10.0, "rad", low_open=True)
 DAMPING_RATIO = Range(0.0, 1.0, "", high_open=True)
@@ -177,6 +181,9 @@ RANGES: dict[str, Range] = {
     "payload.magnitude_n": MAGNITUDE_N,
     "payload.force_n": FORCE_N,
     "payload.moment_nm": MOMENT_NM,
+    "payload.mass_kg": MASS_KG,
+    "payload.com_m": POSITION_M,
+    "payload.inertia_kg_m2": INERTIA_KG_M2,
     "ik.tolerance_rad": TOLERANCE_RAD,
     "analysis.damping_ratio": DAMPING_RATIO,
     "analysis.min_safety_factor": SAFETY_FACTOR,

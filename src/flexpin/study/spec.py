@@ -121,14 +121,38 @@ class TrajectorySpec:
     orientation_rpy_rad: NDArray[np.float64] | None = None
 
 
+def _zeros(*shape: int) -> NDArray[np.float64]:
+    out = np.zeros(shape)
+    out.flags.writeable = False
+    return out
+
+
 @dataclass(frozen=True)
 class PayloadSpec:
-    """The payload at the end frame: ``tangential``, ``constant``, ``seed_line`` or ``none``."""
+    """The payload at the end frame: a force kind and, optionally, a rigid body.
+
+    Attributes:
+        kind: The payload force: ``tangential``, ``constant``, ``seed_line`` or ``none``.
+        magnitude_n: Its magnitude (tangential, seed_line) [N].
+        force_n, moment_nm: (3,) the constant force [N] and moment [N m] (world frame).
+        mass_kg: Mass of the payload body (0: no body) [kg].
+        com_m: (3,) its centre of mass in the end frame [m].
+        inertia_kg_m2: (3, 3) its rotational inertia about the centre of mass, end-frame axes
+            [kg m^2] (positive semidefinite, principal moments obeying the triangle inequalities).
+    """
 
     kind: str
     magnitude_n: float
     force_n: NDArray[np.float64]
     moment_nm: NDArray[np.float64]
+    mass_kg: float = 0.0
+    com_m: NDArray[np.float64] = field(default_factory=lambda: _zeros(3))
+    inertia_kg_m2: NDArray[np.float64] = field(default_factory=lambda: _zeros(3, 3))
+
+    @property
+    def has_body(self) -> bool:
+        """Whether a payload body rides on the end frame (a positive mass)."""
+        return self.mass_kg > 0.0
 
 
 @dataclass(frozen=True)

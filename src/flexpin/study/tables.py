@@ -25,6 +25,7 @@ __all__ = [
     "resolve_links",
     "resolve_trajectory",
     "resolve_payload",
+    "body_inertia",
     "resolve_ik",
     "resolve_analysis",
 ]
@@ -248,13 +249,19 @@ def resolve_trajectory(t: dict[str, Any], base: Path, read: Reader) -> tuple[Tra
     return spec, raw
 
 
+#: The keys of the payload body (with any payload kind).
+BODY_KEYS = ("mass_kg", "com_m", "inertia_kg_m2")
+
+
 def resolve_payload(t: dict[str, Any]) -> tuple[PayloadSpec, dict[str, Any]]:
-    """Validate [payload]."""
+    """Validate [payload]: the force kind and the optional payload body."""
     kind = ck.choice(
         t.get("kind", "tangential"), "payload.kind", ("tangential", "constant", "seed_line", "none")
     )
     ck.check_keys(
-        t, ("kind", "magnitude_n") + (("force_n", "moment_nm") if kind == "constant" else ()), "payload"
+        t,
+        ("kind", "magnitude_n") + (("force_n", "moment_nm") if kind == "constant" else ()) + BODY_KEYS,
+        "payload",
     )
     mag = ck.bounded(t.get("magnitude_n", 50.0), "payload.magnitude_n", rg.MAGNITUDE_N)
     force = ck.vector(t.get("force_n", [0.0, 0.0, 0.0]), "payload.force_n", rng=rg.FORCE_N)
@@ -264,7 +271,53 @@ def resolve_payload(t: dict[str, Any]) -> tuple[PayloadSpec, dict[str, Any]]:
         raw["magnitude_n"] = mag
     if kind == "constant":
         raw.update(force_n=force, moment_nm=moment)
-    return PayloadSpec(kind, mag, readonly(force), readonly(moment)), raw
+    mass = ck.bounded(t.get("mass_kg", 0.0), "payload.mass_kg", rg.MASS_KG)
+    com = ck.vector(t.get("com_m", [0.0, 0.0, 0.0]), "payload.com_m", rng=rg.POSITION_M)
+    six = ck.vector(t.get("inertia_kg_m2", [0.0] * 6), "payload.inertia_kg_m2", 6, rng=rg.INERTIA_KG_M2)
+    inertia = body_inertia(six, mass)
+    if any(k in t for k in BODY_KEYS):
+        raw.update(mass_kg=mass, com_m=com, inertia_kg_m2=six)
+    spec = PayloadSpec(kind, mag, readonly(force), readonly(moment), mass, readonly(com), readonly(inertia))
+    return spec, raw
+
+
+def body_inertia(six: list[float], mass_kg: float, key: str = "payload.inertia_kg_m2") -> NDArray[np.float64]:
+    """The (3, 3) inertia tensor of ``[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]``, checked to be a body's.
+
+    A body's inertia about its centre of mass is positive semidefinite and its principal moments obey
+    the triangle inequalities (each at most the sum of the other two); a body without mass has none.
+
+    Raises:
+        StudyError: Naming ``key`` when the six values are not a body's inertia.
+    """
+    ixx, iyy, izz, ixy, ixz, iyz = six
+    inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    scale = float(np.abs(inertia).max())
+    if scale == 0.0:
+        return inertia
+    if mass_kg == 0.0:
+        raise StudyError(
+            f"{key} = {six}: a payload body without mass has no inertia (set payload.mass_kg > 0 or "
+            "leave the inertia zero)",
+            key=key,
+        )
+    tol = 1e-12 * scale
+    principal = np.linalg.eigvalsh(inertia)
+    if principal[0] < -tol:
+        raise StudyError(
+            f"{key} = {six} is not positive semidefinite (principal moments "
+            f"{', '.join(f'{x:.6g}' for x in principal)} kg m^2): not a body's inertia "
+            "([Ixx, Iyy, Izz, Ixy, Ixz, Iyz] about the centre of mass, end-frame axes)",
+            key=key,
+        )
+    for i in range(3):
+        if principal[i] > principal.sum() - principal[i] + tol:
+            raise StudyError(
+                f"{key} = {six}: principal moment {principal[i]:.6g} kg m^2 exceeds the sum of the other "
+                "two (the triangle inequality every body's inertia obeys)",
+                key=key,
+            )
+    return inertia
 
 
 def resolve_ik(t: dict[str, Any]) -> tuple[IKOptions, dict[str, Any]]:
