@@ -47,6 +47,11 @@ CASES: dict[str, tuple[str, list[str], str]] = {
         r"section.area_m2 must be a number",
     ),
     "negative": ("study file", [*RUN, "--set", "section.area_m2=-1e-4"], r"section.area_m2 must be positive"),
+    "payload body not a body": (
+        "study file",
+        [*RUN, "--set", "payload.mass_kg=2", "--set", "payload.inertia_kg_m2=[1, 1, 3, 0, 0, 0]"],
+        r"payload.inertia_kg_m2 = .*: principal moment 3 kg m\^2 exceeds the sum of the other two",
+    ),
     "zero": (
         "study file",
         [*RUN, "--set", "material.youngs_modulus_pa=0"],

@@ -318,6 +318,8 @@ VECTORS = {
     "trajectory.center_m": 3,
     "trajectory.normal": 3,
     "trajectory.start_direction": 3,
+    "payload.com_m": 3,
+    "payload.inertia_kg_m2": 6,
 }
 #: Keys of other trajectory, payload or section kinds than the seed circle's: set with their kind.
 KIND = {
@@ -327,6 +329,8 @@ KIND = {
     "trajectory.orientation_rpy_rad": [],
     "payload.force_n": ["payload.kind='constant'"],
     "payload.moment_nm": ["payload.kind='constant'"],
+    "payload.com_m": ["payload.mass_kg=1.0"],
+    "payload.inertia_kg_m2": ["payload.mass_kg=1.0"],
 }
 NUMBER = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True),

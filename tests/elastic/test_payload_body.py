@@ -2,10 +2,11 @@
 
 Physics checked: the clamped cantilever with a tip mass against its frequency equation
 ``1 + cos(bL) cosh(bL) + (m / (rho A L)) bL (cos(bL) sinh(bL) - sin(bL) cosh(bL)) = 0``; the same
-cantilever held still under gravity against ``P L^3 / 3EI`` (and the moment of an offset centre of mass,
-``P d L^2 / 2EI``) (measured with 12 elements: 4e-8 and 5e-9 off the frequency equation, 2e-12 off
-the static answer; the tolerances are the stated ones); the equilibrium of the cut wrenches with RNEA's on the seed arm (planar and with a
-full inertia) and on the UR5, whose end frame lies past rigid wrist links.
+cantilever held still under gravity against ``P L^3 / 3EI`` (and the moment of an offset centre of
+mass, ``P d L^2 / 2EI``); the equilibrium of the cut wrenches with RNEA's on the seed arm (planar and
+with a full inertia) and on the UR5, whose end frame lies past rigid wrist links. Measured with 12
+elements: 4e-8 and 5e-9 off the frequency equation, 2e-12 off the static answer (the tolerances are
+the stated ones: 0.5 % and 1 %).
 """
 
 from __future__ import annotations
