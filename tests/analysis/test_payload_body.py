@@ -6,6 +6,8 @@ import pytest
 
 import flexpin
 from flexpin.analysis import AnalysisCache, analyze
+from flexpin.errors import UsageError
+from flexpin.robot import build_arm
 from flexpin.study import with_overrides
 from flexpin.sweep import parse_vary, run_sweep
 from tests.helpers import EXAMPLES
@@ -35,3 +37,15 @@ def test_a_shared_cache_gives_each_mass_the_result_it_gives_alone():
         assert shared.arm_frequencies_hz[0] == pytest.approx(alone.arm_frequencies_hz[0], rel=1e-12)
         assert shared.tau_nm == pytest.approx(alone.tau_nm, rel=1e-12)
         assert shared.study["payload"].get("mass_kg", 0.0) == mass
+
+
+def test_an_arm_built_without_the_study_s_body_is_refused():
+    base = flexpin.load_study(EXAMPLES / "seed_circle.toml", FAST)
+    heavy = with_overrides(base, {"payload.mass_kg": 2.0})
+    with pytest.raises(UsageError, match=r"payload body \(0 kg\) is not the study's \[payload\] body \(2 kg"):
+        analyze(heavy, arm=build_arm(base))
+    with pytest.raises(UsageError, match=r"payload body \(2 kg\)"):
+        analyze(base, arm=build_arm(heavy))
+    assert analyze(heavy, arm=build_arm(heavy)).max_abs_deflection_m == pytest.approx(
+        analyze(heavy).max_abs_deflection_m, rel=1e-12
+    )

@@ -47,7 +47,7 @@ from flexpin.motion.ik import JointMotion, conditioning_warning, solve_ik
 from flexpin.motion.links import link_kinematics
 from flexpin.motion.path import TaskPath, sample_path
 from flexpin.robot.arm import build_arm, kinematic_arm
-from flexpin.robot.beams import beam_specs, section_arm
+from flexpin.robot.beams import beam_specs, payload_body_inertia, section_arm
 from flexpin.robot.joints import angles_from_q
 from flexpin.robot.model import ArmModel
 from flexpin.study.spec import Study
@@ -159,9 +159,24 @@ def _start(study: Study, arm: ArmModel | None, cache: AnalysisCache | None) -> _
     t0 = time.perf_counter()
     if arm is not None and not isinstance(arm, ArmModel):  # a pinocchio.Model: its arm
         arm = build_arm(study, model=arm)
+    elif arm is not None:
+        _check_payload_body(study, arm)
     run = _Run(study, arm if arm is not None else arm_of(study, cache), cache)
     run.timed("robot", t0)
     return run
+
+
+def _check_payload_body(study: Study, arm: ArmModel) -> None:
+    """Refuse a given arm whose payload body is not the study's (it would be silently ignored)."""
+    body = payload_body_inertia(arm.model, arm.end_frame_id, study.payload)
+    want = np.zeros((6, 6)) if body is None else body.matrix()
+    have = np.asarray(arm.payload_inertia_in_joint)
+    if np.abs(have - want).max() > 1e-12 * max(1.0, np.abs(want).max()):
+        raise UsageError(
+            f"arm: its payload body ({arm.payload_mass_kg:g} kg) is not the study's [payload] body "
+            f"({study.payload.mass_kg:g} kg, com_m, inertia_kg_m2): build the arm from this study "
+            "(flexpin.build_arm(study, model=...))"
+        )
 
 
 def _ik_key(run: _Run, n: int) -> Hashable:
