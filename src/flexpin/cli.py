@@ -398,7 +398,9 @@ def cmd_animate(args: argparse.Namespace) -> int:
     if args.html:
         with OutputSet(study.files) as outputs:
             page = _output_file(outputs, args.html, "--html")  # checked before the analysis
-            data = animation_data(analyze(study), title=f"{Path(str(study.path)).name}")
+            data = animation_data(
+                analyze(study), title=f"{Path(str(study.path)).name}", loop=args.loop or None
+            )
             outputs.stage(page, page_html(data, args.scale, args.speed))
             say = _Console()
             _commit(outputs, say)
@@ -408,7 +410,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
             webbrowser.open(Path(args.html).resolve().as_uri())
         return 0
-    data = animation_data(analyze(study), title=f"{Path(str(study.path)).name}")
+    data = animation_data(analyze(study), title=f"{Path(str(study.path)).name}", loop=args.loop or None)
     serve(data, args.scale, args.speed, port=args.port, open_browser=args.open)
     return 0
 
@@ -537,6 +539,9 @@ def build_parser() -> argparse.ArgumentParser:
     anim.add_argument("--speed", type=float, default=1.0, help="playback speed, 1 = real time (default 1)")
     anim.add_argument("--port", type=int, default=None, help="web port of the live server (default 7000)")
     anim.add_argument("--open", action="store_true", help="open the page in a browser")
+    anim.add_argument(
+        "--loop", action="store_true", help="play a move over and over (a periodic motion always loops)"
+    )
     seed = sub.add_parser("seed-study", help="re-create the seed paper's Figures 2-4")
     seed.add_argument("--out", required=True, metavar="DIR", help="output directory")
     seed.add_argument("--workers", type=int, default=1, metavar="N", help="worker processes (default 1)")

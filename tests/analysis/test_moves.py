@@ -211,3 +211,23 @@ def test_fast_move_converges_in_elements_and_time_step(seed_move):
         for r in (r_el, r_dt):
             for key in ("max_deflection_during_move_m", "residual_vibration_m"):
                 assert getattr(r, key) == pytest.approx(getattr(r0, key), rel=5e-3), (law, key)
+
+
+def test_held_pose_with_a_payload_body_under_gravity_is_the_static_deflection(seed_move):
+    """No motion, a 2 kg body at the end under gravity: the arm stays in its static sag (1 %)."""
+    held = {
+        **QUICK,
+        "robot.gravity_m_s2": [0.0, -9.81, 0.0],
+        "trajectory.q_end_rad": [1.0470321, 4.7102931],
+        "trajectory.move_s": 0.05,
+        "trajectory.hold_s": 0.1,
+        "payload.mass_kg": 2.0,
+    }
+    rt = flexpin.analyze(with_overrides(seed_move, held))
+    rq = flexpin.analyze(with_overrides(seed_move, {**held, "analysis.method": "quasistatic"}))
+    sag = np.linalg.norm(rq.deflection_m, axis=1)
+    assert sag.min() > 1e-4 and np.ptp(sag) < 1e-12  # the static sag, the same at every instant
+    np.testing.assert_allclose(rt.deflection_m, rq.deflection_m, rtol=0, atol=0.01 * sag.max())
+    np.testing.assert_allclose(rt.static_end_deflection_m, rq.deflection_m[-1], rtol=1e-9)
+    assert rt.residual_vibration_m < 0.01 * sag.max() and rt.settling_time_s == 0.0
+    assert rt.equilibrium_residual < 1e-8

@@ -102,6 +102,7 @@ class AnimationData:
         period_s: The period for a periodic motion (the loop closes after it: sample 0 again at
             ``t_0 + period_s``), or ``None`` for a transient (the clip ends at the last sample).
         title: Shown in the legend and the page title (as plain text).
+        loop: Play the clip over and over (``None``: a periodic motion loops, a move plays once).
         asset_dirs: Folders that a mesh's textures may come from besides the mesh's own folder (the
             URDF's folder, the package folders); see :mod:`flexpin.viz.assets`.
     """
@@ -116,6 +117,7 @@ class AnimationData:
     period_s: float | None = None
     title: str = ""
     asset_dirs: tuple[Path, ...] = ()
+    loop: bool | None = None
     _frames: NDArray[np.float64] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -182,12 +184,13 @@ class AnimationData:
         return f"AnimationData({self.time_s.size} samples, {kind}, flexible links: {names or 'none'})"
 
 
-def animation_data(result: Result, title: str = "") -> AnimationData:
-    """The :class:`AnimationData` of an analysis result (its output samples, one period).
+def animation_data(result: Result, title: str = "", loop: bool | None = None) -> AnimationData:
+    """The :class:`AnimationData` of an analysis result (its output samples: one period, or a move).
 
     Args:
         result: A :class:`flexpin.Result` with its flexible part.
         title: Shown in the legend.
+        loop: Play over and over (``None``: a periodic motion loops, a move plays once, true time axis).
 
     Returns:
         Nodes, displacements and stresses of every flexible link, the paths, the joint motion and
@@ -227,8 +230,9 @@ def animation_data(result: Result, title: str = "") -> AnimationData:
         links=links,
         rigid_path_m=result.rigid_path_m,
         flexible_path_m=flexible.flexible_path_m,
-        period_s=float(flexible.path.period_s),
+        period_s=None if result.motion == "move" else float(flexible.path.period_s),
         title=title,
+        loop=loop,
         asset_dirs=packages if base is None else (base, *packages),
     )
 

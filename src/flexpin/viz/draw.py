@@ -261,5 +261,6 @@ def _animate(
                     element["<object>"].set_property("material.color", "color", [float(v) for v in rgb[k, e]])
                 for j in range(x.shape[1]):
                     at["flexpin"]["links"][link.name][f"n{j}"].set_transform(tf.translation_matrix(x[k, j]))
-    vis.set_animation(anim, play=True, repetitions=math.inf)
+    loop = data.period_s is not None if data.loop is None else bool(data.loop)
+    vis.set_animation(anim, play=True, repetitions=math.inf if loop else 1)
     return anim

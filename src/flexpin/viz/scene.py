@@ -235,6 +235,14 @@ def tube_mesh(
         (vertices (N * sides, 3), faces (M, 3)).
     """
     P = np.asarray(points_m, float)
+    if not closed and len(P) > 1:  # a path that rests (a move's hold) repeats points: one ring each
+        size = float(np.ptp(P, axis=0).max()) if len(P) else 0.0
+        keep = np.concatenate([[True], np.linalg.norm(np.diff(P, axis=0), axis=1) > 1e-9 * max(size, 1e-12)])
+        P = (
+            P[keep]
+            if keep.sum() > 1
+            else P[:1].repeat(2, axis=0) + np.array([[0.0, 0.0, 0.0], [1e-9, 0.0, 0.0]])
+        )
     n = len(P)
     tangent = np.roll(P, -1, axis=0) - np.roll(P, 1, axis=0) if closed else np.gradient(P, axis=0)
     rings = []
