@@ -22,6 +22,7 @@ __all__ = [
     "analyze",
     "build_arm",
     "load_study",
+    "resonance",
     "__version__",
 ]
 
@@ -34,12 +35,13 @@ _HOMES = {
     "analyze": "flexpin.analysis",
     "build_arm": "flexpin.robot",
     "load_study": "flexpin.study",
+    "resonance": "flexpin.resonance_map",
 }
 
 #: Subpackages and modules reachable as attributes (``flexpin.fem.modes``).
 _SUBMODULES = frozenset(
     {"analysis", "base", "cli", "elastic", "errors", "fem", "io", "motion", "plots", "robot", "seed_study"}
-    | {"study", "sweep", "viz"}
+    | {"resonance_map", "study", "sweep", "viz"}
 )
 
 

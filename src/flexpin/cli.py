@@ -1,4 +1,4 @@
-"""Command line: ``flexpin run | sweep | modes | pose | animate | seed-study`` (see docs/cli.md).
+"""Command line: ``flexpin run | sweep | modes | pose | animate | resonance | seed-study`` (see docs/cli.md).
 
 Exit codes: 0 success; 2 user error (one line ``flexpin: error: ...`` on stderr, nothing written);
 1 internal error (a traceback only with ``--debug``); 130 interrupted (SIGINT), 143 terminated
@@ -36,6 +36,7 @@ from flexpin.export import FORMATS, deck_files
 from flexpin.io import OutputSet, json_text
 from flexpin.motion.pose import arm_pose
 from flexpin.plots import PLOT_NAMES, result_figures, stage_figure, sweep_plot
+from flexpin.resonance_map import campbell_figure, parse_speeds, resonance
 from flexpin.robot.arm import build_arm
 from flexpin.seed_study import SEED_FILES, seed_study
 from flexpin.study.parse import load_study, parse_assignment
@@ -383,6 +384,32 @@ def cmd_animate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_resonance(args: argparse.Namespace) -> int:
+    """The resonance map over ``--speeds``: a Campbell PNG and the resonance file (all or none)."""
+    speeds = parse_speeds(args.speeds, "--speeds")
+    study = _load(args)
+    with OutputSet(study.files) as outputs:
+        json_out = _output_file(outputs, args.json, "--json", stdout=True) if args.json else None
+        png_out = _output_file(outputs, args.out, "--out") if args.out else None
+        progress = None
+        if not args.quiet:
+            from tqdm import tqdm
+
+            def progress(it: Any, n: int) -> Any:
+                return tqdm(it, total=n, desc="resonance", unit="speed", file=sys.stderr)
+
+        rmap = resonance(study, speeds, workers=_workers(args), progress=progress)
+        if json_out is not None:
+            outputs.stage(json_out, json_text(rmap.to_json_dict()))
+        if png_out is not None:
+            stage_figure(outputs, campbell_figure(rmap, Path(str(study.path or "seed circle")).name), png_out)
+        say = _Console(to_stderr=outputs.stdout_flag is not None)
+        for line in rmap.summary_lines():
+            say(line)
+        _commit(outputs, say)
+    return 0
+
+
 def cmd_seed_study(args: argparse.Namespace) -> int:
     """Re-create the seed paper's Figures 2, 3 and 4 (PNG) with their numbers (CSV), all or none."""
     workers = _workers(args)
@@ -416,6 +443,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "export": cmd_export,
     "animate": cmd_animate,
     "seed-study": cmd_seed_study,
+    "resonance": cmd_resonance,
 }
 
 
@@ -507,6 +535,15 @@ def build_parser() -> argparse.ArgumentParser:
     anim.add_argument("--speed", type=float, default=1.0, help="playback speed, 1 = real time (default 1)")
     anim.add_argument("--port", type=int, default=None, help="web port of the live server (default 7000)")
     anim.add_argument("--open", action="store_true", help="open the page in a browser")
+    res = sub.add_parser("resonance", help="frequency bands along the path against load harmonics, by speed")
+    _study_args(res, optional=True)
+    res.add_argument("--speeds", required=True, metavar="LO:HI:N", help="N speeds from LO to HI [cycles/min]")
+    res.add_argument("--out", metavar="PNG", help="write the Campbell diagram")
+    res.add_argument("--json", metavar="OUT", help="write the resonance file")
+    res.add_argument(
+        "--workers", type=int, default=1, metavar="N", help="worker processes (default 1: one shared cache)"
+    )
+    res.add_argument("--quiet", action="store_true", help="no progress bar")
     seed = sub.add_parser("seed-study", help="re-create the seed paper's Figures 2-4")
     seed.add_argument("--out", required=True, metavar="DIR", help="output directory")
     seed.add_argument("--workers", type=int, default=1, metavar="N", help="worker processes (default 1)")

@@ -21,7 +21,7 @@ LAYERS = [
     ["motion"],
     ["elastic"],
     ["analysis"],
-    ["plots", "viz", "sweep", "export"],
+    ["plots", "viz", "sweep", "export", "resonance_map"],
     ["seed_study"],
     ["__init__"],
     ["cli"],
