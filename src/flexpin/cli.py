@@ -399,7 +399,7 @@ def cmd_resonance(args: argparse.Namespace) -> int:
                 return tqdm(it, total=n, desc="resonance", unit="speed", file=sys.stderr)
 
         rmap = resonance(study, speeds, workers=_workers(args), progress=progress)
-        if json_out is not None:
+        if args.json:  # json_out is None for standard output
             outputs.stage(json_out, json_text(rmap.to_json_dict()))
         if png_out is not None:
             stage_figure(outputs, campbell_figure(rmap, Path(str(study.path or "seed circle")).name), png_out)
