@@ -25,6 +25,7 @@ FACES = (
     "flexpin.viz",
     "flexpin.plots",
     "flexpin.sweep",
+    "flexpin.resonance_map",
     "flexpin.export",
     "flexpin.io",
     "flexpin.errors",
