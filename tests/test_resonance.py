@@ -134,3 +134,39 @@ def test_a_study_without_a_speed_is_refused():
 
 def test_resonance_is_exported():
     assert flexpin.resonance is resonance
+
+
+def test_an_executor_gives_the_same_map(seed_map):
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(2) as pool:
+        other = resonance(STUDY, SPEEDS, PLANAR, executor=pool)
+    np.testing.assert_allclose(other.max_abs_deflection_m, seed_map.max_abs_deflection_m, rtol=1e-9)
+    np.testing.assert_allclose(other.frequency_bands_hz, seed_map.frequency_bands_hz, rtol=1e-9)
+    assert [(c.harmonic, c.mode) for c in other.crossings] == [
+        (c.harmonic, c.mode) for c in seed_map.crossings
+    ]
+    got, want = ([c.speed_cpm for c in m.crossings] for m in (other, seed_map))
+    assert got == pytest.approx(want, rel=1e-9)
+
+
+def test_a_failing_speed_is_kept_with_its_status(monkeypatch):
+    import flexpin.resonance_map as module
+
+    real = module.analyze
+
+    def analyze(study, cache=None):
+        if study.raw["trajectory"]["speed_cpm"] > 3500.0:
+            raise UsageError("made to fail")
+        return real(study, cache=cache)
+
+    monkeypatch.setattr(module, "analyze", analyze)
+    rmap = resonance(STUDY, [3000.0, 3400.0, 4000.0], PLANAR)
+    assert rmap.statuses == ("ok", "ok", "error: made to fail")
+    data = rmap.to_json_dict()
+    assert data["max_abs_deflection_m"][2] is None and data["frequency_bands_hz"][2] is None
+    assert any("4000 cpm: error: made to fail" in line for line in rmap.summary_lines())
+    with pytest.raises(
+        UsageError, match="every one of the 2 speeds failed; the first .4000 cpm.: error: made"
+    ):
+        resonance(STUDY, [4000.0, 4400.0], PLANAR)
