@@ -305,7 +305,8 @@ def _speed_point(
 
 def _speed_points(study: Study, speeds: Sequence[float]) -> list[dict[str, Any]]:
     """Neighbouring speeds in one task, sharing a cache and the bands of their structures."""
-    cache, memo = AnalysisCache(), {}  # type: ignore[var-annotated]
+    memo: dict[str, tuple[FloatArray, FloatArray]] = {}
+    cache = AnalysisCache()
     return [_speed_point(study, n, cache, memo) for n in speeds]
 
 
@@ -316,13 +317,19 @@ def _run(
     executor: Executor | None,
     progress: Callable[[Iterable[Any], int], Iterable[Any]] | None,
 ) -> list[dict[str, Any]]:
+    """Every speed's row, in order: in this process, or in chunks of neighbours on an executor.
+
+    Each chunk computes the bands of its own structures (a pool's processes share no memo); a signal
+    stops the pool's workers first, as in :func:`flexpin.sweep.run_sweep`.
+    """
     wrap = progress or (lambda it, n: it)
     closer = None
     if executor is None and workers > 1:
         executor, closer = make_executor(min(workers, speeds.size))
     try:
         if executor is None:
-            cache, memo = AnalysisCache(), {}  # type: ignore[var-annotated]
+            memo: dict[str, tuple[FloatArray, FloatArray]] = {}
+            cache = AnalysisCache()
 
             def one(n: float) -> dict[str, Any]:
                 row = _speed_point(study, n, cache, memo)
