@@ -214,6 +214,25 @@ def main(argv=None) -> int:
 
     rounds.append(_section_a(rep))
 
+    # (f) moves from rest
+    moves = [
+        "",
+        "## (f) Moves from rest, in-process (arm given)",
+        "",
+        "| study | output samples | Newmark steps | median [ms] | target [ms] |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for label, path, target in [
+        ("seed arm: 0.25 s quintic move + 0.25 s hold, 1 ms", ROOT / "examples" / "seed_move.toml", 50),
+        ("UR5: 1 s quintic move + 0.5 s hold, 2 kg body, 1 ms", ROOT / "examples" / "ur5_move.toml", 500),
+    ]:
+        study = flexpin.load_study(path)
+        arm = flexpin.build_arm(study)
+        flexpin.analyze(study, arm=arm)  # warm
+        t, r = _median(lambda s=study, a=arm: _arm_given(s, a), rep)
+        moves.append(f"| {label} | {r.time_s.size} | {r.steps} | {t * 1e3:.0f} | {target} |")
+        print(f"(f) {label}: {t * 1e3:.0f} ms", flush=True)
+
     # (d) the whole process
     cmd = [sys.executable, "-m", "flexpin", "run"]
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
@@ -221,7 +240,7 @@ def main(argv=None) -> int:
     process = ["", "## (d) `flexpin run` as a whole process", "", f"median {t:.2f} s (seed circle, periodic)"]
     print(f"(d) flexpin run: {t:.2f} s", flush=True)
 
-    text = "\n".join(intro + _section_a_lines(rounds, rep) + scaling + sweep + process) + "\n"
+    text = "\n".join(intro + _section_a_lines(rounds, rep) + scaling + sweep + moves + process) + "\n"
     print(text)
     if not args.no_write:
         (ROOT / "docs" / "performance.md").write_text(text)
