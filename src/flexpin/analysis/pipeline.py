@@ -17,7 +17,7 @@ from __future__ import annotations
 import contextlib
 import time
 from collections.abc import Callable, Hashable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 from functools import cached_property
 from typing import Any, TypeVar
 
@@ -84,7 +84,8 @@ class _Run:
     joints: JointMotion | None = None  # the IK at the output samples (its conditioning is reported)
     spatial: bool | None = None  # the model chosen (:func:`_choose_structure`); None: not yet
     model_reason: str = ""  # why a planar arm runs the spatial model
-    planar_fallback: ArmStructure | None = None  # the exact planar model, when the modes chose spatial
+    #: The exact planar model (built on demand), when the modes alone chose the spatial one.
+    planar_fallback: Callable[[], ArmStructure] | None = None
 
     def reuse(self, stage: str, key: Hashable, make: Callable[[], T]) -> T:
         return make() if self.cache is None else self.cache.get(stage, key, make)
@@ -295,12 +296,11 @@ def _choose_structure(run: _Run, rigid: RigidMotion) -> ArmStructure:
     if a.spatial or run.arm.plane_normal is None:
         run.spatial = True
         return _structure(run, rigid, True)
-    planar = _structure(run, rigid, False)
-    reason = planar.off_plane
     if a.in_plane_only:
-        if reason:
+        planar = _structure(run, rigid, False)
+        if planar.off_plane:
             raise StudyError(
-                f"analysis.in_plane_only: the planar model does not hold ({reason})",
+                f"analysis.in_plane_only: the planar model does not hold ({planar.off_plane})",
                 key="analysis.in_plane_only",
             )
         run.spatial = False
@@ -309,30 +309,47 @@ def _choose_structure(run: _Run, rigid: RigidMotion) -> ArmStructure:
             "modes are not computed"
         )
         return planar
+    # the modes decide on the first sample alone: both models there, then the chosen one at every sample
+    first = _first_sample(rigid)
+    reason = _structure(run, first, False).off_plane
     if not reason:
         try:
             check_memory(run.arm, run.study.trajectory.samples, spatial=True)
         except ResourceError:  # the planar model is exact for the in-plane response: it runs
+            planar = _structure(run, rigid, False)
+            if planar.off_plane:
+                raise
             run.spatial = False
             run.model_reason = (
                 "the planar model runs: the spatial model, which would tell whether out-of-plane modes "
                 "lie lower, does not fit in memory"
             )
             return planar
-    spatial = _structure(run, rigid, True)
-    if not reason:
-        f_planar = float(fem.frequencies(planar.K[0], planar.M[0], 1)[0])
-        f_spatial = float(fem.frequencies(spatial.K[0], spatial.M[0], 1)[0])
+        planar0, spatial0 = _structure(run, first, False), _structure(run, first, True)
+        f_planar = float(fem.frequencies(planar0.K[0], planar0.M[0], 1)[0])
+        f_spatial = float(fem.frequencies(spatial0.K[0], spatial0.M[0], 1)[0])
         if f_spatial >= f_planar * (1.0 - MODE_MARGIN):
-            run.spatial = False
-            return planar
-        run.planar_fallback = planar
-        reason = (
-            f"its first out-of-plane mode ({f_spatial:.4g} Hz) lies below its first in-plane mode "
-            f"({f_planar:.4g} Hz)"
-        )
+            planar = _structure(run, rigid, False)
+            reason = planar.off_plane  # loads or inertia out of the plane at a later sample
+            if not reason:
+                run.spatial = False
+                return planar
+        else:
+            run.planar_fallback = lambda: _structure(run, rigid, False)
+            reason = (
+                f"its first out-of-plane mode ({f_spatial:.4g} Hz) lies below its first in-plane mode "
+                f"({f_planar:.4g} Hz)"
+            )
     run.spatial, run.model_reason = True, f"the planar model does not hold: {reason}"
-    return spatial
+    return _structure(run, rigid, True)
+
+
+def _first_sample(rigid: RigidMotion) -> RigidMotion:
+    """The rigid motion at its first sample only (for one-sample structures)."""
+    return replace(
+        rigid,
+        **{f.name: getattr(rigid, f.name)[:1] for f in fields(rigid) if f.name != "equilibrium_residual"},
+    )
 
 
 def _resolution(
@@ -587,7 +604,10 @@ def _analyze(
         except ResourceError:
             if run.planar_fallback is None:
                 raise
-            structure, run.planar_fallback, run.spatial = run.planar_fallback, None, False
+            structure = run.planar_fallback()
+            if structure.off_plane:
+                raise
+            run.planar_fallback, run.spatial = None, False
             run.model_reason = (
                 "the planar model runs: the spatial model, whose first (out-of-plane) mode lies lower, "
                 "does not fit in memory"
