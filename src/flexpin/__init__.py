@@ -22,6 +22,7 @@ __all__ = [
     "analyze",
     "build_arm",
     "load_study",
+    "report",
     "__version__",
 ]
 
@@ -34,12 +35,13 @@ _HOMES = {
     "analyze": "flexpin.analysis",
     "build_arm": "flexpin.robot",
     "load_study": "flexpin.study",
+    "report": "flexpin.reports",
 }
 
 #: Subpackages and modules reachable as attributes (``flexpin.fem.modes``).
 _SUBMODULES = frozenset(
     {"analysis", "base", "cli", "elastic", "errors", "fem", "io", "motion", "plots", "robot", "seed_study"}
-    | {"study", "sweep", "viz"}
+    | {"reports", "study", "sweep", "viz"}
 )
 
 

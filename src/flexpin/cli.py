@@ -1,4 +1,4 @@
-"""Command line: ``flexpin run | sweep | modes | pose | animate | seed-study`` (see docs/cli.md).
+"""Command line: ``flexpin run | sweep | modes | pose | animate | report | seed-study`` (see docs/cli.md).
 
 Exit codes: 0 success; 2 user error (one line ``flexpin: error: ...`` on stderr, nothing written);
 1 internal error (a traceback only with ``--debug``); 130 interrupted (SIGINT), 143 terminated
@@ -36,6 +36,7 @@ from flexpin.export import FORMATS, deck_files
 from flexpin.io import OutputSet, json_text
 from flexpin.motion.pose import arm_pose
 from flexpin.plots import PLOT_NAMES, result_figures, stage_figure, sweep_plot
+from flexpin.reports import report_html
 from flexpin.robot.arm import build_arm
 from flexpin.seed_study import SEED_FILES, seed_study
 from flexpin.study.parse import load_study, parse_assignment
@@ -383,6 +384,27 @@ def cmd_animate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_report(args: argparse.Namespace) -> int:
+    """Write one self-contained HTML report of a study, or of a sweep with ``--vary`` (all or none)."""
+    check_playback(args.scale, 1.0)
+    varies = [parse_vary(v) for v in args.vary]
+    study = _load(args)
+    with OutputSet(study.files) as outputs:
+        page = _output_file(outputs, args.out, "--out")  # checked before the analysis
+        if varies:
+            subject: Any = run_sweep(study, varies, workers=_workers(args))
+            subject["overrides"] = _overrides(args.set)
+        else:
+            subject = study
+        text = report_html(subject, scale=args.scale, animation=not args.no_animation, study=study)
+        outputs.stage(page, text)
+        say = _Console()
+        _commit(outputs, say)
+    what = f"a sweep of {len(subject['runs'])} runs" if varies else "the analysis"
+    say(f"flexpin report: wrote {args.out} ({len(text.encode('utf-8')) / 1e6:.2f} MB, {what})")
+    return 0
+
+
 def cmd_seed_study(args: argparse.Namespace) -> int:
     """Re-create the seed paper's Figures 2, 3 and 4 (PNG) with their numbers (CSV), all or none."""
     workers = _workers(args)
@@ -415,6 +437,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "pose": cmd_pose,
     "export": cmd_export,
     "animate": cmd_animate,
+    "report": cmd_report,
     "seed-study": cmd_seed_study,
 }
 
@@ -507,6 +530,21 @@ def build_parser() -> argparse.ArgumentParser:
     anim.add_argument("--speed", type=float, default=1.0, help="playback speed, 1 = real time (default 1)")
     anim.add_argument("--port", type=int, default=None, help="web port of the live server (default 7000)")
     anim.add_argument("--open", action="store_true", help="open the page in a browser")
+    rep = sub.add_parser("report", help="one self-contained HTML page: study, numbers, figures, animation")
+    _study_args(rep, optional=True)
+    rep.add_argument("--out", required=True, metavar="FILE", help="the report's HTML file")
+    rep.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="KEY=START:STOP:COUNT",
+        help="report a sweep instead (as flexpin sweep --vary; repeat for a grid)",
+    )
+    rep.add_argument(
+        "--workers", type=int, default=None, metavar="N", help="sweep worker processes (default: all cores)"
+    )
+    rep.add_argument("--scale", type=float, default=100.0, help="deflection magnification (default 100)")
+    rep.add_argument("--no-animation", action="store_true", help="leave the animation out")
     seed = sub.add_parser("seed-study", help="re-create the seed paper's Figures 2-4")
     seed.add_argument("--out", required=True, metavar="DIR", help="output directory")
     seed.add_argument("--workers", type=int, default=1, metavar="N", help="worker processes (default 1)")
