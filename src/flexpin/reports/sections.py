@@ -161,13 +161,20 @@ def _animation(result: Result, title: str, scale: float) -> tuple[Embed, str]:
 
 
 def result_sections(
-    result: Result, *, study_path: Any = None, scale: float = 100.0, animation: bool = True, title: str = ""
+    result: Result,
+    *,
+    study_path: Any = None,
+    overrides: Mapping[str, Any] | None = None,
+    scale: float = 100.0,
+    animation: bool = True,
+    title: str = "",
 ) -> list[Section]:
     """The sections of one analysis: study, headline numbers, warnings, figures, tables, animation.
 
     Args:
         result: The analysis result.
         study_path: The study file, for the study section (``None``: the embedded study).
+        overrides: The ``--set`` overrides applied to it, shown beside its tables.
         scale: Magnification of the deflection in the path figure and the animation.
         animation: Embed the animation.
         title: Shown in the animation's legend.
@@ -193,7 +200,7 @@ def result_sections(
     sections.append(Section("Links and joints", tables=(*tables, _joints_table(result))))
     if embed is not None:
         sections.append(Section("Animation", embed=embed))
-    sections.append(study_section(result.study, study_path))
+    sections.append(study_section(result.study, study_path, overrides))
     return sections
 
 

@@ -26,7 +26,14 @@ def _subject_sections(
     if isinstance(subject, Study):
         result = analyze(subject)
         name = Path(str(subject.path)).name if subject.path else "seed circle (embedded)"
-        own = result_sections(result, study_path=subject.path, scale=scale, animation=animation, title=name)
+        own = result_sections(
+            result,
+            study_path=subject.path,
+            overrides=subject.overrides,
+            scale=scale,
+            animation=animation,
+            title=name,
+        )
         return title or f"flexpin report: {name}", own
     if isinstance(subject, Result):
         return title or "flexpin report", result_sections(subject, scale=scale, animation=animation)
@@ -34,7 +41,8 @@ def _subject_sections(
         own = sweep_sections(subject)
         source = study.path if study is not None else subject.get("study")
         if study is not None:
-            own.append(study_section(study.resolved(), study.path, subject.get("overrides")))
+            overrides = subject.get("overrides") or study.overrides
+            own.append(study_section(study.resolved(), study.path, overrides))
         name = Path(str(source)).name if source else "seed circle (embedded)"
         return title or f"flexpin sweep report: {name}", own
     raise UsageError(
