@@ -1,4 +1,4 @@
-"""``flexpin report``: a study's or a sweep's page; bad flags and outputs exit 2, one line, nothing written."""
+"""``flexpin report``: the page of a study or a sweep; bad flags exit 2 with one line, nothing written."""
 
 from __future__ import annotations
 
