@@ -30,8 +30,8 @@ __all__ = ["CSP", "Embed", "Image", "Section", "Table", "image", "page_html"]
 #: The page's Content-Security-Policy: inline scripts and styles, images and workers from ``data:`` or
 #: ``blob:`` only; no request to any server (an embedded ``srcdoc`` frame inherits it).
 CSP = (
-    "default-src 'none'; script-src 'unsafe-inline' 'unsafe-eval'; style-src 'unsafe-inline'; "
-    "img-src data: blob:; worker-src blob:; connect-src data: blob:; font-src data:; frame-src 'self'; "
+    "default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; "
+    "img-src data: blob:; worker-src blob:; connect-src data: blob:; font-src data:; frame-src 'none'; "
     "base-uri 'none'; form-action 'none'"
 )
 

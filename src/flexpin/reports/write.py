@@ -96,9 +96,10 @@ def report(
     animation: bool = True,
     study: Study | None = None,
 ) -> Path:
-    """Write the report of :func:`report_html` to ``path`` (atomic: :class:`flexpin.io.OutputSet`).
+    """Write the one-page HTML report of a study, a result or a sweep to ``path``, atomically.
 
-    Args are those of :func:`report_html`, and ``path``: the HTML file.
+    The page is :func:`report_html`'s (its arguments, and ``path``: the HTML file), written through
+    :class:`flexpin.io.OutputSet`.
 
     The path is checked before the analysis: it must be absent or a regular file (not a directory, a
     link, a device, nor one of the study's input files).
