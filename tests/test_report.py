@@ -124,14 +124,16 @@ def test_every_user_string_is_escaped():
 def test_a_hostile_study_file_name_and_warning_are_escaped(tmp_path, monkeypatch):
     monkeypatch.setattr(sections, "result_figures", lambda result, scale: {})  # no user text in PNGs
     path = tmp_path / "<img src=x onerror=alert(1)>.toml"
-    robots = (EXAMPLES.parent / "robots").as_posix()
-    text = (EXAMPLES / "seed_circle.toml").read_text().replace("../robots", robots)
+    urdf = tmp_path / "<script>alert(2)<.urdf"  # a study value: the robot's file name
+    shutil.copy(EXAMPLES.parent / "robots" / "two_link.urdf", urdf)
+    text = (EXAMPLES / "seed_circle.toml").read_text().replace("../robots/two_link.urdf", urdf.name)
     path.write_text(text.replace("samples = 32", "samples = 8"))
     study = load_study(path)
     result = dataclasses.replace(analyze(study), warnings=(HOSTILE,))
     page = page_html(path.name, sections.result_sections(result, study_path=study.path, animation=False))
     assert "<img src=x onerror" not in page and "<script>alert" not in page
     assert "&lt;img src=x onerror=alert(1)&gt;.toml" in page
+    assert "&lt;script&gt;alert(2)&lt;.urdf" in page
     assert html.escape(HOSTILE) in page
 
 
