@@ -26,6 +26,7 @@ FACES = (
     "flexpin.plots",
     "flexpin.sweep",
     "flexpin.resonance_map",
+    "flexpin.reports",
     "flexpin.export",
     "flexpin.io",
     "flexpin.errors",

@@ -24,6 +24,7 @@ __all__ = [
     "build_arm",
     "load_study",
     "resonance",
+    "report",
     "__version__",
 ]
 
@@ -38,12 +39,13 @@ _HOMES = {
     "build_arm": "flexpin.robot",
     "load_study": "flexpin.study",
     "resonance": "flexpin.resonance_map",
+    "report": "flexpin.reports",
 }
 
 #: Subpackages and modules reachable as attributes (``flexpin.fem.modes``).
 _SUBMODULES = frozenset(
     {"analysis", "base", "cli", "elastic", "errors", "fem", "io", "motion", "plots", "robot", "seed_study"}
-    | {"resonance_map", "study", "sweep", "viz"}
+    | {"reports", "resonance_map", "study", "sweep", "viz"}
 )
 
 
