@@ -38,8 +38,8 @@ from flexpin.export import FORMATS, deck_files
 from flexpin.io import OutputSet, json_text
 from flexpin.motion.pose import arm_pose
 from flexpin.plots import PLOT_NAMES, result_figures, stage_figure, sweep_plot
-from flexpin.resonance_map import campbell_figure, parse_speeds, resonance
 from flexpin.reports import report_html
+from flexpin.resonance_map import campbell_figure, parse_speeds, resonance
 from flexpin.robot.arm import build_arm
 from flexpin.seed_study import SEED_FILES, seed_study
 from flexpin.study.parse import load_study, parse_assignment
