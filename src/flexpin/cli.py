@@ -1,4 +1,4 @@
-"""Command line: ``flexpin run | sweep | modes | pose | animate | seed-study`` (see docs/cli.md).
+"""Command line: ``flexpin run | sweep | design | modes | pose | animate | seed-study`` (see docs/cli.md).
 
 Exit codes: 0 success; 2 user error (one line ``flexpin: error: ...`` on stderr, nothing written);
 1 internal error (a traceback only with ``--debug``); 130 interrupted (SIGINT), 143 terminated
@@ -31,6 +31,7 @@ from flexpin.analysis.table import table_csv
 from flexpin.base import interrupt
 from flexpin.base.heap import retain_freed_memory
 from flexpin.base.interrupt import Terminated
+from flexpin.design import convergence_plot, design, parse_limit, parse_variable, progress_line, summary_lines
 from flexpin.errors import FlexpinError, StudyError, UsageError, one_line
 from flexpin.export import FORMATS, deck_files
 from flexpin.io import OutputSet, json_text
@@ -254,6 +255,40 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_design(args: argparse.Namespace) -> int:
+    """The lightest design (or least objective) under limits; ``--json`` the design file, ``--plot``."""
+    variables = [parse_variable(v) for v in args.var]
+    limits = [parse_limit(lim) for lim in args.limit]
+    study = _load(args)
+    with OutputSet(study.files) as outputs:
+        json_out = _output_file(outputs, args.json, "--json", stdout=True) if args.json else None
+        plot_out = _output_file(outputs, args.plot, "--plot") if args.plot else None
+
+        def progress(number: int, row: dict[str, Any]) -> None:
+            if not args.quiet:
+                print(progress_line(number, row, variables), file=sys.stderr, flush=True)
+
+        workers = 1 if args.workers is None else _workers(args)
+        found = design(
+            study,
+            variables,
+            limits,
+            args.objective,
+            workers=workers,
+            max_analyses=args.max_analyses,
+            progress=progress,
+        )
+        if json_out is not None:
+            outputs.stage(json_out, json_text(found.to_json_dict()))
+        if plot_out is not None:
+            stage_figure(outputs, convergence_plot(found), plot_out)
+        say = _Console(to_stderr=outputs.stdout_flag is not None)
+        for line in summary_lines(found):
+            say(line)
+        _commit(outputs, say)
+    return 0
+
+
 def cmd_modes(args: argparse.Namespace) -> int:
     """Print the natural frequencies of the whole arm and of each link alone."""
     study = _load(args)
@@ -411,6 +446,7 @@ def cmd_seed_study(args: argparse.Namespace) -> int:
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "run": cmd_run,
     "sweep": cmd_sweep,
+    "design": cmd_design,
     "modes": cmd_modes,
     "pose": cmd_pose,
     "export": cmd_export,
@@ -484,6 +520,20 @@ def build_parser() -> argparse.ArgumentParser:
         help="plot each metric against the first varied key, a curve per value of the second (PNG)",
     )
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    des = sub.add_parser("design", help="the lightest arm (or least objective) under limits")
+    _study_args(des, optional=True)
+    des.add_argument(
+        "--var", action="append", required=True, metavar="KEY=LO:HI", help="a design variable (1-6)"
+    )
+    des.add_argument("--limit", action="append", default=[], metavar="METRIC<=VALUE", help="a limit (or >=)")
+    des.add_argument("--objective", default="mass", help="'mass' (the flexible mass) or a metric to minimise")
+    des.add_argument(
+        "--max-analyses", type=int, default=200, metavar="N", help="analysis budget (default 200)"
+    )
+    des.add_argument("--workers", type=int, default=None, metavar="N", help="worker processes (default 1)")
+    des.add_argument("--json", metavar="OUT", help="write the design file")
+    des.add_argument("--plot", metavar="FILE", help="write the convergence plot (PNG)")
+    des.add_argument("--quiet", action="store_true", help="no progress on stderr")
     modes = sub.add_parser("modes", help="natural frequencies of the arm and of each link")
     _study_args(modes, optional=True)
     modes.add_argument("--json", metavar="OUT", help="write the frequencies as JSON")

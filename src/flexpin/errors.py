@@ -23,6 +23,7 @@ __all__ = [
     "OutputError",
     "UsageError",
     "ResourceError",
+    "Infeasible",
     "nearest",
     "short_text",
     "one_line",
@@ -138,6 +139,19 @@ class ResourceError(StudyError):
         super().__init__(message, key=key)
         self.need_bytes = need_bytes
         self.limit_bytes = limit_bytes
+
+
+class Infeasible(FlexpinError):
+    """No evaluated design meets a limit (:func:`flexpin.design`).
+
+    Attributes:
+        key: The limit as written (``"max_abs_deviation_m<=0.002"``).
+        best: The limit metric's value at the design that came closest.
+    """
+
+    def __init__(self, message: str, key: str, best: float) -> None:
+        super().__init__(message, key=key)
+        self.best = best
 
 
 def nearest(name: str, valid: Iterable[str]) -> str | None:

@@ -49,6 +49,7 @@ __all__ = [
     "run_sweep",
     "make_executor",
     "SCALAR_METRICS",
+    "scalar_metrics",
     "sweep_csv",
 ]
 
@@ -215,7 +216,8 @@ def check_varies(study: Study, varies: Sequence[Vary]) -> list[Vary]:
     return out
 
 
-def _metrics(result: Result) -> dict[str, float | int]:
+def scalar_metrics(result: Result) -> dict[str, float | int]:
+    """The :data:`SCALAR_METRICS` of one result (a rigid-only field counts 0, no arm frequency NaN)."""
     links = result.links or {}
     freqs = result.arm_frequencies_hz if result.arm_frequencies_hz is not None else [float("nan")]
     return {
@@ -252,7 +254,7 @@ def run_point(study: Study, point: dict[str, Any], cache: AnalysisCache | None =
     """
     row: dict[str, Any] = dict(point)
     try:
-        row.update(_metrics(analyze(with_overrides(study, point), cache=cache)))
+        row.update(scalar_metrics(analyze(with_overrides(study, point), cache=cache)))
         row["status"] = "ok"
     except FlexpinError as exc:
         return _failed(point, f"error: {one_line(str(exc), 300)}")

@@ -22,7 +22,7 @@ LAYERS = [
     ["elastic"],
     ["analysis"],
     ["plots", "viz", "sweep", "export"],
-    ["seed_study"],
+    ["seed_study", "design"],
     ["__init__"],
     ["cli"],
     ["__main__"],
