@@ -25,6 +25,7 @@ FACES = (
     "flexpin.viz",
     "flexpin.plots",
     "flexpin.sweep",
+    "flexpin.sizing",
     "flexpin.export",
     "flexpin.io",
     "flexpin.errors",

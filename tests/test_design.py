@@ -9,8 +9,9 @@ import math
 import pytest
 
 import flexpin
-import flexpin.design
-from flexpin.design import (
+import flexpin.sizing.search
+from flexpin.errors import Infeasible, UsageError
+from flexpin.sizing import (
     MAX_D_OVER_T,
     Limit,
     convergence_plot,
@@ -18,7 +19,6 @@ from flexpin.design import (
     parse_limit,
     parse_variable,
 )
-from flexpin.errors import Infeasible, UsageError
 from flexpin.study import load_study, with_overrides
 from tests.helpers import EXAMPLES
 
@@ -136,7 +136,7 @@ def _no_analysis(monkeypatch):
     def analyze(*args, **kwargs):
         raise AssertionError("an analysis ran before the design was checked")
 
-    monkeypatch.setattr(flexpin.design, "analyze", analyze)
+    monkeypatch.setattr(flexpin.sizing.search, "analyze", analyze)
 
 
 @pytest.mark.parametrize(

@@ -21,6 +21,7 @@ __all__ = [
     "Study",
     "analyze",
     "build_arm",
+    "design",
     "load_study",
     "__version__",
 ]
@@ -33,13 +34,14 @@ _HOMES = {
     "Study": "flexpin.study",
     "analyze": "flexpin.analysis",
     "build_arm": "flexpin.robot",
+    "design": "flexpin.sizing",
     "load_study": "flexpin.study",
 }
 
 #: Subpackages and modules reachable as attributes (``flexpin.fem.modes``).
 _SUBMODULES = frozenset(
     {"analysis", "base", "cli", "elastic", "errors", "fem", "io", "motion", "plots", "robot", "seed_study"}
-    | {"study", "sweep", "viz"}
+    | {"sizing", "study", "sweep", "viz"}
 )
 
 

@@ -31,7 +31,6 @@ from flexpin.analysis.table import table_csv
 from flexpin.base import interrupt
 from flexpin.base.heap import retain_freed_memory
 from flexpin.base.interrupt import Terminated
-from flexpin.design import convergence_plot, design, parse_limit, parse_variable, progress_line, summary_lines
 from flexpin.errors import FlexpinError, StudyError, UsageError, one_line
 from flexpin.export import FORMATS, deck_files
 from flexpin.io import OutputSet, json_text
@@ -39,6 +38,7 @@ from flexpin.motion.pose import arm_pose
 from flexpin.plots import PLOT_NAMES, result_figures, stage_figure, sweep_plot
 from flexpin.robot.arm import build_arm
 from flexpin.seed_study import SEED_FILES, seed_study
+from flexpin.sizing import convergence_plot, design, parse_limit, parse_variable, progress_line, summary_lines
 from flexpin.study.parse import load_study, parse_assignment
 from flexpin.sweep import SCALAR_METRICS, parse_vary, run_sweep, sweep_csv
 from flexpin.viz.animation import page_html, serve

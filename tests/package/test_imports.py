@@ -22,7 +22,7 @@ LAYERS = [
     ["elastic"],
     ["analysis"],
     ["plots", "viz", "sweep", "export"],
-    ["seed_study", "design"],
+    ["seed_study", "sizing"],
     ["__init__"],
     ["cli"],
     ["__main__"],
