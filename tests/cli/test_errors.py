@@ -18,6 +18,16 @@ SEED = EXAMPLES / "seed_circle.toml"
 URDF = ROOT / "src" / "flexpin" / "data" / "two_link.urdf"
 RUN = ["run", "{study}"]
 SWEEP = ["sweep", "{study}", "--quiet"]
+DESIGN = [
+    "design",
+    "{study}",
+    "--quiet",
+    "--set",
+    "analysis.method=quasistatic",
+    "--set",
+    "trajectory.samples=16",
+]
+AREA = ["--var", "section.area_m2=2e-4:1e-3"]
 
 #: id -> (stage, argv, pattern). The --json/--csv output of every case is a file that must survive.
 CASES: dict[str, tuple[str, list[str], str]] = {
@@ -223,6 +233,26 @@ CASES: dict[str, tuple[str, list[str], str]] = {
         r"--scheduler 'localhost': give 'local'",
     ),
     "no workers": ("sweep", [*SWEEP, "--workers", "0"], r"--workers must be >= 1"),
+    "--var without a range": (
+        "design",
+        [*DESIGN, "--var", "section.area_m2"],
+        r"--var 'section.area_m2': expected KEY=LO:HI",
+    ),
+    "--limit without <= or >=": (
+        "design",
+        [*DESIGN, *AREA, "--limit", "max_abs_deviation_m=1"],
+        r"--limit 'max_abs_deviation_m=1': expected METRIC<=VALUE or METRIC>=VALUE",
+    ),
+    "unknown limit metric": (
+        "design",
+        [*DESIGN, *AREA, "--limit", "deviation<=1"],
+        r"--limit deviation: unknown metric",
+    ),
+    "infeasible limits": (
+        "design",
+        [*DESIGN, *AREA, "--limit", "max_abs_deviation_m<=1e-4", "--max-analyses", "12"],
+        r"--limit max_abs_deviation_m<=0.0001: no design in the box meets it; the best max_abs_deviation_m found is",
+    ),
     "export sample out of range": (
         "export",
         ["export", "{study}", "--sample", "32", "--out", "{tmp}/keep"],
