@@ -251,7 +251,8 @@ CASES: dict[str, tuple[str, list[str], str]] = {
     "infeasible limits": (
         "design",
         [*DESIGN, *AREA, "--limit", "max_abs_deviation_m<=1e-4", "--max-analyses", "12"],
-        r"--limit max_abs_deviation_m<=0.0001: no design in the box meets it; the best max_abs_deviation_m found is",
+        r"--limit max_abs_deviation_m<=0.0001: no design in the box meets it; the best max_abs_deviation_m "
+        r"found is",
     ),
     "export sample out of range": (
         "export",

@@ -201,7 +201,8 @@ def design(
     lims = tuple(lim if isinstance(lim, Limit) else parse_limit(lim) for lim in limits)
     if not isinstance(max_analyses, int) or max_analyses < 2:
         raise UsageError(
-            f"--max-analyses (max_analyses) must be a whole number >= 2, got {max_analyses!r}", key="max_analyses"
+            f"--max-analyses (max_analyses) must be a whole number >= 2, got {max_analyses!r}",
+            key="max_analyses",
         )
     check_variables(base, vars_)
     links = [b.name for b in arm_of(base).beams]
