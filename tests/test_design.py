@@ -177,3 +177,19 @@ def test_a_box_without_a_sane_tube_is_refused(variables, fixed, monkeypatch):
 def test_a_safety_factor_without_a_yield_strength_is_refused():
     with pytest.raises(UsageError, match="needs material.yield_strength_pa"):
         design(_seed(), [f"{AREA}=400e-6:600e-6"], ["links.link2.safety_factor>=2"], max_analyses=10)
+
+
+def test_a_number_written_as_an_integer_is_a_continuous_variable():
+    study = load_study(EXAMPLES / "seed_circle.toml", {**FAST, "material.density_kg_m3": 7800})
+    found = design(study, "material.density_kg_m3=7000:8000", [], max_analyses=12)
+    assert found.optimum["material.density_kg_m3"] == pytest.approx(7000.0)
+    assert found.active_bounds == ("material.density_kg_m3=low",) and found.active_limits == ()
+
+
+@pytest.mark.slow
+def test_a_tube_beyond_the_geometric_limits_is_never_the_optimum():
+    found = design(_tube(), [f"{D}=0.02:0.06", f"{T}=0.0001:0.006"], [], max_analyses=16)
+    for row in found.evaluations:  # the line search may try one: it is flagged as a violation
+        sane = row[T] <= row[D] / 2 and row[D] / row[T] <= MAX_D_OVER_T * (1 + 1e-6)
+        assert sane or row["max_violation"] > 0, row
+    assert found.optimum[D] / found.optimum[T] == pytest.approx(MAX_D_OVER_T, rel=1e-3)  # the thinnest wall

@@ -156,8 +156,9 @@ def check_variables(study: Study, variables: Sequence[Variable]) -> None:
     keys = [v.key for v in variables]
     if len(set(keys)) != len(keys):
         raise UsageError(f"--var names a key twice: {keys}", key="--var")
+    absent = [Vary(v.key, (v.low, v.high)) for v in variables if lookup(study, v.key) is None]
     try:
-        check_varies(study, [Vary(v.key, (v.low, v.high)) for v in variables])
+        check_varies(study, absent)  # a misspelt key, with the nearest valid one
     except UsageError as exc:
         raise UsageError(str(exc).replace("--vary", "--var", 1), key="--var") from None
     for v in variables:
@@ -166,10 +167,16 @@ def check_variables(study: Study, variables: Sequence[Variable]) -> None:
             raise UsageError(
                 f"--var {v.key}: not a numeric key of the study (its value: {current!r})", key="--var"
             )
-        if isinstance(current, int):
-            raise UsageError(
-                f"--var {v.key}: the key takes integers; a design varies continuous keys", key="--var"
-            )
+        if isinstance(current, int):  # 7800 for a density is a number; 16 samples is a count
+            middle = v.low + (v.high - v.low) * 0.5
+            middle = middle if not float(middle).is_integer() else middle + 0.5 * min(1.0, v.high - v.low)
+            try:
+                with_overrides(study, {v.key: float(middle)})
+            except StudyError as exc:
+                if "integer" in str(exc):
+                    raise UsageError(
+                        f"--var {v.key}: the key takes integers; a design varies continuous keys", key="--var"
+                    ) from None
         for bound in (v.low, v.high):
             try:
                 with_overrides(study, {v.key: bound, **_partner(study, v.key, bound)})

@@ -77,6 +77,17 @@ def _evaluate_many(
     return [_evaluate(study, p, names, cache) for p in points]
 
 
+def _collect(future: Any, point: dict[str, float]) -> dict[str, Any]:
+    """A worker's row; a worker that died records that in its point."""
+    try:
+        row: dict[str, Any] = future.result()[0]
+    except Exception as exc:
+        interrupt.check()  # a worker killed by the user's signal: the parent's own signal decides
+        row = {**point, "status": f"internal error: {type(exc).__name__}: {one_line(str(exc), 300)}"}
+    interrupt.check()
+    return row
+
+
 class _Budget(Exception):
     """The evaluation budget is spent (ends the optimiser's loop)."""
 
@@ -101,6 +112,7 @@ class _Search:
         self.memo: dict[tuple[float, ...], dict[str, Any]] = {}
         self.cache = AnalysisCache()
         self.scale = 1.0
+        self.tubes: Sequence[Tube] = ()
 
     def point(self, x: np.ndarray) -> dict[str, float]:
         return {v.key: v.value(float(xi)) for v, xi in zip(self.variables, x, strict=True)}
@@ -118,13 +130,15 @@ class _Search:
                 interrupt.check()
         else:
             futures = [self.executor.submit(_evaluate_many, self.study, [p], self.names) for p in points]
-            done = [f.result()[0] for f in futures]
-            interrupt.check()
+            done = [_collect(f, p) for f, p in zip(futures, points, strict=True)]
         for k, row in zip(todo, done, strict=True):
+            for name in (*SCALAR_METRICS, *self.names):
+                row.setdefault(name, None)  # a failed point: its metrics null, as in a sweep
             row["objective"] = row.get(self.objective)
             margins = (
                 [lim.margin(row.get(lim.metric)) for lim in self.limits] if row["status"] == "ok" else [-10.0]
             )
+            margins += geometry_margins(self.tubes, self.variables, np.array(k))
             row["max_violation"] = float(max(0.0, -min(margins, default=0.0)))
             self.memo[k] = row
             self.rows.append(row)
@@ -134,7 +148,8 @@ class _Search:
 
     def values(self, row: dict[str, Any]) -> np.ndarray:
         """``[f / f0, g_1, ..., g_m]`` of a row (a failed point: f0 and every limit violated)."""
-        if row["status"] != "ok" or row.get(self.objective) is None:
+        objective = row.get(self.objective) if row["status"] == "ok" else None
+        if objective is None or not math.isfinite(objective):
             return np.array([1.0] + [-10.0] * len(self.limits))
         f = float(row[self.objective]) / self.scale
         return np.array([f] + [lim.margin(row.get(lim.metric)) for lim in self.limits])
@@ -157,7 +172,23 @@ class _Search:
         )
 
 
+def _sane(x: np.ndarray, tubes: Sequence[Tube], variables: Sequence[Variable]) -> np.ndarray:
+    """``x``, or the nearest point of the box whose tubes meet the geometric limits (no analysis)."""
+    if min(geometry_margins(tubes, variables, x), default=0.0) >= 0.0:
+        return x
+    out = minimize(
+        lambda y: float(np.sum((y - x) ** 2)),
+        x,
+        jac=lambda y: 2.0 * (y - x),
+        method="SLSQP",
+        bounds=[(0.0, 1.0)] * len(x),
+        constraints=[{"type": "ineq", "fun": lambda y: np.array(geometry_margins(tubes, variables, y))}],
+    )
+    return np.clip(np.asarray(out.x, dtype=float), 0.0, 1.0)
+
+
 def _sample(n: int) -> list[np.ndarray]:
+    """The coarse sample of the unit box: 5 points on a line, or the centre and a Latin hypercube."""
     if n == 1:
         return [np.array([v]) for v in np.linspace(0.0, 1.0, 5)]
     points = qmc.LatinHypercube(d=n, seed=0).random(4 * n)
@@ -197,6 +228,8 @@ def design(
     base = study if isinstance(study, Study) else load_study(study)
     if overrides:
         base = with_overrides(base, dict(overrides))
+    variables = [variables] if isinstance(variables, str | Variable) else variables
+    limits = [limits] if isinstance(limits, str | Limit) else limits
     vars_ = tuple(v if isinstance(v, Variable) else parse_variable(v) for v in variables)
     lims = tuple(lim if isinstance(lim, Limit) else parse_limit(lim) for lim in limits)
     if not isinstance(max_analyses, int) or max_analyses < 2:
@@ -214,6 +247,7 @@ def design(
     check_geometry(tubes, vars_)
     executor, closer = make_executor(workers, None) if workers != 1 else (None, None)
     search = _Search(base, vars_, lims, name, executor, max_analyses, progress)
+    search.tubes = tubes
     try:
         message = _optimise(search, tubes)
     except BaseException:
@@ -229,7 +263,7 @@ def design(
 def _optimise(search: _Search, tubes: Sequence[Tube]) -> str:
     """Sample the box, start SLSQP from the best sample, return its message."""
     n = len(search.variables)
-    sample = [x for x in _sample(n) if min(geometry_margins(tubes, search.variables, x), default=0.0) >= 0.0]
+    sample = [_sane(x, tubes, search.variables) for x in _sample(n)][: max(1, search.budget - 1)]
     rows = search.rows_at(sample)
     _check_missing(search, rows)
     ok = [r for r in rows if r["status"] == "ok"]
