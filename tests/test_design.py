@@ -193,3 +193,10 @@ def test_a_tube_beyond_the_geometric_limits_is_never_the_optimum():
         sane = row[T] <= row[D] / 2 and row[D] / row[T] <= MAX_D_OVER_T * (1 + 1e-6)
         assert sane or row["max_violation"] > 0, row
     assert found.optimum[D] / found.optimum[T] == pytest.approx(MAX_D_OVER_T, rel=1e-3)  # the thinnest wall
+
+
+@pytest.mark.slow
+def test_workers_find_the_same_optimum():
+    args = (_seed(), [f"{AREA}=600e-6:1400e-6"], [f"max_abs_deviation_m<={LIMIT}"])
+    alone, pooled = design(*args), design(*args, workers=2)
+    assert pooled.optimum == alone.optimum and pooled.analyses == alone.analyses
