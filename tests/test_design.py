@@ -193,6 +193,7 @@ def test_a_tube_beyond_the_geometric_limits_is_never_the_optimum():
         sane = row[T] <= row[D] / 2 and row[D] / row[T] <= MAX_D_OVER_T * (1 + 1e-6)
         assert sane or row["max_violation"] > 0, row
     assert found.optimum[D] / found.optimum[T] == pytest.approx(MAX_D_OVER_T, rel=1e-3)  # the thinnest wall
+    assert found.active_limits == ("section: D/t<=100",)
 
 
 @pytest.mark.slow

@@ -29,6 +29,7 @@ from flexpin.sizing.spec import (
     ACTIVE_TOL,
     FD_STEP,
     FEASIBLE_TOL,
+    MAX_D_OVER_T,
     OBJECTIVES,
     Design,
     Limit,
@@ -321,7 +322,12 @@ def _outcome(search: _Search, message: str) -> Design:
     best = min(good, key=lambda r: float(r["objective"]))
     optimum = {v.key: float(best[v.key]) for v in search.variables}
     metrics = {k: best.get(k) for k in (*SCALAR_METRICS, *dict.fromkeys(search.names)) if k in best}
-    active = tuple(lim.text for lim in search.limits if lim.margin(best.get(lim.metric)) <= ACTIVE_TOL)
+    active = [lim.text for lim in search.limits if lim.margin(best.get(lim.metric)) <= ACTIVE_TOL]
+    x_best = np.array([(optimum[v.key] - v.low) / (v.high - v.low) for v in search.variables])
+    for tube in search.tubes:  # the geometric limits, as written in docs/sizing.md
+        wall, slender = geometry_margins([tube], search.variables, x_best)
+        active += [f"{tube.table}.wall_m<=D/2"] if wall <= ACTIVE_TOL else []
+        active += [f"{tube.table}: D/t<={MAX_D_OVER_T:g}"] if slender <= ACTIVE_TOL else []
     bounds = []
     for v in search.variables:
         x = (optimum[v.key] - v.low) / (v.high - v.low)
@@ -333,7 +339,7 @@ def _outcome(search: _Search, message: str) -> Design:
         search.objective,
         optimum,
         metrics,
-        active,
+        tuple(active),
         tuple(bounds),
         tuple(rows),
         len(rows),
