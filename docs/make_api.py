@@ -27,6 +27,7 @@ FACES = (
     "flexpin.sweep",
     "flexpin.resonance_map",
     "flexpin.reports",
+    "flexpin.sizing",
     "flexpin.export",
     "flexpin.io",
     "flexpin.errors",

@@ -22,6 +22,7 @@ __all__ = [
     "Study",
     "analyze",
     "build_arm",
+    "design",
     "load_study",
     "resonance",
     "report",
@@ -37,6 +38,7 @@ _HOMES = {
     "Study": "flexpin.study",
     "analyze": "flexpin.analysis",
     "build_arm": "flexpin.robot",
+    "design": "flexpin.sizing",
     "load_study": "flexpin.study",
     "resonance": "flexpin.resonance_map",
     "report": "flexpin.reports",
@@ -45,7 +47,7 @@ _HOMES = {
 #: Subpackages and modules reachable as attributes (``flexpin.fem.modes``).
 _SUBMODULES = frozenset(
     {"analysis", "base", "cli", "elastic", "errors", "fem", "io", "motion", "plots", "robot", "seed_study"}
-    | {"reports", "resonance_map", "study", "sweep", "viz"}
+    | {"reports", "resonance_map", "sizing", "study", "sweep", "viz"}
 )
 
 

@@ -1,4 +1,4 @@
-"""Command line: ``flexpin run | sweep | modes | pose | animate | resonance | report | seed-study``.
+"""Command line: ``flexpin run | sweep | design | modes | pose | animate | resonance | report | seed-study``.
 
 See docs/cli.md.
 
@@ -42,6 +42,7 @@ from flexpin.reports import report_html
 from flexpin.resonance_map import campbell_figure, parse_speeds, resonance
 from flexpin.robot.arm import build_arm
 from flexpin.seed_study import SEED_FILES, seed_study
+from flexpin.sizing import convergence_plot, design, parse_limit, parse_variable, progress_line, summary_lines
 from flexpin.study.parse import load_study, parse_assignment
 from flexpin.sweep import SCALAR_METRICS, parse_vary, run_sweep, sweep_csv
 from flexpin.viz.animation import page_html, serve
@@ -288,6 +289,40 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_design(args: argparse.Namespace) -> int:
+    """The lightest design (or least objective) under limits; ``--json`` the design file, ``--plot``."""
+    variables = [parse_variable(v) for v in args.var]
+    limits = [parse_limit(lim) for lim in args.limit]
+    study = _load(args)
+    with OutputSet(study.files) as outputs:
+        json_out = _output_file(outputs, args.json, "--json", stdout=True) if args.json else None
+        plot_out = _output_file(outputs, args.plot, "--plot") if args.plot else None
+
+        def progress(number: int, row: dict[str, Any]) -> None:
+            if not args.quiet:
+                print(progress_line(number, row, variables), file=sys.stderr, flush=True)
+
+        workers = 1 if args.workers is None else _workers(args)
+        found = design(
+            study,
+            variables,
+            limits,
+            args.objective,
+            workers=workers,
+            max_analyses=args.max_analyses,
+            progress=progress,
+        )
+        if json_out is not None:
+            outputs.stage(json_out, json_text(found.to_json_dict()))
+        if plot_out is not None:
+            stage_figure(outputs, convergence_plot(found), plot_out)
+        say = _Console(to_stderr=outputs.stdout_flag is not None)
+        for line in summary_lines(found):
+            say(line)
+        _commit(outputs, say)
+    return 0
+
+
 def cmd_modes(args: argparse.Namespace) -> int:
     """Print the natural frequencies of the whole arm and of each link alone."""
     study = _load(args)
@@ -494,6 +529,7 @@ def cmd_seed_study(args: argparse.Namespace) -> int:
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "run": cmd_run,
     "sweep": cmd_sweep,
+    "design": cmd_design,
     "modes": cmd_modes,
     "pose": cmd_pose,
     "export": cmd_export,
@@ -569,6 +605,20 @@ def build_parser() -> argparse.ArgumentParser:
         help="plot each metric against the first varied key, a curve per value of the second (PNG)",
     )
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    des = sub.add_parser("design", help="the lightest arm (or least objective) under limits")
+    _study_args(des, optional=True)
+    des.add_argument(
+        "--var", action="append", required=True, metavar="KEY=LO:HI", help="a design variable (1-6)"
+    )
+    des.add_argument("--limit", action="append", default=[], metavar="METRIC<=VALUE", help="a limit (or >=)")
+    des.add_argument("--objective", default="mass", help="'mass' (the flexible mass) or a metric to minimise")
+    des.add_argument(
+        "--max-analyses", type=int, default=200, metavar="N", help="analysis budget (default 200)"
+    )
+    des.add_argument("--workers", type=int, default=None, metavar="N", help="worker processes (default 1)")
+    des.add_argument("--json", metavar="OUT", help="write the design file")
+    des.add_argument("--plot", metavar="FILE", help="write the convergence plot (PNG)")
+    des.add_argument("--quiet", action="store_true", help="no progress on stderr")
     modes = sub.add_parser("modes", help="natural frequencies of the arm and of each link")
     _study_args(modes, optional=True)
     modes.add_argument("--json", metavar="OUT", help="write the frequencies as JSON")

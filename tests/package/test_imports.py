@@ -22,7 +22,7 @@ LAYERS = [
     ["elastic"],
     ["analysis"],
     ["plots", "viz", "sweep", "export", "resonance_map"],
-    ["seed_study", "reports"],
+    ["seed_study", "reports", "sizing"],
     ["__init__"],
     ["cli"],
     ["__main__"],
