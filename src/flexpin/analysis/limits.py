@@ -243,7 +243,9 @@ class Estimate:
         return max(terms, key=lambda k: terms[k])
 
 
-def estimate(samples: int, n_free: int, steps: int | None = None, cycles: int = 0) -> Estimate:
+def estimate(
+    samples: int, n_free: int, steps: int | None = None, cycles: int = 0, reduced: int | None = None
+) -> Estimate:
     """The memory of an analysis of ``samples`` structure samples, ``n_free`` dofs, ``steps`` solver steps.
 
     Args:
@@ -251,10 +253,11 @@ def estimate(samples: int, n_free: int, steps: int | None = None, cycles: int = 
         n_free: nf.
         steps: Solver steps per period (default N).
         cycles: Periods of a transient from rest (0: a periodic or quasi-static analysis).
+        reduced: The reduced model's size, when known better than ``min(nf, 2 N)``.
     """
     N, nf = int(samples), int(n_free)
     n = N if steps is None else int(steps)
-    r = min(nf, 2 * N)
+    r = min(nf, 2 * N) if reduced is None else min(nf, int(reduced))
     return Estimate(
         samples=N,
         steps=n,
@@ -282,6 +285,7 @@ def check_memory(
     cycles: int = 0,
     steps_cause: str | None = None,
     steps_key: str = "analysis.steps_per_period",
+    reduced: int | None = None,
 ) -> int:
     """Refuse an analysis whose arrays would not fit in the memory available.
 
@@ -296,6 +300,7 @@ def check_memory(
         steps_cause: Where ``steps`` comes from and what to change, for the message (default: the key
             ``analysis.steps_per_period``).
         steps_key: The study key that drives ``steps`` (the error's ``key`` when the steps dominate).
+        reduced: The reduced model's size, when known better than the default (:func:`estimate`).
 
     Returns:
         The estimate [bytes].
@@ -304,7 +309,7 @@ def check_memory(
         ResourceError: The estimate exceeds the limit; the message names the keys that drive it.
     """
     nf = free_dofs(arm, spatial)
-    est = estimate(samples, nf, steps, cycles)
+    est = estimate(samples, nf, steps, cycles, reduced)
     limit, limit_what = _limit()
     if limit is None or est.total_bytes <= limit:
         return est.total_bytes

@@ -642,6 +642,11 @@ def _analyze(
 MOVE_STEPS_PER_MODE = 96
 
 
+#: The reduced (Ritz) model size assumed by a move's memory estimate: its bases hold 10 to 30 vectors on
+#: the arms tried (the load patterns of a few joints' accelerations, two blocks each).
+MOVE_REDUCED = 64
+
+
 def _move_substeps(study: Study, frequencies_hz: NDArray[np.float64]) -> int:
     """Newmark steps per output step of a move: ``analysis.time_step_s``, else 96 per third-mode period."""
     step = study.trajectory.period_s / study.trajectory.samples
@@ -673,7 +678,19 @@ def _analyze_move(run: _Run) -> Result:
                 "positive one"
             )
         substeps = _move_substeps(study, freqs)
-        check_memory(run.arm, n, spatial=not structure.planar, steps=n * substeps)
+        check_memory(
+            run.arm,
+            n,
+            spatial=not structure.planar,
+            steps=n * substeps,
+            steps_cause=(
+                f"{substeps} Newmark steps per output step resolve the third arm mode "
+                f"({freqs[min(2, len(freqs) - 1)]:.4g} Hz): raise analysis.time_step_s or "
+                "trajectory.output_step_s, or shorten the motion"
+            ),
+            steps_key="analysis.time_step_s",
+            reduced=MOVE_REDUCED,
+        )
         rest_rigid = rigid_motion(
             run.arm, rest_path(path, study.payload), rest_joint_motion(rigid_joints(rigid))
         )

@@ -328,6 +328,51 @@ def _cholesky_solves(Ks: Array, f: Array) -> tuple[Array, CholeskyFactors] | Non
     return u, CholeskyFactors(tuple(factors), banded)
 
 
+def _held_operators(
+    Ms: Array, Cs: Array, Ks: Array, f: Array, h: float, n: int, s: int
+) -> tuple[Array, Array]:
+    """Per sample interval the maps [G M | G C] of its mid-interval matrices, per step the load term G f.
+
+    Interval k (samples k, k + 1) holds M, C, K at their mean over the interval, G = (K + c2 C + c0 M)^-1
+    with them; the loads stay linear in time, ``g_j = G f(t_(j+1))`` for the s steps of the interval.
+    One inversion per interval (not per step): for a move marched in many steps per output sample.
+    """
+    c0, c2 = 4.0 / h**2, 2.0 / h
+
+    def mid(A: Array) -> Array:
+        return A if len(A) == 1 else 0.5 * (A[:-1] + A[1:])
+
+    Mm, Cm, Km = mid(Ms), mid(Cs), mid(Ks)
+    G = np.linalg.inv(Km + c2 * Cm + c0 * Mm)
+    count = max(len(G), 1)
+    intervals = n - 1
+    G = np.broadcast_to(G, (intervals, *G.shape[1:])) if count == 1 else G
+    HM = np.concatenate([G @ np.broadcast_to(Mm, G.shape), G @ np.broadcast_to(Cm, G.shape)], axis=2)
+    theta = np.arange(1, s + 1) / s
+    loads = (1.0 - theta)[None, :, None] * f[:-1, None] + theta[None, :, None] * f[1:, None]  # (n-1, s, nf)
+    g = np.einsum("kij,ksj->ksi", G, loads).reshape(intervals * s, -1)
+    return np.ascontiguousarray(HM), g
+
+
+def _march_held(HM: Array, g: Array, h: float, s: int, p: Array, q: Array) -> tuple[Array, Array, Array]:
+    """March the held maps (:func:`_held_operators`) from the predictors (p, q) (nf,); kept every s steps.
+
+    Returns u, p, q (n - 1, nf) at the samples 1..n-1.
+    """
+    c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
+    nf = p.size
+    intervals = len(HM)
+    out = np.empty((3, intervals, nf))
+    pq = np.concatenate([p, q])
+    for k in range(intervals):
+        H = HM[k]
+        for j in range(k * s, (k + 1) * s):
+            u = H @ pq + g[j]
+            pq = np.concatenate([4.0 * c0 * u - pq[:nf] - c1 * pq[nf:], 2.0 * c2 * u - pq[nf:]])
+        out[0, k], out[1, k], out[2, k] = u, pq[:nf], pq[nf:]
+    return out[0], out[1], out[2]
+
+
 def transient_series(
     M: ArrayLike,
     C: ArrayLike | None,
@@ -354,7 +399,10 @@ def transient_series(
         substeps: Newmark steps per sample interval.
         interpolation: Between samples, ``"linear"``: matrices and loads linear in time;
             ``"trigonometric"``: the step maps interpolated trigonometrically (exact for smooth
-            periodic data resolved by the samples, see :func:`flexpin.base.fourier.spectral_tail`).
+            periodic data resolved by the samples, see :func:`flexpin.base.fourier.spectral_tail`);
+            ``"held"`` (one cycle only: a motion that is not periodic): the matrices of each sample
+            interval held at their mean over it, the loads linear in time (one inversion per interval
+            instead of one per step).
 
     Returns:
         u, v, a at the sample instants of every cycle: (cycles N, nf), t = 0 .. (cycles N - 1) T / N.
@@ -362,15 +410,22 @@ def transient_series(
     f, Ks, Ms, Cs, n, nf = _inputs(M, C, K, F, period_s, substeps)
     if int(cycles) < 1:
         raise ModelError(f"transient_series: cycles must be >= 1, got {cycles!r}")
+    if interpolation == "held" and (int(cycles) != 1 or n < 2):
+        raise ModelError("transient_series: 'held' interpolation marches one cycle of at least 2 samples")
     s = int(substeps)
     h = period_s / (n * s)
-    H, shift = _step_operators(Ms, Cs, Ks, f, h, n, s, interpolation)
     u = np.zeros(nf) if u0 is None else np.asarray(u0, dtype=float).reshape(nf)
     v = np.zeros(nf) if v0 is None else np.asarray(v0, dtype=float).reshape(nf)
     a = _initial_acc(Ms, Cs, Ks, f[0], u, v)
-    total = int(cycles) * n
     c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
     p, q = c0 * u + c1 * v + a, c2 * u + v
+    if interpolation == "held":
+        HM, g = _held_operators(Ms, Cs, Ks, f, h, n, s)
+        U, P, Q = _march_held(HM, g, h, s, p, q)
+        U, P, Q = (np.concatenate([x[None], X]) for x, X in ((u, U), (p, P), (q, Q)))
+        return SeriesResult(np.arange(n) * period_s / n, *_states(U, P, Q, h))
+    H, shift = _step_operators(Ms, Cs, Ks, f, h, n, s, interpolation)
+    total = int(cycles) * n
     U, P, Q = _march(H, shift, h, (total - 1) * s, s, p[:, None], q[:, None], np.ones(1))
     U, P, Q = (np.concatenate([x[None], X[..., 0]]) for x, X in ((u, U), (p, P), (q, Q)))
     return SeriesResult(np.arange(total) * period_s / n, *_states(U, P, Q, h))
