@@ -180,6 +180,9 @@ class _Builder:
     # (node, wrench, owner)
     body_loads: list[tuple[int, FloatArray, int | None]] = field(default_factory=list)
     rigid_links: list[tuple[int, int]] = field(default_factory=list)  # (master, slave) nodes
+    # rigid links and hinges in the order they resolve, with their (N, 3) vector: node a to node b
+    # (FE coordinates, set at assembly) or the hinge's axis (FE coordinates)
+    ties: list[tuple[fem.RigidLink | fem.Hinge, FloatArray | None]] = field(default_factory=list)
 
     def add_node(self, position: FloatArray) -> int:
         self.positions.append(position)
@@ -316,30 +319,38 @@ def _reach(b: _Builder, node: int, position: FloatArray, length_m: float = 1.0) 
         return node
     slave = b.add_node(position)
     b.rigid_links.append((node, slave))
+    b.ties.append((fem.RigidLink(node, slave), None))
     return slave
 
 
 def _spring(b: _Builder, node: int, joint_id: int) -> int:
     """A new node at ``node``, joined to it by the torsional spring of joint ``joint_id``.
 
+    A spring whose axis stays fixed in the world is a one-axis spring of the structure; one whose axis
+    the joints before it turn (spatial arms) is a ball spring of the same stiffness about every axis,
+    made a one-axis spring about the joint's axis at each sample by a hinge
+    (:class:`flexpin.fem.Hinge`, exact).
+
     Raises:
-        RobotError: The joint is not revolute, or its axis turns during the motion (the spring's
-            axis is fixed in the structure: exact for the base joint and for planar arms).
+        RobotError: The joint is not revolute, or the axis of a planar structure's joint turns.
     """
     model, rigid = b.arm.model, b.rigid
     name = model.names[joint_id]
     axis_joint = _joint_axis_in_joint(model, joint_id)
     axes = (rigid.rotation_joint_to_world[:, joint_id] @ axis_joint) @ b.P.T  # (N, 3) FE coordinates
     turn = float(np.max(np.linalg.norm(axes - axes[0], axis=1)))
-    if turn > 1e-6:
+    k = b.stiffness.pop(name)
+    new = b.add_node(b.positions[node])
+    if turn <= 1e-9:  # fixed (to rounding): the exact one-axis spring of the structure
+        b.springs.append(fem.RotationalSpring(node, new, np.array([k]), axes[0]))
+    elif b.planar:  # a planar arm's joint axes are its normal: not met for a model that passed its checks
         raise RobotError(
             f"joints.stiffness_nm_rad.{name}: the axis of joint {name!r} turns by up to {turn:.3g} rad "
-            "during the motion (the joints before it move it); a spring's axis is fixed in the "
-            "structure: give stiffness only to joints whose axis stays fixed over the path (the base "
-            "joint, joints of a planar arm) or use a path that does not move the joints before it"
+            "in a planar model (set analysis.spatial = true)"
         )
-    new = b.add_node(b.positions[node])
-    b.springs.append(fem.RotationalSpring(node, new, np.array([b.stiffness.pop(name)]), axes[0]))
+    else:
+        b.springs.append(fem.RotationalSpring(node, new, np.full(3, k)))
+        b.ties.append((fem.Hinge(node, new), axes / np.linalg.norm(axes, axis=1)[:, None]))
     return new
 
 
@@ -507,9 +518,12 @@ def _assemble(b: _Builder, end_node: int, timoshenko: bool) -> ArmStructure:
     F = fem.element_loads_to_global(frame, element_loads, element_axes) + fem.nodal_loads(frame, nodal)
     links = tuple(fem.RigidLink(m, s) for m, s in b.rigid_links)
     T = None
-    if links:
-        offsets = np.stack([node_fe[:, s] - node_fe[:, m] for m, s in b.rigid_links], axis=1)
-        T = fem.rigid_link_transform(frame, links, offsets)
+    if b.ties:
+        vectors = [
+            node_fe[:, t.slave] - node_fe[:, t.master] if isinstance(t, fem.RigidLink) else v
+            for t, v in b.ties
+        ]
+        T = fem.constraint_transform(frame, [t for t, _ in b.ties], np.stack(vectors, axis=1))
         K, M, F = T.reduce(K), T.reduce(M), T.reduce(F)
         K, M = 0.5 * (K + np.swapaxes(K, 1, 2)), 0.5 * (M + np.swapaxes(M, 1, 2))
     return ArmStructure(

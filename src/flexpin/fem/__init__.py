@@ -4,7 +4,8 @@ Elements in :mod:`~flexpin.fem.elements`, the structure in :mod:`~flexpin.fem.st
 connectivity and dof map in :mod:`~flexpin.fem.topology`), assembly in :mod:`~flexpin.fem.assembly`,
 constant-matrix solvers in :mod:`~flexpin.fem.solvers`, time-varying (sampled over a period) solvers in
 :mod:`~flexpin.fem.series`, Ritz reduction in :mod:`~flexpin.fem.reduction`, internal forces and stresses
-in :mod:`~flexpin.fem.recovery`, rigid links (master-slave constraints) in :mod:`~flexpin.fem.constraints`.
+in :mod:`~flexpin.fem.recovery`, rigid links (master-slave constraints)
+and hinges on per-sample axes in :mod:`~flexpin.fem.constraints`.
 This face holds what a user of the FE package needs; the machinery the solvers share (factor
 storage, band detection, pivot tests, scatter plans) stays in its modules.
 """
@@ -20,7 +21,7 @@ from flexpin.fem.assembly import (
     nodal_loads,
     transform_series,
 )
-from flexpin.fem.constraints import RigidLink, rigid_link_transform
+from flexpin.fem.constraints import Hinge, RigidLink, constraint_transform, rigid_link_transform
 from flexpin.fem.elements import (
     BeamProperties,
     distributed_load_local,
@@ -51,6 +52,7 @@ from flexpin.fem.structure import FrameStructure, RotationalSpring, default_axes
 __all__ = [
     "BeamProperties",
     "FrameStructure",
+    "Hinge",
     "RigidLink",
     "RotationalSpring",
     "SeriesResult",
@@ -58,6 +60,7 @@ __all__ = [
     "assemble_geometric",
     "assemble_series",
     "buckling",
+    "constraint_transform",
     "default_axes",
     "distributed_load_local",
     "dofs_per_node",

@@ -9,10 +9,21 @@ a per-sample transformation of the assembled free dofs, ``u_free = T(t) u_red``,
 matrices are ``T^T K T``, ``T^T M T``, loads ``T^T F``. Loads on the slave node are thus carried to the
 master with their moment arm, and the slave's inertia joins the master's: the link is exactly rigid,
 with no penalty stiffness.
+
+A hinge makes a node turn with another about an axis that may turn with the configuration (a joint
+whose axis the joints before it move):
+
+    theta_b = theta_a + a(t) phi      (a(t): unit axis at the sample; phi: a new reduced dof)
+
+so a ball spring of equal stiffness k about every axis between the two nodes (a
+:class:`~flexpin.fem.RotationalSpring` without axis, which ties their translations) becomes the one-axis
+spring k phi^2 / 2 of the joint at every sample, exactly: the spring energy k |theta_b - theta_a|^2 / 2
+does not depend on the axes it is written in.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 from flexpin.errors import ModelError
 from flexpin.fem.structure import FrameStructure
 
-__all__ = ["RigidLink", "RigidLinkMap", "rigid_link_transform"]
+__all__ = ["RigidLink", "Hinge", "RigidLinkMap", "rigid_link_transform", "constraint_transform"]
 
 Array = NDArray[np.float64]
 
@@ -44,6 +55,24 @@ class RigidLink:
             raise ModelError(f"RigidLink: master and slave must differ, got {self.master}")
 
 
+@dataclass(frozen=True)
+class Hinge:
+    """Node b's rotations follow node a's plus one rotation phi about a per-sample axis (spatial only).
+
+    Attributes:
+        node_a: The node that keeps its dofs.
+        node_b: The node whose rotation dofs are eliminated (they must be plain free dofs; its
+            translations are left as the structure has them, e.g. tied to node a's by a spring).
+    """
+
+    node_a: int
+    node_b: int
+
+    def __post_init__(self) -> None:
+        if self.node_a == self.node_b:
+            raise ModelError(f"Hinge: node_a and node_b must differ, got {self.node_a}")
+
+
 def _follow(offset: Array, planar: bool) -> Array:
     """(N, dpn, dpn) map from master dofs to slave dofs for offsets r (N, 3)."""
     n = len(offset)
@@ -64,30 +93,33 @@ def _follow(offset: Array, planar: bool) -> Array:
 class RigidLinkMap:
     """The transformation ``u_free = T(t) u_red`` of rigid links, kept in its sparse form.
 
-    T selects the kept free dofs (identity) and gives the slave dofs as ``u_slave = C(t) u_red``.
+    T selects the kept free dofs (identity) and gives the slave dofs as ``u_slave = C(t) u_red``. The
+    reduced dofs are the kept free dofs, in order, then ``extra`` new ones (the hinges' angles phi).
 
     Attributes:
         n_free: Free dofs nf of the unconstrained structure.
-        kept: (nr,) free-dof indices kept as the reduced dofs, in order.
+        kept: (nk,) free-dof indices kept as the first reduced dofs, in order.
         slaves: (ns,) free-dof indices of the slave dofs.
         C: (N, ns, nr) slave dofs in terms of the reduced dofs at each sample.
+        extra: Reduced dofs that are no free dof (one per hinge, after the kept ones).
     """
 
     n_free: int
     kept: NDArray[np.int64]
     slaves: NDArray[np.int64]
     C: Array
+    extra: int = 0
 
     @property
     def n_reduced(self) -> int:
         """Reduced dofs nr."""
-        return len(self.kept)
+        return len(self.kept) + self.extra
 
     def dense(self, k: slice = slice(None)) -> Array:
         """T at samples ``k`` as a dense (n, nf, nr) array."""
         C = self.C[k]
         T = np.zeros((len(C), self.n_free, self.n_reduced))
-        T[:, self.kept, np.arange(self.n_reduced)] = 1.0
+        T[:, self.kept, np.arange(len(self.kept))] = 1.0
         T[:, self.slaves] = C
         return T
 
@@ -95,7 +127,7 @@ class RigidLinkMap:
         """Reduced vectors (n, nr) at samples ``k`` to free-dof vectors (n, nf): T u."""
         u = np.asarray(u_red, dtype=float)
         out = np.zeros((len(u), self.n_free))
-        out[:, self.kept] = u
+        out[:, self.kept] = u[:, : len(self.kept)]
         out[:, self.slaves] = np.einsum("nsr,nr->ns", self.C[k], u)
         return out
 
@@ -105,21 +137,30 @@ class RigidLinkMap:
         With A split into kept (k) and slave (s) blocks: T^T A T = A_kk + A_ks C + C^T A_sk + C^T A_ss C;
         C has few nonzero columns (the masters' dofs), so only those are touched.
         """
-        C, kk, ss = self.C[k], self.kept, self.slaves
+        C, kk, ss, nk = self.C[k], self.kept, self.slaves, len(self.kept)
         cc = np.flatnonzero(np.any(C != 0.0, axis=(0, 1)))
         Cc = C[:, :, cc]
         if a.ndim == 2:
-            out = a[:, kk]
+            out = _pad(a[:, kk], self.extra, 1)
             out[:, cc] += np.einsum("nsr,ns->nr", Cc, a[:, ss])
             return out
-        out = a[:, kk[:, None], kk[None, :]]
+        out = _pad(_pad(a[:, kk[:, None], kk[None, :]], self.extra, 1), self.extra, 2)
         A_ks = a[:, kk[:, None], ss[None, :]]
         A_ss = a[:, ss[:, None], ss[None, :]]
         Cct = np.swapaxes(Cc, 1, 2)
-        out[:, :, cc] += A_ks @ Cc
-        out[:, cc, :] += Cct @ a[:, ss[:, None], kk[None, :]]
+        out[:, :nk, cc] += A_ks @ Cc
+        out[:, cc, :nk] += Cct @ a[:, ss[:, None], kk[None, :]]
         out[:, cc[:, None], cc[None, :]] += Cct @ (A_ss @ Cc)
         return out
+
+
+def _pad(a: Array, extra: int, axis: int) -> Array:
+    """``a`` with ``extra`` zero entries appended along ``axis`` (``a`` itself when none)."""
+    if not extra:
+        return a
+    width = [(0, 0)] * a.ndim
+    width[axis] = (0, extra)
+    return np.pad(a, width)
 
 
 def rigid_link_transform(
@@ -140,19 +181,53 @@ def rigid_link_transform(
     Raises:
         ModelError: Bad shapes, or a slave dof that is not a plain free dof.
     """
-    r = np.asarray(offsets_m, dtype=float)
-    if r.ndim != 3 or r.shape[1:] != (len(links), 3):
-        raise ModelError(f"rigid_link_transform: offsets_m must be (N, {len(links)}, 3), got {r.shape}")
+    return constraint_transform(structure, links, offsets_m)
+
+
+def constraint_transform(
+    structure: FrameStructure, constraints: Sequence[RigidLink | Hinge], vectors: ArrayLike
+) -> RigidLinkMap:
+    """The per-sample transformation of rigid links and hinges, from reduced dofs to free dofs.
+
+    Args:
+        structure: The structure without the constraints (slave dofs free).
+        constraints: Rigid links and hinges in the order they resolve: a node a constraint reads
+            (master, node a) is resolved before, if it is itself a slave.
+        vectors: (N, n_constraints, 3), global frame: a rigid link's offset r from master to slave [m],
+            a hinge's unit axis a(t).
+
+    Returns:
+        The :class:`RigidLinkMap` (``u_free = T u_red``); a hinge's phi is reduced dof
+        ``len(kept) + i`` (i: its place among the hinges).
+
+    Raises:
+        ModelError: Bad shapes, a slave dof that is not a plain free dof, a node slave twice, a hinge
+            in a planar structure or with an axis that is not a unit vector.
+    """
+    r = np.asarray(vectors, dtype=float)
+    if r.ndim != 3 or r.shape[1:] != (len(constraints), 3):
+        raise ModelError(f"rigid_link_transform: offsets_m must be (N, {len(constraints)}, 3), got {r.shape}")
     dpn, nf = structure.dpn, structure.n_free
     B = structure.dof_map.toarray()[: structure.n_nodes * dpn]
     slave_cols: list[int] = []
-    for link in links:
-        for k in range(dpn):
-            row = B[link.slave * dpn + k]
+    blocks: list[tuple[int, int]] = []  # where each constraint's slave rows start, and how many
+    for c in constraints:
+        if isinstance(c, Hinge):
+            if structure.planar:
+                raise ModelError("constraint_transform: a hinge needs a spatial structure")
+            norms = np.linalg.norm(r[:, len(blocks)], axis=1)
+            if np.any(np.abs(norms - 1.0) > 1e-9):
+                raise ModelError(f"constraint_transform: hinge {c} axis is not a unit vector")
+            node, dofs = c.node_b, range(3, 6)
+        else:
+            node, dofs = c.slave, range(dpn)
+        blocks.append((len(slave_cols), len(dofs)))
+        for k in dofs:
+            row = B[node * dpn + k]
             cols = np.flatnonzero(row)
             if len(cols) != 1 or row[cols[0]] != 1.0:
                 raise ModelError(
-                    f"rigid_link_transform: dof {k} of slave node {link.slave} is not a plain free dof "
+                    f"rigid_link_transform: dof {k} of slave node {node} is not a plain free dof "
                     "(clamped or tied to another node): a slave node must be free"
                 )
             slave_cols.append(int(cols[0]))
@@ -160,21 +235,33 @@ def rigid_link_transform(
         raise ModelError("rigid_link_transform: a node is the slave of two rigid links")
     kept = np.array([c for c in range(nf) if c not in set(slave_cols)], dtype=np.int64)
     slaves = np.array(slave_cols, dtype=np.int64)
-    n = r.shape[0]
+    n, extra = r.shape[0], sum(isinstance(c, Hinge) for c in constraints)
+    nk = len(kept)
     # T rows of every free dof, in reduced dofs; only the rows of masters and slaves are needed
-    C = np.zeros((n, len(slaves), len(kept)))
+    C = np.zeros((n, len(slaves), nk + extra))
     position = {int(c): i for i, c in enumerate(kept)}
-    for i, link in enumerate(links):
-        master_rows = B[link.master * dpn + np.arange(dpn)]  # (dpn, nf): u_m = B_m u_free
-        u_master = np.zeros((n, dpn, len(kept)))
-        for d, row in enumerate(master_rows):
+
+    def reduced_rows(rows: Array) -> Array:
+        """(n, len(rows), nr): the free-dof combinations ``rows`` in reduced dofs."""
+        out = np.zeros((n, len(rows), nk + extra))
+        for d, row in enumerate(rows):
             for c in np.flatnonzero(row):
                 if int(c) in position:
-                    u_master[:, d, position[int(c)]] += row[c]
-                else:  # the master's dof is itself a slave dof resolved earlier
-                    j = slave_cols.index(int(c))
-                    u_master[:, d] += row[c] * C[:, j]
-        C[:, i * dpn : (i + 1) * dpn] = np.einsum(
-            "nde,ner->ndr", _follow(r[:, i], structure.planar), u_master
-        )
-    return RigidLinkMap(nf, kept, slaves, C)
+                    out[:, d, position[int(c)]] += row[c]
+                else:  # a slave dof resolved earlier
+                    out[:, d] += row[c] * C[:, slave_cols.index(int(c))]
+        return out
+
+    hinge = 0
+    for i, c in enumerate(constraints):
+        start, count = blocks[i]
+        if isinstance(c, Hinge):
+            rows = reduced_rows(B[c.node_a * dpn + np.arange(3, 6)])
+            rows[:, :, nk + hinge] += r[:, i]
+            hinge += 1
+        else:
+            rows = np.einsum(
+                "nde,ner->ndr", _follow(r[:, i], structure.planar), reduced_rows(B[c.master * dpn + np.arange(dpn)])
+            )
+        C[:, start : start + count] = rows
+    return RigidLinkMap(nf, kept, slaves, C, extra)

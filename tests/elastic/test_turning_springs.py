@@ -1,0 +1,121 @@
+"""Joint springs on turning axes and arms of rigid links on springs, against hand results."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import flexpin
+from flexpin import fem
+from flexpin.elastic.response import world_fields
+
+H, L2, L3 = 0.3, 0.4, 0.3  # column (j1 to j2), upper arm (j2 to j3), forearm (j3 to the tip) [m]
+K2 = 2e3  # the spring on j2 [N m/rad]
+
+
+def _inertial(mass_kg: float, com: str) -> str:
+    return (
+        f'<inertial><origin xyz="{com}"/><mass value="{mass_kg}"/>'
+        '<inertia ixx="2e-3" ixy="0" ixz="0" iyy="3e-3" iyz="0" izz="4e-3"/></inertial>'
+    )
+
+
+def _revolute(name: str, parent: str, child: str, xyz: str, axis: str) -> str:
+    return (
+        f'<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="{xyz}"/><axis xyz="{axis}"/>'
+        '<limit lower="-6" upper="6" effort="1e6" velocity="1e3"/></joint>'
+    )
+
+
+def spatial_urdf() -> str:
+    """A vertical base joint j1, then two horizontal joints j2, j3 (their axes turn with j1)."""
+    return f"""<?xml version="1.0"?>
+<robot name="turning">
+  <link name="base"/>
+  {_revolute("j1", "base", "link1", "0 0 0", "0 0 1")}
+  <link name="link1">{_inertial(2.0, f"0 0 {H / 2}")}</link>
+  {_revolute("j2", "link1", "link2", f"0 0 {H}", "0 1 0")}
+  <link name="link2">{_inertial(1.5, f"{L2 / 2} 0.01 0")}</link>
+  {_revolute("j3", "link2", "link3", f"{L2} 0 0", "0 1 0")}
+  <link name="link3">{_inertial(0.8, f"{L3 / 2} 0 0.02")}</link>
+  <joint name="tip_joint" type="fixed"><parent link="link3"/><child link="tip"/>
+    <origin xyz="{L3} 0 0"/></joint>
+  <link name="tip"/>
+</robot>
+"""
+
+
+def spatial_study(tmp_path: Path, flexible: str, springs: dict[str, float], samples: int = 12) -> Path:
+    """The arm of :func:`spatial_urdf` drawing a tilted circle that turns j1 by about +-0.4 rad."""
+    (tmp_path / "turning.urdf").write_text(spatial_urdf())
+    table = ", ".join(f"{k} = {v}" for k, v in springs.items())
+    path = tmp_path / "turning.toml"
+    path.write_text(
+        f"""
+[robot]
+urdf = "turning.urdf"
+end_frame = "tip"
+initial_q_rad = [0.0, 0.3, 0.6]
+[material]
+youngs_modulus_pa = 70e9
+density_kg_m3 = 2700.0
+[section]
+shape = "tube"
+outer_diameter_m = 0.06
+wall_m = 0.004
+[links]
+flexible = {flexible}
+elements = 4
+[joints]
+stiffness_nm_rad = {{ {table} }}
+[trajectory]
+kind = "circle"
+center_m = [0.4, 0.0, 0.1]
+radius_m = 0.15
+normal = [0.3, 0.0, 1.0]
+start_direction = [0.0, 1.0, 0.0]
+speed_cpm = 40.0
+samples = {samples}
+[payload]
+kind = "none"
+[analysis]
+method = "quasistatic"
+"""
+    )
+    return path
+
+
+def _static(result: flexpin.Result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Quasi-static nodal translations and rotations (world axes), and the free-dof solution."""
+    st = result.structure
+    u = fem.quasistatic_series(st.K, st.F).u
+    trans, rot = world_fields(st, u)
+    return trans, rot, u
+
+
+def _axis_world(result: flexpin.Result, joint: str) -> tuple[int, np.ndarray]:
+    model = result.arm.model
+    j = model.getJointId(joint)
+    return j, result.rigid.rotation_joint_to_world[:, j] @ np.array([0.0, 1.0, 0.0])
+
+
+def test_spring_on_a_turning_axis_takes_the_joint_torque(tmp_path):
+    # a flexible column on j1, the spring on j2 whose axis j1 turns, rigid links past it
+    result = flexpin.analyze(flexpin.load_study(spatial_study(tmp_path, '["link1"]', {"j2": K2})))
+    j, axis = _axis_world(result, "j2")
+    assert np.ptp(result.q_rad[:, 0]) > 0.5  # j1 turns the spring's axis
+    st = result.structure
+    (spring,) = st.frame.springs
+    trans, rot, _ = _static(result)
+    rel = rot[:, spring.node_b] - rot[:, spring.node_a]
+    phi = np.einsum("ni,ni->n", rel, axis)
+    tau = result.rigid.tau[:, result.arm.model.joints[j].idx_v]
+    # the load the motor balances in the rigid motion turns the spring instead: k phi = -tau
+    np.testing.assert_allclose(phi, -tau / K2, rtol=1e-6, atol=0)
+    # the relative rotation is about the joint axis only, the translations are shared
+    np.testing.assert_allclose(rel - phi[:, None] * axis, 0.0, atol=1e-9 * np.abs(phi).max())
+    np.testing.assert_allclose(trans[:, spring.node_b], trans[:, spring.node_a], atol=1e-15)
+    assert result.equilibrium_residual < 1e-8
