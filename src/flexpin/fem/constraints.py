@@ -260,8 +260,7 @@ def constraint_transform(
             rows[:, :, nk + hinge] += r[:, i]
             hinge += 1
         else:
-            rows = np.einsum(
-                "nde,ner->ndr", _follow(r[:, i], structure.planar), reduced_rows(B[c.master * dpn + np.arange(dpn)])
-            )
+            master = reduced_rows(B[c.master * dpn + np.arange(dpn)])
+            rows = np.einsum("nde,ner->ndr", _follow(r[:, i], structure.planar), master)
         C[:, start : start + count] = rows
     return RigidLinkMap(nf, kept, slaves, C, extra)
