@@ -519,10 +519,7 @@ def _assemble(b: _Builder, end_node: int, timoshenko: bool) -> ArmStructure:
     links = tuple(fem.RigidLink(m, s) for m, s in b.rigid_links)
     T = None
     if b.ties:
-        vectors = [
-            node_fe[:, t.slave] - node_fe[:, t.master] if isinstance(t, fem.RigidLink) else v
-            for t, v in b.ties
-        ]
+        vectors = [_tie_vector(t, v, node_fe) for t, v in b.ties]
         T = fem.constraint_transform(frame, [t for t, _ in b.ties], np.stack(vectors, axis=1))
         K, M, F = T.reduce(K), T.reduce(M), T.reduce(F)
         K, M = 0.5 * (K + np.swapaxes(K, 1, 2)), 0.5 * (M + np.swapaxes(M, 1, 2))
@@ -547,6 +544,14 @@ def _assemble(b: _Builder, end_node: int, timoshenko: bool) -> ArmStructure:
         rigid_links=links,
         off_plane=off_plane,
     )
+
+
+def _tie_vector(tie: fem.RigidLink | fem.Hinge, axis: FloatArray | None, node_fe: FloatArray) -> FloatArray:
+    """(N, 3) FE coordinates: a rigid link's offset from master to slave node, a hinge's axis."""
+    if isinstance(tie, fem.RigidLink):
+        return node_fe[:, tie.slave] - node_fe[:, tie.master]
+    assert axis is not None
+    return axis
 
 
 def _off_plane(node_world: FloatArray, node_fe: FloatArray) -> str:
