@@ -192,7 +192,10 @@ def link_diagram_plot(diagrams: Mapping[str, Mapping[str, FloatArray]], time_s: 
             ax.set_ylabel(label)
             ax.grid(True, alpha=0.3)
         offset = float(s[-1])
-    axes[0].legend(loc="best")
+    if diagrams:
+        axes[0].legend(loc="best")
+    else:  # an arm of rigid links on joint springs
+        axes[0].text(0.5, 0.5, "no flexible link", ha="center", va="center", transform=axes[0].transAxes)
     axes[-1].set_xlabel("distance along the arm from the base [mm]")
     axes[0].set_title(f"Internal forces at the worst instant, t = {time_s * 1e3:.2f} ms")
     return fig

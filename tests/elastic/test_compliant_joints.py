@@ -172,9 +172,41 @@ def test_stiffness_on_a_joint_off_the_chain_is_refused(tmp_path):
         flexpin.analyze(flexpin.load_study(study.path, {"joints.stiffness_nm_rad.j9": 1e4}))
 
 
-def test_no_flexible_link_is_refused(tmp_path):
-    with pytest.raises(RobotError, match="no flexible link"):
-        flexpin.analyze(flexpin.load_study(_study(tmp_path, "[]", 1e4, tip_mass_kg=1.0)))
+def test_no_flexible_link_and_no_spring_is_refused(tmp_path):
+    path = _study(tmp_path, "[]", 1e4, tip_mass_kg=1.0)
+    with pytest.raises(RobotError, match="no flexible link and no compliant joint"):
+        flexpin.analyze(flexpin.load_study(path, {"joints.stiffness_nm_rad": {}}))
+
+
+def test_rigid_link_with_tip_mass_on_a_root_spring_without_flexible_link(tmp_path):
+    # an arm of rigid links on springs: the link and its tip mass turn on the base spring alone
+    m, k = 2.0, 1e4
+    result = flexpin.analyze(flexpin.load_study(_study(tmp_path, "[]", k, tip_mass_kg=m)))
+    st = result.structure
+    assert not st.links and st.frame.n_elements == 0 and st.K.shape[1:] == (1, 1)
+    # the other masses are 1e-9 kg, the inertias 1e-12 kg m^2
+    assert result.arm_frequencies_hz[0] == pytest.approx(np.sqrt(k / (m * L**2)) / (2 * np.pi), rel=1e-6)
+    # quasi-static: the spring turns by phi = -tau / k and the end frame with it, about z
+    phi = -result.rigid.tau[:, 0] / k
+    lever = result.rigid.end_position_m - result.rigid.position_joint_m[:, 1]
+    expected = phi[:, None] * np.cross([0.0, 0.0, 1.0], lever)
+    np.testing.assert_allclose(result.deflection_m, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
+    assert result.equilibrium_residual < 1e-8
+
+
+def test_two_rigid_links_on_two_springs_match_the_two_dof_eigenproblem(tmp_path):
+    # the arm (tip mass m1 at L) on j1, the hand (m2 at c from j2) on j2; point masses, q2 at sample 0
+    m1, m2, c, k1, k2 = 2.0, 0.7, 0.05, 1e4, 300.0
+    path = _study(tmp_path, "[]", k1, tip_mass_kg=m1, hand_kg=m2)
+    result = flexpin.analyze(flexpin.load_study(path, {"joints.stiffness_nm_rad.j2": k2}))
+    q2 = result.q_rad[0, 1]
+    lc = L * c * np.cos(q2)
+    M = np.array([[m1 * L**2 + m2 * (L**2 + c**2 + 2 * lc), m2 * (c**2 + lc)], [m2 * (c**2 + lc), m2 * c**2]])
+    K = np.diag([k1, k2])
+    w2 = np.sort(np.linalg.eigvals(np.linalg.solve(M, K)).real)
+    np.testing.assert_allclose(result.arm_frequencies_hz[:2], np.sqrt(w2) / (2 * np.pi), rtol=1e-6)
+    assert result.structure.K.shape[1:] == (2, 2)
+    assert result.equilibrium_residual < 1e-8
 
 
 @pytest.mark.parametrize(

@@ -5,9 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import flexpin
 from flexpin import fem
+from flexpin.elastic import equilibrium
 from flexpin.elastic.response import world_fields
 
 H, L2, L3 = 0.3, 0.4, 0.3  # column (j1 to j2), upper arm (j2 to j3), forearm (j3 to the tip) [m]
@@ -118,3 +120,37 @@ def test_spring_on_a_turning_axis_takes_the_joint_torque(tmp_path):
     np.testing.assert_allclose(rel - phi[:, None] * axis, 0.0, atol=1e-9 * np.abs(phi).max())
     np.testing.assert_allclose(trans[:, spring.node_b], trans[:, spring.node_a], atol=1e-15)
     assert result.equilibrium_residual < 1e-8
+
+
+def test_rigid_arm_on_a_turning_spring_moves_its_end_by_the_spring_rotation(tmp_path):
+    # no flexible link: the column is clamped with the base, link2 and link3 a rigid body on j2's spring
+    result = flexpin.analyze(flexpin.load_study(spatial_study(tmp_path, "[]", {"j2": K2})))
+    j, axis = _axis_world(result, "j2")
+    assert not result.structure.links and result.structure.frame.n_elements == 0
+    tau = result.rigid.tau[:, result.arm.model.joints[j].idx_v]
+    phi = -tau / K2
+    lever = result.rigid.end_position_m - result.rigid.position_joint_m[:, j]
+    expected = phi[:, None] * np.cross(axis, lever)
+    np.testing.assert_allclose(result.deflection_m, expected, rtol=0, atol=1e-6 * np.abs(expected).max())
+    assert np.abs(expected).max() > 1e-5
+    assert result.equilibrium_residual < 1e-8
+    assert result.max_abs_deflection_m == np.linalg.norm(result.deflection_m, axis=1).max()
+
+
+def test_rigid_arm_on_two_turning_springs_keeps_equilibrium(tmp_path):
+    result = flexpin.analyze(flexpin.load_study(spatial_study(tmp_path, "[]", {"j2": K2, "j3": 800.0})))
+    st = result.structure
+    assert len(st.frame.springs) == 2 and st.constraint is not None and st.constraint.extra == 2
+    moment, tau = equilibrium.spring_moments(st, result.rigid)
+    np.testing.assert_allclose(moment, -tau, rtol=1e-9)
+    assert result.equilibrium_residual < 1e-8
+    assert np.all(np.isfinite(result.arm_frequencies_hz)) and len(result.arm_frequencies_hz) == 2
+
+
+def test_rigid_arm_on_a_spring_runs_the_dynamic_methods(tmp_path):
+    path = spatial_study(tmp_path, "[]", {"j2": K2})
+    quasi = flexpin.analyze(flexpin.load_study(path))
+    periodic = flexpin.analyze(flexpin.load_study(path, {"analysis.method": "periodic"}))
+    assert np.all(np.isfinite(periodic.deflection_m)) and periodic.equilibrium_residual < 1e-8
+    # the first mode (15 Hz) lies far above the path's harmonics: a dynamic response near the static one
+    assert periodic.max_abs_deflection_m == pytest.approx(quasi.max_abs_deflection_m, rel=0.2)

@@ -30,9 +30,9 @@ def corotational_damping(structure: ArmStructure, beta: float) -> FloatArray:
     Returns:
         (N, nf, nf) G, to be added to K(t) in the dynamic solvers (not in the quasi-static check).
     """
-    if beta == 0.0:
-        return np.zeros_like(structure.K)
     frame = structure.frame
+    if beta == 0.0 or not frame.n_elements:  # no element: springs alone, their rates are strain rates
+        return np.zeros_like(structure.K)
     w_loc = np.einsum("neji,nej->nei", structure.element_axes, structure.element_omega)  # axes^T omega
     local = _times_rotation_rate(np.asarray(frame.k_local), w_loc, frame.planar)
     G = structure.frame_matrices(transform_series(frame, local, structure.element_axes))

@@ -3,7 +3,9 @@
 Under the d'Alembert loads alone the structure is in equilibrium, so the internal wrench at the cut just
 past each flexible link's root joint must equal the wrench RNEA says the joint transmits (Pinocchio's
 ``data.f``, the parent on the subtree, in the joint frame), whatever the stiffness, when the beams'
-mass model equals the link inertias of the Pinocchio model.
+mass model equals the link inertias of the Pinocchio model. A joint spring carries its joint's moment
+about the axis: k phi = -tau, RNEA's joint torque (the load the motor balances in the rigid motion turns
+the spring), which is the check of an arm of rigid links on springs (it has no cut through a beam).
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from flexpin.elastic.loads import joint_wrench_world
 from flexpin.elastic.whole_arm import ArmStructure
 from flexpin.motion.dynamics import RigidMotion
 
-__all__ = ["cut_wrenches", "equilibrium_residual", "equilibrium_worst"]
+__all__ = ["cut_wrenches", "spring_moments", "equilibrium_residual", "equilibrium_worst"]
 
 FloatArray = NDArray[np.float64]
 
@@ -59,6 +61,9 @@ def cut_wrenches(
     ``end_forces``: its element end forces (:func:`flexpin.fem.end_forces`) when already recovered.
     """
     k = slice(None, None, every)
+    n = len(structure.F[k])
+    if not structure.cuts:
+        return np.zeros((n, 0, 6)), np.zeros((n, 0, 6))
     ends = end_forces
     if ends is None:
         if u_static is None:
@@ -71,6 +76,36 @@ def cut_wrenches(
         for b, (j, _) in enumerate(structure.cuts)
     ]
     return cut, np.stack(ref, axis=1)
+
+
+def spring_moments(
+    structure: ArmStructure, rigid: RigidMotion, every: int = 1, u_static: FloatArray | None = None
+) -> tuple[FloatArray, FloatArray]:
+    """Quasi-static moment of each joint spring about its axis, k phi, and RNEA's joint torque.
+
+    Both (N / every, n_springs) [N m]; in equilibrium ``k phi = -tau``. ``every``, ``u_static``: as for
+    :func:`cut_wrenches`.
+    """
+    k = slice(None, None, every)
+    springs = structure.frame.springs
+    n = len(structure.F[k])
+    if not springs:
+        return np.zeros((n, 0)), np.zeros((n, 0))
+    if u_static is None:
+        u_static = fem.quasistatic_series(structure.K[k], structure.F[k]).u
+    fields = fem.expand(structure.frame, structure.frame_dofs(u_static, k))
+    rot = fields[..., 2:3] if structure.planar else fields[..., 3:]
+    axes = structure.spring_axes[k]
+    if structure.planar:
+        axes = axes[..., 2:3]
+    moment = np.stack(
+        [
+            float(s.stiffness_nm_rad[0]) * np.einsum("ni,ni->n", rot[:, s.node_b] - rot[:, s.node_a], axes[:, i])
+            for i, s in enumerate(springs)
+        ],
+        axis=1,
+    )
+    return moment, rigid.tau[k][:, list(structure.spring_dofs)]
 
 
 def equilibrium_residual(
@@ -102,6 +137,9 @@ def equilibrium_worst(
         ``(residual, sample, joint_id)``: the sample index (of the structure's samples) and the
         Pinocchio joint of the cut with the largest relative difference.
     """
+    if u_static is None and structure.frame.springs:  # one solve for both checks
+        k = slice(None, None, every)
+        u_static = fem.quasistatic_series(structure.K[k], structure.F[k]).u
     cut, ref = cut_wrenches(structure, rigid, every, u_static, end_forces)
     if structure.planar:
         P = structure.world_to_fe
@@ -111,10 +149,19 @@ def equilibrium_worst(
     else:
         groups = [slice(0, 3), slice(3, 6)]
     worst, where = 0.0, (0, 0)
-    for g in groups:
+    for g in groups if structure.cuts else []:
         scale = max(float(np.max(np.linalg.norm(ref[..., g], axis=-1))), 1e-300)
         err = np.linalg.norm(cut[..., g] - ref[..., g], axis=-1) / scale  # (N / every, n_links)
         at = np.unravel_index(int(np.argmax(err)), err.shape)
         if float(err[at]) > worst:
             worst, where = float(err[at]), (int(at[0]), int(at[1]))
-    return worst, where[0] * every, structure.cuts[where[1]][0]
+    joint = structure.cuts[where[1]][0] if structure.cuts else 0
+    moment, tau = spring_moments(structure, rigid, every, u_static)
+    if moment.size:
+        scale = max(float(np.abs(tau).max()), 1e-300)
+        err = np.abs(moment + tau) / scale
+        at = np.unravel_index(int(np.argmax(err)), err.shape)
+        if float(err[at]) > worst or not structure.cuts:
+            worst, where = float(err[at]), (int(at[0]), int(at[1]))
+            joint = structure.spring_joints[where[1]]
+    return worst, where[0] * every, joint

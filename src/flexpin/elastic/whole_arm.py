@@ -106,6 +106,9 @@ class ArmStructure:
             to the free dofs of ``frame`` (:class:`flexpin.fem.constraints.RigidLinkMap`; ``None`` when
             there is no rigid link: the same dofs).
         rigid_links: The rigid links between flexible links (master, slave nodes).
+        spring_joints: The Pinocchio joint of each of ``frame.springs``.
+        spring_dofs: Its velocity index (of ``RigidMotion.tau``).
+        spring_axes: (N, n_springs, 3) each spring's joint axis at each sample, FE coordinates.
         off_plane: For a planar structure, what of the arm leaves its plane (beams off the plane,
             loads or inertia out of it), which the planar model drops; ``""``: nothing.
     """
@@ -129,6 +132,9 @@ class ArmStructure:
     constraint: RigidLinkMap | None = field(default=None, repr=False)
     rigid_links: tuple[fem.RigidLink, ...] = ()
     off_plane: str = ""
+    spring_joints: tuple[int, ...] = ()
+    spring_dofs: tuple[int, ...] = ()
+    spring_axes: FloatArray = field(default_factory=lambda: np.zeros((0, 0, 3)), repr=False)
 
     def frame_dofs(self, u: FloatArray, k: slice = slice(None)) -> FloatArray:
         """Free-dof vectors (n, nf) of K, M, F at samples ``k`` as free dofs of ``frame``: T u."""
@@ -173,6 +179,8 @@ class _Builder:
     omega: list[FloatArray] = field(default_factory=list)  # (N, n_el, 3) FE coordinates, per link
     loads: list[FloatArray] = field(default_factory=list)  # (N, n_el, 2 dpn), per link
     springs: list[fem.RotationalSpring] = field(default_factory=list)
+    spring_joints: list[int] = field(default_factory=list)  # the joint of each spring
+    spring_axes: list[FloatArray] = field(default_factory=list)  # (N, 3) FE coordinates, per spring
     meshes: list[LinkMesh] = field(default_factory=list)
     cuts: list[tuple[int, int]] = field(default_factory=list)
     body_nodes: list[int] = field(default_factory=list)
@@ -232,11 +240,6 @@ def build_structure(
     for name in stiffness:
         if name not in arm.joint_names:
             raise FrameNotFound(name, arm.joint_names, what="joint", key="joints.stiffness_nm_rad")
-    if not arm.beams:
-        raise RobotError(
-            "no flexible link: name at least one in links.flexible (rigid links on compliant joints "
-            "need one flexible link in the chain)"
-        )
     planar = arm.plane_normal is not None and not spatial
     g_world = np.asarray(arm.gravity_m_s2, dtype=float)
     P = plane_basis(np.asarray(arm.plane_normal)) if planar else np.eye(3)
@@ -341,6 +344,8 @@ def _spring(b: _Builder, node: int, joint_id: int) -> int:
     turn = float(np.max(np.linalg.norm(axes - axes[0], axis=1)))
     k = b.stiffness.pop(name)
     new = b.add_node(b.positions[node])
+    b.spring_joints.append(joint_id)
+    b.spring_axes.append(axes)
     if turn <= 1e-9:  # fixed (to rounding): the exact one-axis spring of the structure
         b.springs.append(fem.RotationalSpring(node, new, np.array([k]), axes[0]))
     elif b.planar:  # a planar arm's joint axes are its normal: not met for a model that passed its checks
@@ -543,6 +548,9 @@ def _assemble(b: _Builder, end_node: int, timoshenko: bool) -> ArmStructure:
         constraint=T,
         rigid_links=links,
         off_plane=off_plane,
+        spring_joints=tuple(b.spring_joints),
+        spring_dofs=tuple(int(b.arm.model.joints[j].idx_v) for j in b.spring_joints),
+        spring_axes=np.stack(b.spring_axes, axis=1) if b.spring_axes else np.zeros((N, 0, 3)),
     )
 
 

@@ -283,6 +283,9 @@ def _element_plan(topology: Topology, n_mats: int, which: int, strides: tuple[in
 
 def _series(structure: FrameStructure, locals_: list[Array], axes: Array) -> list[Array]:
     """sum_e B_e^T T_e^T k_e T_e B_e at every sample for each element-matrix set in ``locals_``."""
+    if not structure.n_elements:  # springs and rigid bodies only
+        n = max([len(axes), *(len(m) for m in locals_ if m.ndim == 4)])
+        return [np.zeros((n, structure.n_free, structure.n_free)) for _ in locals_]
     glob, strides = _rotated_blocks(structure, locals_, axes)
     nf, n = structure.n_free, len(glob)
     plans = [_element_plan(structure.topology, len(locals_), m, strides) for m in range(len(locals_))]

@@ -152,10 +152,10 @@ class FrameStructure:
         nodes = np.asarray(self.nodes_m, dtype=float)
         if nodes.ndim != 2 or nodes.shape[1] != 3 or len(nodes) < 2:
             raise ModelError(f"FrameStructure: nodes_m must be (n >= 2, 3), got {nodes.shape}")
-        elems = np.asarray(self.elements, dtype=np.int64).reshape(-1, 2) if np.size(self.elements) else None
-        if elems is None or len(elems) == 0:
-            raise ModelError("FrameStructure: the structure has no elements")
-        if elems.min() < 0 or elems.max() >= len(nodes):
+        elems = np.asarray(self.elements, dtype=np.int64).reshape(-1, 2)
+        if len(elems) == 0 and not self.springs:
+            raise ModelError("FrameStructure: the structure has no elements (and no springs)")
+        if len(elems) and (elems.min() < 0 or elems.max() >= len(nodes)):
             raise ModelError(f"FrameStructure: element node indices must lie in [0, {len(nodes) - 1}]")
         if self.planar and np.any(np.abs(nodes[:, 2]) > 0.0):
             raise ModelError("FrameStructure: planar structures need every node at z = 0")
@@ -210,7 +210,8 @@ class FrameStructure:
             k_local.append(stiffness_local(p, length, planar=self.planar, timoshenko=self.timoshenko))
             options = {"lumped": self.lumped, "rotary_inertia": self.rotary_inertia}
             m_local.append(mass_local(p, length, planar=self.planar, **options))
-        return np.array(k_local), np.array(m_local)
+        ke = 2 * self.dpn
+        return np.array(k_local).reshape(-1, ke, ke), np.array(m_local).reshape(-1, ke, ke)
 
     # -- sizes ------------------------------------------------------------------------------------
     @property
