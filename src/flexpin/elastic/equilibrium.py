@@ -98,13 +98,9 @@ def spring_moments(
     axes = structure.spring_axes[k]
     if structure.planar:
         axes = axes[..., 2:3]
-    moment = np.stack(
-        [
-            float(s.stiffness_nm_rad[0]) * np.einsum("ni,ni->n", rot[:, s.node_b] - rot[:, s.node_a], axes[:, i])
-            for i, s in enumerate(springs)
-        ],
-        axis=1,
-    )
+    turn = np.stack([rot[:, s.node_b] - rot[:, s.node_a] for s in springs], axis=1)  # (n, ns, 3 or 1)
+    stiffness = np.array([float(s.stiffness_nm_rad[0]) for s in springs])
+    moment = stiffness * np.einsum("nsi,nsi->ns", turn, axes)
     return moment, rigid.tau[k][:, list(structure.spring_dofs)]
 
 
