@@ -5,12 +5,16 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import flexpin
 from flexpin import fem
 from flexpin.elastic import equilibrium
 from flexpin.elastic.response import world_fields
+from flexpin.errors import RobotError
+from flexpin.study.registry import share_dir
+from tests.helpers import EXAMPLES
 
 H, L2, L3 = 0.3, 0.4, 0.3  # column (j1 to j2), upper arm (j2 to j3), forearm (j3 to the tip) [m]
 K2 = 2e3  # the spring on j2 [N m/rad]
@@ -154,3 +158,50 @@ def test_rigid_arm_on_a_spring_runs_the_dynamic_methods(tmp_path):
     assert np.all(np.isfinite(periodic.deflection_m)) and periodic.equilibrium_residual < 1e-8
     # the first mode (15 Hz) lies far above the path's harmonics: a dynamic response near the static one
     assert periodic.max_abs_deflection_m == pytest.approx(quasi.max_abs_deflection_m, rel=0.2)
+
+
+UR5_SPRINGS = {
+    "shoulder_pan_joint": 2e4,
+    "shoulder_lift_joint": 2e4,
+    "elbow_joint": 1e4,
+    "wrist_1_joint": 3e3,
+    "wrist_2_joint": 3e3,
+    "wrist_3_joint": 3e3,
+}
+
+
+def _ur5(overrides: dict) -> flexpin.Result:
+    try:
+        share_dir()
+    except RobotError:
+        pytest.skip("example-robot-data is not installed (pip install example-robot-data)")
+    fast = {"analysis.method": "quasistatic", "trajectory.samples": 8, "links.mass": "urdf"}
+    return flexpin.analyze(flexpin.load_study(EXAMPLES / "ur5_line.toml", {**fast, **overrides}))
+
+
+def test_rigid_ur5_on_six_springs_has_the_joint_space_frequencies():
+    # every link rigid, a spring on every joint: the structure is the joint-space model M(q) phi'' + K phi
+    result = _ur5({"links.flexible": [], "joints.stiffness_nm_rad": UR5_SPRINGS})
+    model = result.arm.model
+    M = pin.crba(model, model.createData(), result.rigid.q[0])
+    K = np.diag([UR5_SPRINGS[model.names[j]] for j in range(1, model.njoints)])
+    w2 = np.sort(np.linalg.eigvals(np.linalg.solve(M, K)).real)
+    f = result.arm_frequencies_hz
+    np.testing.assert_allclose(f, (np.sqrt(w2) / (2 * np.pi))[: len(f)], rtol=1e-6)
+    assert result.equilibrium_residual < 1e-8
+    # the quasi-static joint deflections phi = -K^-1 tau move the end frame by J(q) phi
+    data, frame = model.createData(), result.arm.end_frame_id
+    for n, q in enumerate(result.rigid.q):
+        J = pin.computeFrameJacobian(model, data, q, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        expected = J[:3] @ np.linalg.solve(K, -result.rigid.tau[n])
+        np.testing.assert_allclose(result.deflection_m[n], expected, rtol=0, atol=1e-6 * np.abs(expected).max())
+    # the axes of the base joint and of the tool's (held vertical) stay fixed; the other four turn
+    st = result.structure
+    assert st.constraint is not None and st.constraint.extra == 4
+
+
+def test_ur5_wrist_springs_with_flexible_links_keep_equilibrium():
+    result = _ur5({"joints.stiffness_nm_rad": UR5_SPRINGS})
+    moment, tau = equilibrium.spring_moments(result.structure, result.rigid)
+    np.testing.assert_allclose(moment, -tau, rtol=1e-6, atol=1e-9 * np.abs(tau).max())
+    assert result.equilibrium_residual < 1e-8
