@@ -194,7 +194,8 @@ def test_rigid_ur5_on_six_springs_has_the_joint_space_frequencies():
     for n, q in enumerate(result.rigid.q):
         J = pin.computeFrameJacobian(model, data, q, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         expected = J[:3] @ np.linalg.solve(K, -result.rigid.tau[n])
-        np.testing.assert_allclose(result.deflection_m[n], expected, rtol=0, atol=1e-6 * np.abs(expected).max())
+        scale = np.abs(expected).max()
+        np.testing.assert_allclose(result.deflection_m[n], expected, rtol=0, atol=1e-6 * scale)
     # the axes of the base joint and of the tool's (held vertical) stay fixed; the other four turn
     st = result.structure
     assert st.constraint is not None and st.constraint.extra == 4
