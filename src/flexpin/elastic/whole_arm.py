@@ -2,11 +2,13 @@
 
 Each flexible link is a straight beam meshed with frame elements; consecutive links share the node at
 their joint (a motor-held, rigid connection) or, with a joint stiffness, two nodes whose translations are
-tied and whose rotation about the joint axis is a torsional spring; a rigid link between two flexible
+tied and whose rotation about the joint axis is a torsional spring (about the axis at each sample when the
+joints before it turn it: a ball spring and a :class:`flexpin.fem.Hinge`); a rigid link between two flexible
 ones is a rigid body: the downstream root node follows the upstream end node exactly (master-slave,
 u_s = u_m + theta_m x r, theta_s = theta_m, :mod:`flexpin.fem.constraints`) and the link's inertia hangs
 on the upstream end node; the base is clamped; a rigid subtree beyond the last flexible link and the URDF
-inertia a uniform beam does not carry hang on nodes as rigid bodies. Elastic displacements u are small,
+inertia a uniform beam does not carry hang on nodes as rigid bodies; an arm of rigid links on springs
+alone is a structure without elements, the springs' angles its dofs. Elastic displacements u are small,
 measured from the rigid configuration, in world axes:
 
     M(t) u'' + C(t) u' + K(t) u = f(t).
@@ -232,8 +234,8 @@ def build_structure(
         The :class:`ArmStructure`.
 
     Raises:
-        RobotError: No flexible link, gravity out of a planar arm's plane without ``spatial``, or a joint
-            stiffness on a joint that joins no two flexible links.
+        RobotError: No flexible link and no joint stiffness, gravity out of a planar arm's plane without
+            ``spatial``, or a joint stiffness on a joint off the chain to the end frame.
         FrameNotFound: A joint stiffness names no joint of the arm.
     """
     stiffness = dict(joint_stiffness_nm_rad or {})

@@ -113,7 +113,7 @@ class FrameStructure:
 
     Attributes:
         nodes_m: (n, 3) node positions [m] (planar: z = 0).
-        elements: (ne, 2) node pairs.
+        elements: (ne, 2) node pairs; none (shape (0, 2)) for a structure of springs and rigid bodies.
         properties: one :class:`BeamProperties` per element (a single one is repeated).
         planar: 3 dofs per node (ux, uy, rz) in the global x-y plane, else 6.
         element_axes: (ne, 3, 3) columns local x, y, z; ``None`` gives :func:`default_axes`.
