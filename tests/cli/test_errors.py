@@ -106,6 +106,11 @@ CASES: dict[str, tuple[str, list[str], str]] = {
         r"links.flexible: unknown link 'link9'.*"
         r"the model has: .*link3",
     ),
+    "nothing elastic": (
+        "robot",
+        [*RUN, "--set", "links.flexible=[]"],
+        r"no flexible link and no compliant joint on the chain to the end frame",
+    ),
     "unknown frame": (
         "robot",
         [*RUN, "--set", "robot.end_frame=tipp"],
