@@ -2,11 +2,13 @@
 
 Each flexible link is a straight beam meshed with frame elements; consecutive links share the node at
 their joint (a motor-held, rigid connection) or, with a joint stiffness, two nodes whose translations are
-tied and whose rotation about the joint axis is a torsional spring; a rigid link between two flexible
+tied and whose rotation about the joint axis is a torsional spring (about the axis at each sample when the
+joints before it turn it: a ball spring and a :class:`flexpin.fem.Hinge`); a rigid link between two flexible
 ones is a rigid body: the downstream root node follows the upstream end node exactly (master-slave,
 u_s = u_m + theta_m x r, theta_s = theta_m, :mod:`flexpin.fem.constraints`) and the link's inertia hangs
 on the upstream end node; the base is clamped; a rigid subtree beyond the last flexible link and the URDF
-inertia a uniform beam does not carry hang on nodes as rigid bodies. Elastic displacements u are small,
+inertia a uniform beam does not carry hang on nodes as rigid bodies; an arm of rigid links on springs
+alone is a structure without elements, the springs' angles its dofs. Elastic displacements u are small,
 measured from the rigid configuration, in world axes:
 
     M(t) u'' + C(t) u' + K(t) u = f(t).
@@ -106,6 +108,9 @@ class ArmStructure:
             to the free dofs of ``frame`` (:class:`flexpin.fem.constraints.RigidLinkMap`; ``None`` when
             there is no rigid link: the same dofs).
         rigid_links: The rigid links between flexible links (master, slave nodes).
+        spring_joints: The Pinocchio joint of each of ``frame.springs``.
+        spring_dofs: Its velocity index (of ``RigidMotion.tau``).
+        spring_axes: (N, n_springs, 3) each spring's joint axis at each sample, FE coordinates.
         off_plane: For a planar structure, what of the arm leaves its plane (beams off the plane,
             loads or inertia out of it), which the planar model drops; ``""``: nothing.
     """
@@ -129,6 +134,9 @@ class ArmStructure:
     constraint: RigidLinkMap | None = field(default=None, repr=False)
     rigid_links: tuple[fem.RigidLink, ...] = ()
     off_plane: str = ""
+    spring_joints: tuple[int, ...] = ()
+    spring_dofs: tuple[int, ...] = ()
+    spring_axes: FloatArray = field(default_factory=lambda: np.zeros((0, 0, 3)), repr=False)
 
     def frame_dofs(self, u: FloatArray, k: slice = slice(None)) -> FloatArray:
         """Free-dof vectors (n, nf) of K, M, F at samples ``k`` as free dofs of ``frame``: T u."""
@@ -173,6 +181,8 @@ class _Builder:
     omega: list[FloatArray] = field(default_factory=list)  # (N, n_el, 3) FE coordinates, per link
     loads: list[FloatArray] = field(default_factory=list)  # (N, n_el, 2 dpn), per link
     springs: list[fem.RotationalSpring] = field(default_factory=list)
+    spring_joints: list[int] = field(default_factory=list)  # the joint of each spring
+    spring_axes: list[FloatArray] = field(default_factory=list)  # (N, 3) FE coordinates, per spring
     meshes: list[LinkMesh] = field(default_factory=list)
     cuts: list[tuple[int, int]] = field(default_factory=list)
     body_nodes: list[int] = field(default_factory=list)
@@ -180,6 +190,9 @@ class _Builder:
     # (node, wrench, owner)
     body_loads: list[tuple[int, FloatArray, int | None]] = field(default_factory=list)
     rigid_links: list[tuple[int, int]] = field(default_factory=list)  # (master, slave) nodes
+    # rigid links and hinges in the order they resolve, with their (N, 3) vector: node a to node b
+    # (FE coordinates, set at assembly) or the hinge's axis (FE coordinates)
+    ties: list[tuple[fem.RigidLink | fem.Hinge, FloatArray | None]] = field(default_factory=list)
 
     def add_node(self, position: FloatArray) -> int:
         self.positions.append(position)
@@ -221,19 +234,14 @@ def build_structure(
         The :class:`ArmStructure`.
 
     Raises:
-        RobotError: No flexible link, gravity out of a planar arm's plane without ``spatial``, or a joint
-            stiffness on a joint that joins no two flexible links.
+        RobotError: No flexible link and no joint stiffness, gravity out of a planar arm's plane without
+            ``spatial``, or a joint stiffness on a joint off the chain to the end frame.
         FrameNotFound: A joint stiffness names no joint of the arm.
     """
     stiffness = dict(joint_stiffness_nm_rad or {})
     for name in stiffness:
         if name not in arm.joint_names:
             raise FrameNotFound(name, arm.joint_names, what="joint", key="joints.stiffness_nm_rad")
-    if not arm.beams:
-        raise RobotError(
-            "no flexible link: name at least one in links.flexible (rigid links on compliant joints "
-            "need one flexible link in the chain)"
-        )
     planar = arm.plane_normal is not None and not spatial
     g_world = np.asarray(arm.gravity_m_s2, dtype=float)
     P = plane_basis(np.asarray(arm.plane_normal)) if planar else np.eye(3)
@@ -316,30 +324,40 @@ def _reach(b: _Builder, node: int, position: FloatArray, length_m: float = 1.0) 
         return node
     slave = b.add_node(position)
     b.rigid_links.append((node, slave))
+    b.ties.append((fem.RigidLink(node, slave), None))
     return slave
 
 
 def _spring(b: _Builder, node: int, joint_id: int) -> int:
     """A new node at ``node``, joined to it by the torsional spring of joint ``joint_id``.
 
+    A spring whose axis stays fixed in the world is a one-axis spring of the structure; one whose axis
+    the joints before it turn (spatial arms) is a ball spring of the same stiffness about every axis,
+    made a one-axis spring about the joint's axis at each sample by a hinge
+    (:class:`flexpin.fem.Hinge`, exact).
+
     Raises:
-        RobotError: The joint is not revolute, or its axis turns during the motion (the spring's
-            axis is fixed in the structure: exact for the base joint and for planar arms).
+        RobotError: The joint is not revolute, or the axis of a planar structure's joint turns.
     """
     model, rigid = b.arm.model, b.rigid
     name = model.names[joint_id]
     axis_joint = _joint_axis_in_joint(model, joint_id)
     axes = (rigid.rotation_joint_to_world[:, joint_id] @ axis_joint) @ b.P.T  # (N, 3) FE coordinates
     turn = float(np.max(np.linalg.norm(axes - axes[0], axis=1)))
-    if turn > 1e-6:
+    k = b.stiffness.pop(name)
+    new = b.add_node(b.positions[node])
+    b.spring_joints.append(joint_id)
+    b.spring_axes.append(axes)
+    if turn <= 1e-9:  # fixed (to rounding): the exact one-axis spring of the structure
+        b.springs.append(fem.RotationalSpring(node, new, np.array([k]), axes[0]))
+    elif b.planar:  # a planar arm's joint axes are its normal: not met for a model that passed its checks
         raise RobotError(
             f"joints.stiffness_nm_rad.{name}: the axis of joint {name!r} turns by up to {turn:.3g} rad "
-            "during the motion (the joints before it move it); a spring's axis is fixed in the "
-            "structure: give stiffness only to joints whose axis stays fixed over the path (the base "
-            "joint, joints of a planar arm) or use a path that does not move the joints before it"
+            "in a planar model (set analysis.spatial = true)"
         )
-    new = b.add_node(b.positions[node])
-    b.springs.append(fem.RotationalSpring(node, new, np.array([b.stiffness.pop(name)]), axes[0]))
+    else:
+        b.springs.append(fem.RotationalSpring(node, new, np.full(3, k)))
+        b.ties.append((fem.Hinge(node, new), axes / np.linalg.norm(axes, axis=1)[:, None]))
     return new
 
 
@@ -547,9 +565,9 @@ def _assemble(b: _Builder, end_node: int, timoshenko: bool) -> ArmStructure:
     F = fem.element_loads_to_global(frame, element_loads, element_axes) + fem.nodal_loads(frame, nodal)
     links = tuple(fem.RigidLink(m, s) for m, s in b.rigid_links)
     T = None
-    if links:
-        offsets = np.stack([node_fe[:, s] - node_fe[:, m] for m, s in b.rigid_links], axis=1)
-        T = fem.rigid_link_transform(frame, links, offsets)
+    if b.ties:
+        vectors = [_tie_vector(t, v, node_fe) for t, v in b.ties]
+        T = fem.constraint_transform(frame, [t for t, _ in b.ties], np.stack(vectors, axis=1))
         K, M, F = T.reduce(K), T.reduce(M), T.reduce(F)
         K, M = 0.5 * (K + np.swapaxes(K, 1, 2)), 0.5 * (M + np.swapaxes(M, 1, 2))
     return ArmStructure(
@@ -572,7 +590,18 @@ def _assemble(b: _Builder, end_node: int, timoshenko: bool) -> ArmStructure:
         constraint=T,
         rigid_links=links,
         off_plane=off_plane,
+        spring_joints=tuple(b.spring_joints),
+        spring_dofs=tuple(int(b.arm.model.joints[j].idx_v) for j in b.spring_joints),
+        spring_axes=np.stack(b.spring_axes, axis=1) if b.spring_axes else np.zeros((N, 0, 3)),
     )
+
+
+def _tie_vector(tie: fem.RigidLink | fem.Hinge, axis: FloatArray | None, node_fe: FloatArray) -> FloatArray:
+    """(N, 3) FE coordinates: a rigid link's offset from master to slave node, a hinge's axis."""
+    if isinstance(tie, fem.RigidLink):
+        return node_fe[:, tie.slave] - node_fe[:, tie.master]
+    assert axis is not None
+    return axis
 
 
 def _off_plane(node_world: FloatArray, node_fe: FloatArray) -> str:
