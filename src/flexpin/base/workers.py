@@ -56,6 +56,26 @@ def process_pool(workers: int, setup: Callable[[], Any] | None = None) -> Proces
     return ProcessPoolExecutor(max_workers=workers, initializer=_start_worker, initargs=(setup,))
 
 
+def _quiet_wakeup(executor: Executor) -> None:
+    """Let the pool's wake-up pipe fail quietly once its manager has closed it.
+
+    Python 3.11's exit hook of ``concurrent.futures`` writes to every pool's wake-up pipe; a pool stopped
+    without waiting may have closed it already, and the hook then prints an ignored ``OSError`` with a
+    traceback after flexpin's own one-line message. The write is made to suppress that error.
+    """
+    wakeup = getattr(executor, "_executor_manager_thread_wakeup", None)
+    send = getattr(wakeup, "wakeup", None)
+    if send is None:
+        return
+
+    def quiet() -> None:
+        with contextlib.suppress(OSError, ValueError):
+            send()
+
+    with contextlib.suppress(Exception):
+        wakeup.wakeup = quiet  # type: ignore[union-attr]
+
+
 def stop_pool(executor: Executor) -> None:
     """Cancel the pending tasks and end the worker processes now (the parent was interrupted).
 
@@ -70,6 +90,7 @@ def stop_pool(executor: Executor) -> None:
     for proc in procs:
         with contextlib.suppress(Exception):
             proc.terminate()
+    _quiet_wakeup(executor)
     with contextlib.suppress(Exception):
         executor.shutdown(wait=False, cancel_futures=True)
     deadline = time.monotonic() + 0.5

@@ -74,7 +74,7 @@ def law(name: str, u: FloatArray, blend_fraction: float = 0.25) -> tuple[FloatAr
 def move_times(trajectory: TrajectorySpec, samples: int | None = None) -> FloatArray:
     """The sample instants: ``k * output_step_s`` for a move (k = 0..samples-1), ``k T / N`` for a cycle."""
     n = trajectory.samples if samples is None else int(samples)
-    return np.arange(n) * (trajectory.period_s / n)
+    return np.arange(n, dtype=float) * float(trajectory.period_s / n)
 
 
 def _law_angles(move: MoveSpec, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -263,7 +263,7 @@ class _TableMotion:
             v = None if v is None else np.vstack([v, v[:1]])
             a = None if a is None else np.vstack([a, a[:1]])
             self.end = self.period
-        if a is not None:
+        if a is not None and v is not None:
             self.curve: Any = BPoly.from_derivatives(t, np.stack([q, v, a], axis=1))
         elif v is not None:
             self.curve = CubicHermiteSpline(t, q, v, axis=0)

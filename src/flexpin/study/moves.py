@@ -229,10 +229,10 @@ def _joint_file(t: dict[str, Any], base: Path, read: Any) -> tuple[TrajectorySpe
                 raise StudyError(f"trajectory.{k}: a periodic joint file has no {k}", key=f"trajectory.{k}")
         steps = np.diff(time)
         if np.ptp(steps) > UNIFORM * float(np.mean(steps)):
-            k = int(np.argmax(np.abs(steps - np.mean(steps)))) + 1
+            row = int(np.argmax(np.abs(steps - np.mean(steps)))) + 1
             raise StudyError(
-                f"trajectory.file {name}, line {table.lines[k]}: a periodic joint file must be sampled "
-                f"uniformly (its period is rows x step); this time step is {steps[k - 1]:g} s, the mean "
+                f"trajectory.file {name}, line {table.lines[row]}: a periodic joint file must be sampled "
+                f"uniformly (its period is rows x step); this time step is {steps[row - 1]:g} s, the mean "
                 f"{np.mean(steps):g} s",
                 key="trajectory.file",
             )
