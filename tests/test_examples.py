@@ -22,12 +22,15 @@ STUDIES = {
     "seed_sys.toml": 4.02e-3,
     "ur5_line.toml": 5.42e-5,
     "panda_circle.toml": 1.04e-4,
+    "seed_move.toml": 2.56e-4,  # a joint motion: |deflection|
+    "ur5_move.toml": 1.64e-4,
 }
 #: script -> (arguments, a line its output must hold); ``{tmp}`` is the test's folder.
 SCRIPTS = {
     "with_pinocchio.py": ([], "tau_vs_user_rnea_nm"),
     "animate_synthetic.py": (["{tmp}/synthetic.html"], "max_tip_deflection_m"),
     "seed_study.py": (["--out", "{tmp}/figures", "--points", "2"], "circle_area"),
+    "joint_trajectory.py": ([], "largest deflection during the move"),
 }
 #: files that are data of another example, not examples themselves
 DATA = {"M2L.INP", "M2L.SYS"}

@@ -44,6 +44,10 @@ def _load(case: str, tmp_path: Path) -> flexpin.Study:
     text = (EXAMPLES / case).read_text()
     if "example-robot-data:" in text and not _has_robot_data():
         pytest.skip("example-robot-data is not installed (pip install example-robot-data)")
+    if "move" in case:  # a motion in time: sampled by its output step
+        return flexpin.load_study(
+            EXAMPLES / case, {"analysis.method": "quasistatic", "trajectory.output_step_s": 0.02}
+        )
     return flexpin.load_study(EXAMPLES / case, FAST)
 
 
@@ -52,7 +56,10 @@ def _check_split(r: flexpin.Result) -> None:
     norms = np.linalg.norm(r.deflection_m, axis=1)
     assert r.max_abs_deflection_m == pytest.approx(norms.max(), rel=1e-12)
     assert np.linalg.norm(r.deflection_path_m, axis=1) == pytest.approx(norms, rel=1e-9, abs=1e-18)
-    assert r.deflection_path_m[:, 1] == pytest.approx(r.deviation_m, rel=1e-9, abs=1e-15)
+    if r.study["trajectory"]["kind"] in ("joint", "joint_file", "joint_array"):  # no path plane: |deflection|
+        assert r.deviation_m == pytest.approx(norms, rel=1e-12, abs=1e-18)
+    else:
+        assert r.deflection_path_m[:, 1] == pytest.approx(r.deviation_m, rel=1e-9, abs=1e-15)
     assert r.max_abs_deflection_m >= (r.max_abs_deviation_m or 0.0) * (1 - 1e-12)
     assert r.end_rotation_rad is not None and r.end_rotation_rad.shape == (r.time_s.size, 3)
     assert np.all(np.isfinite(r.deflection_path_m)) and np.all(np.isfinite(r.end_rotation_rad))

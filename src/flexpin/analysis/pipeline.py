@@ -634,7 +634,7 @@ def _analyze(
         arm_modes=arm_modes,
     )
     run.timed("solve", t0)
-    return _result(run, path, rigid, structure, response, stride, n_int)
+    return _result(run, path, rigid, structure, response, stride, n_int, arm_modes)
 
 
 #: Newmark steps per period of the third arm mode of a move (the highest of the few modes that carry its
@@ -711,7 +711,7 @@ def _analyze_move(run: _Run) -> Result:
         rest_load=rest_load,
     )
     run.timed("solve", t0)
-    return _result(run, path, rigid, structure, response, 1, n * substeps)
+    return _result(run, path, rigid, structure, response, 1, n * substeps, arm_modes)
 
 
 def _result(
@@ -722,8 +722,13 @@ def _result(
     response: Any,
     stride: int,
     steps: int,
+    arm_modes: _Modes | None = None,
 ) -> Result:
-    """The result at the output samples, with the link table and the warnings."""
+    """The result at the output samples, with the link table and the warnings.
+
+    ``arm_modes``: the modes the response used at the first sample, when it had them (else solved here
+    when the warnings need them).
+    """
     t0 = time.perf_counter()
     out = slice(None, None, stride)
     traj = run.study.trajectory
@@ -747,7 +752,9 @@ def _result(
     warnings += _residual_check(run, structure, rigid, response, path, stride)
     excited = None
     if run.arm.plane_normal is not None and not structure.planar:  # out-of-plane modes may rest
-        shapes = fem.modes(structure.K[0], structure.M[0], len(response.arm_frequencies_hz))[1]
+        count = len(response.arm_frequencies_hz)
+        given = arm_modes is not None and arm_modes[1].shape[1] >= count
+        shapes = arm_modes[1][:, :count] if given else fem.modes(structure.K[0], structure.M[0], count)[1]  # type: ignore[index]
         excited = [int(m) for m in excited_modes(shapes, structure.F)]
     if not traj.from_rest:  # a move has no period whose harmonics could meet a mode
         warnings += resonance_warnings(structure, path.period_s, response.arm_frequencies_hz, excited)
