@@ -114,9 +114,10 @@ def _dynamic_u(
 ) -> FloatArray:
     """The displacements at the samples: the periodic orbit, or the transient's last period from rest.
 
-    With ``rest_load`` (a move): marched once from rest in static equilibrium under that load, the
-    matrices and loads linear in time between the samples. Reduced: solved on the Ritz basis, u recovered
-    by the mode-acceleration method.
+    With ``rest_load`` (a move): marched once from rest in static equilibrium under that load, K and C
+    cubic in time between the samples (they turn with the links: linear interpolation would leak a
+    fast-turning slender link's axial stiffness into its bending), M and the loads linear. Reduced:
+    solved on the Ritz basis, u recovered by the mode-acceleration method.
     """
     K, M, F = structure.K, structure.M, structure.F
     basis = fem.ritz_basis(K, M, F, static_u=u_qs, factors=factors) if reduced else None
@@ -135,7 +136,7 @@ def _dynamic_u(
         K0 = K[0] if basis is None else Kr[0]
         f0 = rest_load if basis is None else rest_load @ basis
         u0 = np.linalg.solve(K0, f0)
-        orbit = fem.transient_series(Md, Cd, Kd, Fd, period_s, 1, u0=u0, substeps=sub, interpolation="linear")
+        orbit = fem.transient_series(Md, Cd, Kd, Fd, period_s, 1, u0=u0, substeps=sub, interpolation="cubic")
     elif method == "periodic":
         orbit = fem.periodic_series(Md, Cd, Kd, Fd, period_s, sub, interpolation=between)
     else:

@@ -1,8 +1,9 @@
 """Solvers for a time-periodic system given at N samples over one period: quasi-static, transient, periodic.
 
 M(t) u'' + C(t) u' + K(t) u = f(t), with (N, nf, nf) stacks at t_k = k T / N. Between samples (with
-``substeps`` Newmark steps per interval) the matrices and loads are interpolated linearly in time, or
-the step maps trigonometrically (smooth motions resolved by the samples).
+``substeps`` Newmark steps per interval) the matrices and loads are interpolated linearly in time (K
+and C of a march from rest optionally cubically), or the step maps trigonometrically (smooth motions
+resolved by the samples).
 The periodic steady state is the fixed point of the one-period Newmark map (shooting): the march
 carries the Newmark predictors y = (p, q) = (c0 u + c1 v + a, c2 u + v), which hold the whole state;
 y_N = Phi y_0 + b (Phi the monodromy matrix, propagated as a block of 2 nf unit columns through the N
@@ -76,6 +77,35 @@ def _interp(A: Array, n: int, s: int) -> Array:
     return out.reshape((n * s,) + A.shape[1:])
 
 
+def _interp_cubic(A: Array, n: int, s: int) -> Array:
+    """Values at the ends of the n s steps by 4-point Lagrange interpolation in time (not periodic).
+
+    Interval k uses the samples k - 1 .. k + 2, moved inwards at the ends (the first and last intervals
+    use one-sided stencils; the interval from the last sample back to the first, which a march from
+    rest never takes, is linear). Error O(dt^4): a matrix that turns with its link (R K R^T) is
+    interpolated without the transverse leak of its axial stiffness that linear interpolation makes,
+    about EA (omega dt)^2 / 4 of spurious tension on a link turning at omega.
+    """
+    if len(A) == 1 or n < 4:
+        return _interp(A, n, s)
+    theta = np.arange(1, s + 1) / s  # (s,)
+    k = np.arange(n - 1)
+    start = np.clip(k - 1, 0, n - 4)  # (n - 1,) first stencil sample
+    x = (k - start)[:, None] + theta[None, :]  # (n - 1, s) position in the stencil, 0..3
+    nodes = np.arange(4.0)
+    w = np.ones((n - 1, s, 4))
+    for j in range(4):  # Lagrange basis on the nodes 0, 1, 2, 3
+        for m in range(4):
+            if m != j:
+                w[..., j] *= (x - nodes[m]) / (nodes[j] - nodes[m])
+    shape = (n - 1, s) + (1,) * (A.ndim - 1)
+    out = w[..., 0].reshape(shape) * A[start][:, None]
+    for j in range(1, 4):
+        out += w[..., j].reshape(shape) * A[start + j][:, None]
+    last = _interp(A[[n - 1, 0]], 2, s)[:s]  # the wrap-around interval: linear
+    return np.concatenate([out.reshape(((n - 1) * s,) + A.shape[1:]), last])
+
+
 def _step_operators(
     Ms: Array, Cs: Array, Ks: Array, f: Array, h: float, n: int, s: int, interpolation: str = "linear"
 ) -> tuple[Array, int]:
@@ -87,12 +117,13 @@ def _step_operators(
     trigonometric interpolation the maps at the samples, interpolated to the n s step instants
     (:func:`flexpin.base.fourier.resample`, shift 1).
     """
-    if interpolation not in ("linear", "trigonometric"):
-        raise ModelError(f"interpolation must be 'linear' or 'trigonometric', got {interpolation!r}")
+    if interpolation not in ("linear", "cubic", "trigonometric"):
+        raise ModelError(f"interpolation must be 'linear', 'cubic' or 'trigonometric', got {interpolation!r}")
     c0, c2 = 4.0 / h**2, 2.0 / h
     trigonometric = s > 1 and interpolation == "trigonometric"
     if s > 1 and not trigonometric:
-        Ms, Cs, Ks, f = _interp(Ms, n, s), _interp(Cs, n, s), _interp(Ks, n, s), _interp(f, n, s)
+        turning = _interp_cubic if interpolation == "cubic" else _interp  # K and C turn with the links
+        Ms, Cs, Ks, f = _interp(Ms, n, s), turning(Cs, n, s), turning(Ks, n, s), _interp(f, n, s)
     G = np.linalg.inv(Ks + c2 * Cs + c0 * Ms)
     count, nf = f.shape
     H = np.empty((count, nf, 2 * nf + 1))
@@ -353,6 +384,9 @@ def transient_series(
         v0: (nf,) velocity at t = 0 (default 0).
         substeps: Newmark steps per sample interval.
         interpolation: Between samples, ``"linear"``: matrices and loads linear in time;
+            ``"cubic"`` (a march from rest, not periodic): K and C by 4-point Lagrange interpolation
+            in time, M and the loads linear (no transverse leak of the axial stiffness of fast-turning
+            links; the loads may have kinks);
             ``"trigonometric"``: the step maps interpolated trigonometrically (exact for smooth
             periodic data resolved by the samples, see :func:`flexpin.base.fourier.spectral_tail`).
 
@@ -394,7 +428,8 @@ def periodic_series(
         F: (N, nf) loads at the samples.
         period_s: T [s].
         substeps: Newmark steps per sample interval.
-        interpolation: Between samples, as for :func:`transient_series`.
+        interpolation: Between samples, ``"linear"`` or ``"trigonometric"`` as for
+            :func:`transient_series` (``"cubic"`` is not periodic: refused).
 
     Returns:
         u, v, a at the N samples of the periodic orbit.
@@ -406,6 +441,10 @@ def periodic_series(
     _check_restrained(Ks[0])
     s = int(substeps)
     h = period_s / (n * s)
+    if interpolation == "cubic":
+        raise ModelError(
+            "periodic_series: interpolation 'cubic' is for a march from rest; use 'linear' or 'trigonometric'"
+        )
     H, shift = _step_operators(Ms, Cs, Ks, f, h, n, s, interpolation)
     # one march of 2 nf + 1 columns: the unit predictor states y = (p, q) and last the loads from y = 0,
     # kept at the samples when that is small (else only at the end, and the orbit marched once more)
