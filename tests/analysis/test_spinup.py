@@ -107,3 +107,14 @@ def test_spinup_at_the_examples_step_matches_the_reference():
     assert lag[k] == pytest.approx(-0.7536, rel=0.01)
     assert t[k] == pytest.approx(6.547, abs=0.05)
     assert np.abs(lag[t > T_S]).max() < 0.01
+
+
+@pytest.mark.parametrize("name", ["beam8_w4", "beam8_w6", "beam10_w4", "beam10_w6"])
+def test_the_example_studies_load_and_their_hub_files_follow_the_closed_form(name):
+    """Each study of examples/spinup loads; its file's hub angle ends at W (20 s - T / 2)."""
+    study = flexpin.load_study(EXAMPLES / "spinup" / f"{name}.toml")
+    w = float(name[-1])
+    table = study.trajectory.move.table
+    assert table.time_s[-1] == pytest.approx(20.0)
+    assert table.q[-1, 0] == pytest.approx(w * (20.0 - T_S / 2), rel=1e-12)
+    assert study.analysis.geometric_stiffness
