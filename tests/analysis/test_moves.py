@@ -231,3 +231,17 @@ def test_held_pose_with_a_payload_body_under_gravity_is_the_static_deflection(se
     np.testing.assert_allclose(rt.static_end_deflection_m, rq.deflection_m[-1], rtol=1e-9)
     assert rt.residual_vibration_m < 0.01 * sag.max() and rt.settling_time_s == 0.0
     assert rt.equilibrium_residual < 1e-8
+
+
+def test_a_link_spinning_at_a_constant_rate_keeps_its_balance_and_is_told_it_starts_moving():
+    """Joints that carry forces but no moments: the residuals are measured against force x size."""
+    study = load_study(
+        EXAMPLES / "spinup" / "beam8_w6.toml", {"trajectory.output_step_s": 0.02, "links.elements": 4}
+    )
+    t = np.linspace(0.0, 0.5, 26)
+    motion = flexpin.JointTrajectory(
+        t, (6.0 * t)[:, None], np.full((26, 1), 6.0), np.zeros((26, 1)), hold_s=0.0, output_step_s=0.02
+    )
+    r = flexpin.analyze(study, motion=motion)
+    assert r.equilibrium_residual < 1e-8
+    assert any("does not start at rest" in w for w in r.warnings)

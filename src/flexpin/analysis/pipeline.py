@@ -711,7 +711,22 @@ def _analyze_move(run: _Run) -> Result:
         rest_load=rest_load,
     )
     run.timed("solve", t0)
-    return _result(run, path, rigid, structure, response, 1, n * substeps, arm_modes)
+    result = _result(run, path, rigid, structure, response, 1, n * substeps, arm_modes)
+    moving = _moving_at_start(run, rigid)
+    return replace(result, warnings=(*result.warnings, moving)) if moving else result
+
+
+def _moving_at_start(run: _Run, rigid: RigidMotion) -> str:
+    """A warning when a move's first sample is not at rest (its analysis starts it from rest there)."""
+    v0, peak = np.abs(rigid.v[0]), float(np.abs(rigid.v).max())
+    if not peak or float(v0.max()) <= 1e-6 * peak:
+        return ""
+    j = int(np.argmax(v0))
+    return (
+        f"the motion does not start at rest (joint {run.arm.joint_names[j]!r} at {rigid.v[0, j]:.4g} rad/s "
+        "at t = 0): a move is analysed from rest, undeformed at its first pose, so it starts suddenly there "
+        "and rings; begin the motion at rest, or give one period of a cycle (trajectory.periodic = true)"
+    )
 
 
 def _result(

@@ -104,6 +104,22 @@ def spring_moments(
     return moment, rigid.tau[k][:, list(structure.spring_dofs)]
 
 
+def _length(structure: ArmStructure) -> float:
+    """The arm's size [m]: the largest extent of its nodes at the first sample (at least 1 mm)."""
+    nodes = np.asarray(structure.node_positions_m[0])
+    return max(float(np.ptp(nodes, axis=0).max()) if len(nodes) else 0.0, 1e-3)
+
+
+def _scales(force: float, moment: float, length_m: float) -> tuple[float, float]:
+    """The force and moment scales of a relative residual: each at least the other over (times) the size.
+
+    A motion whose joints carry forces but (almost) no moments (a link spinning at a constant rate)
+    measures its moment imbalance against force x size, not against a round-off moment.
+    """
+    f = max(force, moment / length_m, 1e-300)
+    return f, max(moment, force * length_m, 1e-300)
+
+
 def equilibrium_residual(
     structure: ArmStructure,
     rigid: RigidMotion,
@@ -145,17 +161,18 @@ def equilibrium_worst(
     else:
         groups = [slice(0, 3), slice(3, 6)]
     worst, where = 0.0, (0, 0)
-    for g in groups if structure.cuts else []:
-        scale = max(float(np.max(np.linalg.norm(ref[..., g], axis=-1))), 1e-300)
+    size = [float(np.max(np.linalg.norm(ref[..., g], axis=-1))) if structure.cuts else 0.0 for g in groups]
+    moment, tau = spring_moments(structure, rigid, every, u_static)
+    size[1] = max(size[1], float(np.abs(tau).max()) if tau.size else 0.0)
+    force_scale, moment_scale = _scales(size[0], size[1], _length(structure))
+    for g, scale in zip(groups if structure.cuts else [], (force_scale, moment_scale), strict=False):
         err = np.linalg.norm(cut[..., g] - ref[..., g], axis=-1) / scale  # (N / every, n_links)
         at = np.unravel_index(int(np.argmax(err)), err.shape)
         if float(err[at]) > worst:
             worst, where = float(err[at]), (int(at[0]), int(at[1]))
     joint = structure.cuts[where[1]][0] if structure.cuts else 0
-    moment, tau = spring_moments(structure, rigid, every, u_static)
     if moment.size:
-        scale = max(float(np.abs(tau).max()), 1e-300)
-        err = np.abs(moment + tau) / scale
+        err = np.abs(moment + tau) / moment_scale
         at = np.unravel_index(int(np.argmax(err)), err.shape)
         if float(err[at]) > worst or not structure.cuts:
             worst, where = float(err[at]), (int(at[0]), int(at[1]))

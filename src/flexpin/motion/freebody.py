@@ -129,8 +129,13 @@ def free_body_residual(
             arm.payload_inertia_in_joint if i == joint_end else None,
         )
         sums[:, i] = bal
-    f_scale = max(np.abs(f_local[..., :3]).max(), np.abs(Fp).max(), 1e-300)
-    m_scale = max(np.abs(f_local[..., 3:]).max(), np.abs(Mp).max(), 1e-300)
+    # each scale at least the other over (times) the arm's size: a joint that carries a force but (almost)
+    # no moment (a link spinning at a constant rate) is not measured against a round-off moment
+    size = max(float(np.ptp(np.vstack([o_all[0], end[:1]]), axis=0).max()), 1e-3)
+    forces = max(float(np.abs(f_local[..., :3]).max()), float(np.abs(Fp).max()))
+    moments = max(float(np.abs(f_local[..., 3:]).max()), float(np.abs(Mp).max()))
+    f_scale = max(forces, moments / size, 1e-300)
+    m_scale = max(moments, forces * size, 1e-300)
     return float(
         max(
             np.linalg.norm(sums[..., :3], axis=-1).max() / f_scale,
