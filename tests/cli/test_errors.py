@@ -17,6 +17,7 @@ from tests.helpers import EXAMPLES, ROOT
 SEED = EXAMPLES / "seed_circle.toml"
 URDF = ROOT / "src" / "flexpin" / "data" / "two_link.urdf"
 RUN = ["run", "{study}"]
+JOINT_FILE = ["--set", 'trajectory.kind="joint_file"']
 SWEEP = ["sweep", "{study}", "--quiet"]
 DESIGN = [
     "design",
@@ -152,6 +153,21 @@ CASES: dict[str, tuple[str, list[str], str]] = {
         [*RUN, "--set", "robot.end_frame=link2"],
         r"robot.end_frame 'link2' .*not "
         r"downstream of the flexible link 'link3'",
+    ),
+    "move marched as a cycle": (
+        "path",
+        ["run", str(EXAMPLES / "seed_move.toml"), "--set", 'analysis.method="periodic"'],
+        r"analysis.method = 'periodic': a 'joint' motion starts and ends at rest, it is not a cycle",
+    ),
+    "joint file time repeats": (
+        "path",
+        ["run", str(EXAMPLES / "seed_move.toml"), *JOINT_FILE, "--set", 'trajectory.file="{tmp}/repeat.csv"'],
+        r"trajectory.file .*repeat.csv, line 4: column 't_s': 0.1 repeats the previous time 0.1",
+    ),
+    "joint file unknown joint": (
+        "path",
+        ["run", str(EXAMPLES / "seed_move.toml"), *JOINT_FILE, "--set", 'trajectory.file="{tmp}/other.csv"'],
+        r"trajectory.file .*other.csv: column 'elbow' names no moving joint of the arm \(joints: j2, j3\)",
     ),
     "unreachable": (
         "path",
@@ -312,6 +328,8 @@ def _fixtures(tmp: Path) -> None:
     (tmp / "target.json").write_text("{}")
     (tmp / "link.json").symlink_to(tmp / "target.json")
     (tmp / "figs" / "links.png").mkdir(parents=True)
+    (tmp / "repeat.csv").write_text("t_s,j2,j3\n0,1.05,4.71\n0.1,1.1,4.7\n0.1,1.2,4.6\n")
+    (tmp / "other.csv").write_text("t_s,j2,elbow\n0,1.05,4.71\n0.1,1.1,4.7\n")
 
 
 def _argv(argv: list[str], tmp: Path) -> list[str]:
