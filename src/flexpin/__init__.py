@@ -22,6 +22,7 @@ __all__ = [
     "Study",
     "analyze",
     "build_arm",
+    "compensate",
     "load_study",
     "resonance",
     "__version__",
@@ -36,6 +37,7 @@ _HOMES = {
     "Study": "flexpin.study",
     "analyze": "flexpin.analysis",
     "build_arm": "flexpin.robot",
+    "compensate": "flexpin.compensation",
     "load_study": "flexpin.study",
     "resonance": "flexpin.resonance_map",
 }
@@ -43,7 +45,7 @@ _HOMES = {
 #: Subpackages and modules reachable as attributes (``flexpin.fem.modes``).
 _SUBMODULES = frozenset(
     {"analysis", "base", "cli", "elastic", "errors", "fem", "io", "motion", "plots", "robot", "seed_study"}
-    | {"resonance_map", "study", "sweep", "viz"}
+    | {"compensation", "resonance_map", "study", "sweep", "viz"}
 )
 
 

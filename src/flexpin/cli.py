@@ -1,4 +1,6 @@
-"""Command line: ``flexpin run | sweep | modes | pose | animate | resonance | seed-study`` (see docs/cli.md).
+"""Command line: ``flexpin run | sweep | modes | pose | animate | resonance | compensate | seed-study``.
+
+See docs/cli.md.
 
 Exit codes: 0 success; 2 user error (one line ``flexpin: error: ...`` on stderr, nothing written);
 1 internal error (a traceback only with ``--debug``); 130 interrupted (SIGINT), 143 terminated
@@ -31,6 +33,7 @@ from flexpin.analysis.table import table_csv
 from flexpin.base import interrupt
 from flexpin.base.heap import retain_freed_memory
 from flexpin.base.interrupt import Terminated
+from flexpin.compensation import DEFAULT_MAX_ITERATIONS, compensate
 from flexpin.errors import FlexpinError, StudyError, UsageError, one_line
 from flexpin.export import FORMATS, deck_files
 from flexpin.io import OutputSet, json_text
@@ -442,6 +445,29 @@ def cmd_resonance(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_compensate(args: argparse.Namespace) -> int:
+    """The deflection-compensated joint trajectory: the joint file (``--out``) and the summary, all or none."""
+    if args.max_iterations < 1:
+        raise UsageError(f"--max-iterations must be >= 1, got {args.max_iterations}", key="max-iterations")
+    if args.tolerance_m is not None and not (np.isfinite(args.tolerance_m) and args.tolerance_m > 0):
+        raise UsageError(f"--tolerance-m must be a number > 0, got {args.tolerance_m:g}", key="tolerance-m")
+    study = _load(args)
+    with OutputSet(study.files) as outputs:
+        csv_out = _output_file(outputs, args.out, "--out", stdout=True)
+        json_out = _output_file(outputs, args.json, "--json", stdout=True) if args.json else None
+        comp = compensate(study, max_iterations=args.max_iterations, tolerance_m=args.tolerance_m)
+        outputs.stage(csv_out, comp.csv_text())
+        if args.json:
+            outputs.stage(json_out, json_text(comp.to_json_dict()))
+        say = _Console(to_stderr=outputs.stdout_flag is not None)
+        for line in comp.summary_lines():
+            say(line)
+        periodic = " with trajectory.periodic = true" if comp.periodic else ""
+        say(f'  wrote {args.out}: run it as trajectory.kind = "joint_file"{periodic}')
+        _commit(outputs, say)
+    return 0
+
+
 def cmd_seed_study(args: argparse.Namespace) -> int:
     """Re-create the seed paper's Figures 2, 3 and 4 (PNG) with their numbers (CSV), all or none."""
     workers = _workers(args)
@@ -476,6 +502,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "animate": cmd_animate,
     "seed-study": cmd_seed_study,
     "resonance": cmd_resonance,
+    "compensate": cmd_compensate,
 }
 
 
@@ -579,6 +606,22 @@ def build_parser() -> argparse.ArgumentParser:
         "--workers", type=int, default=1, metavar="N", help="worker processes (default 1: one shared cache)"
     )
     res.add_argument("--quiet", action="store_true", help="no progress bar")
+    comp = sub.add_parser("compensate", help="joint angles whose flexible end point follows the rigid path")
+    _study_args(comp, optional=True)
+    comp.add_argument(
+        "--out", required=True, metavar="CSV", help="write the joint file (t_s, joints, _v, _a)"
+    )
+    comp.add_argument("--json", metavar="OUT", help="write the summary (flexpin.compensate/1)")
+    comp.add_argument(
+        "--max-iterations", type=int, default=DEFAULT_MAX_ITERATIONS, metavar="N", help="iterations at most"
+    )
+    comp.add_argument(
+        "--tolerance-m",
+        type=float,
+        default=None,
+        metavar="X",
+        help="stop below this max |FB - required| [m] (default 1 %% of the uncompensated error)",
+    )
     seed = sub.add_parser("seed-study", help="re-create the seed paper's Figures 2-4")
     seed.add_argument("--out", required=True, metavar="DIR", help="output directory")
     seed.add_argument("--workers", type=int, default=1, metavar="N", help="worker processes (default 1)")

@@ -18,6 +18,7 @@ __all__ = [
     "Unreachable",
     "Singular",
     "IKNotConverged",
+    "NotConverged",
     "SingularStiffness",
     "ModelError",
     "OutputError",
@@ -116,6 +117,10 @@ class SingularStiffness(ModelError):
 
 class UsageError(FlexpinError):
     """A command-line flag or a Python argument is invalid (wrong type, shape or range)."""
+
+
+class NotConverged(FlexpinError):
+    """An iteration (the deflection compensation) did not reach its tolerance: the message says why."""
 
 
 class OutputError(FlexpinError):
