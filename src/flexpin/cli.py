@@ -446,7 +446,7 @@ def cmd_resonance(args: argparse.Namespace) -> int:
 
 
 def cmd_compensate(args: argparse.Namespace) -> int:
-    """The deflection-compensated joint trajectory: the joint file (``--out``) and the summary, all or none."""
+    """The deflection-compensated joint trajectory: the joint file and the summary, all or none."""
     if args.max_iterations < 1:
         raise UsageError(f"--max-iterations must be >= 1, got {args.max_iterations}", key="max-iterations")
     if args.tolerance_m is not None and not (np.isfinite(args.tolerance_m) and args.tolerance_m > 0):

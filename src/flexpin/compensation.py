@@ -293,7 +293,8 @@ def _resonance_hint(base: Result) -> str:
     gap, k, mode, f = best
     return (
         f"likely near a resonance: harmonic {k} of the motion ({k * f0:.4g} Hz) lies within "
-        f"{100 * gap:.2g} % of arm mode {mode} ({f:.4g} Hz); slow the motion, stiffen the arm or raise analysis.damping_ratio"
+        f"{100 * gap:.2g} % of arm mode {mode} ({f:.4g} Hz); "
+        "slow the motion, stiffen the arm or raise analysis.damping_ratio"
     )
 
 
