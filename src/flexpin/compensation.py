@@ -9,12 +9,12 @@ where the deflection delta depends on q_c through the loads. With F(q) = -J^+(q)
 frame's Jacobian, world-aligned; 6 rows for ``trajectory.orientation = "fixed"``, whose error adds the
 rotation ``log(R_RB(q_c) R_req^T) + end_rotation``) the plain update is q_c <- q_c + F(q_c). Near a
 resonance the correction's own loads are amplified and that update diverges, so each iterate is a
-quasi-Newton step F(q) ~ F_k - B (q - q_k): for a periodic path B is block diagonal over the harmonics
-of one period (one nv x nv complex block per harmonic, started at the identity, updated by Broyden's
-rule from every evaluated step), for a move B is the identity. A step that does not lower the residual
-is halved (backtracking); the accepted residuals decrease strictly. The correction's rates are exact
-derivatives of its interpolant (Fourier for a period, a clamped cubic spline for a move) added to the
-rigid motion's exact rates.
+quasi-Newton step F(q) ~ F_k - B (q - q_k), B block diagonal over the harmonics of the samples (one
+period, or the whole move and hold taken as one: one nv x nv complex block per harmonic, started at the
+identity, updated by Broyden's rule from every evaluated step, refused ones included). A step that does
+not lower the residual is halved (backtracking); the accepted residuals decrease strictly. The
+correction's rates are exact derivatives of its interpolant (Fourier for a period, a clamped cubic
+spline for a move) added to the rigid motion's exact rates.
 """
 
 from __future__ import annotations
@@ -46,6 +46,8 @@ DEFAULT_MAX_ITERATIONS = 8
 RELATIVE_TOLERANCE = 0.01
 #: Absolute floors of the default tolerances [m], [rad].
 FLOOR_M, FLOOR_RAD = 1e-7, 1e-7
+#: Payload kinds whose force follows the end point's direction of motion.
+VELOCITY_PAYLOADS = ("tangential", "seed_line")
 #: Where the required end point's speed is below this share of its largest, it is at rest.
 REST_SHARE = 1e-9
 #: The motion's harmonics that the error message compares with the arm's first three modes.
@@ -199,7 +201,11 @@ class _Problem:
         self.rates = _Rates(self.t, self.periodic)
         self.analyses = 0
         speed = np.linalg.norm(np.asarray(base.path.velocity_m_s)[:: base.stride], axis=1)  # type: ignore[union-attr]
-        self.at_rest = np.flatnonzero(speed <= REST_SHARE * max(float(speed.max()), 1e-300))
+        at_rest = speed <= REST_SHARE * max(float(speed.max()), 1e-300)
+        # a payload force that switches with the direction of motion switches at rest: keep it at rest
+        self.at_rest = (
+            np.flatnonzero(at_rest) if study.payload.kind in VELOCITY_PAYLOADS else np.array([], int)
+        )
 
     def _placement(self, angles: FloatArray) -> Any:
         q = q_from_angles(self.model, angles) if self.model.nq != self.model.nv else angles
@@ -249,15 +255,14 @@ class _Problem:
 
 
 class _HarmonicBroyden:
-    """The quasi-Newton model F(q) ~ F_k - B (q - q_k), B block diagonal over the period's harmonics."""
+    """The quasi-Newton model F(q) ~ F_k - B (q - q_k), B block diagonal over the samples' harmonics."""
 
-    def __init__(self, n: int, nv: int, periodic: bool) -> None:
-        self.n, self.periodic = n, periodic
+    def __init__(self, n: int, nv: int) -> None:
+        self.n = n
         self.B = np.tile(np.eye(nv, dtype=complex), (n // 2 + 1, 1, 1))
 
     def solve(self, F: FloatArray) -> FloatArray:
-        if not self.periodic:
-            return F
+        """The step s with B s = F."""
         X = np.fft.rfft(F, axis=0)
         D = np.linalg.solve(self.B, X[:, :, None])[:, :, 0]
         if self.n % 2 == 0:
@@ -266,8 +271,6 @@ class _HarmonicBroyden:
 
     def update(self, s: FloatArray, y: FloatArray) -> None:
         """Broyden's rule per harmonic from the step s and the change y = F_old - F_new."""
-        if not self.periodic:
-            return
         S, Y = np.fft.rfft(s, axis=0), np.fft.rfft(y, axis=0)
         size = np.linalg.norm(S, axis=1)
         for h in np.flatnonzero(size > 1e-3 * size.max(initial=0.0)):
@@ -348,7 +351,7 @@ def compensate(
     qc, result = problem.q0.copy(), base
     history, rotations = [rp], ([rr] if rot is not None else [])
     current = score(rp, rr)
-    model = _HarmonicBroyden(len(qc), qc.shape[1], problem.periodic)
+    model = _HarmonicBroyden(len(qc), qc.shape[1])
     F = problem.step(qc, e, rot)
     while current >= 1.0:
         if len(history) > max_iterations:
