@@ -26,6 +26,7 @@ FACES = (
     "flexpin.plots",
     "flexpin.sweep",
     "flexpin.resonance_map",
+    "flexpin.compensation",
     "flexpin.export",
     "flexpin.io",
     "flexpin.errors",

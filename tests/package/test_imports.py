@@ -21,7 +21,7 @@ LAYERS = [
     ["motion"],
     ["elastic"],
     ["analysis"],
-    ["plots", "viz", "sweep", "export", "resonance_map"],
+    ["plots", "viz", "sweep", "export", "resonance_map", "compensation"],
     ["seed_study"],
     ["__init__"],
     ["cli"],
