@@ -93,3 +93,37 @@ def test_near_resonance_fails_naming_the_harmonic_and_the_mode():
     study = flexpin.load_study(EXAMPLES / "seed_circle.toml", {**FAST, "trajectory.speed_cpm": 3000.0})
     with pytest.raises(NotConverged, match=r"residual grows .* harmonic 1 of the motion .* arm mode \d"):
         flexpin.compensate(study)
+
+
+@pytest.mark.slow
+def test_a_move_compensated_runs_as_a_joint_file_and_follows_the_move(tmp_path):
+    """The seed move: the error falls monotonically; the CSV with its hold replays the last iterate."""
+    fast = {"links.elements": 4, "analysis.in_plane_only": True, "trajectory.output_step_s": 0.002}
+    fast["trajectory.hold_s"] = 0.1
+    comp = flexpin.compensate(flexpin.load_study(EXAMPLES / "seed_move.toml", fast), tolerance_m=2e-5)
+    assert not comp.periodic and comp.error_after_m < 2e-5 < 0.1 * comp.error_before_m
+    assert np.all(np.diff(comp.residual_history_m) < 0)
+    replay = {k: v for k, v in fast.items() if k != "trajectory.hold_s"}  # the file holds its hold
+    study = flexpin.load_study(joint_file_study(tmp_path, comp, "seed_move.toml"), replay)
+    result = flexpin.analyze(study)
+    assert result.motion == "move" and result.time_s.size == comp.time_s.size
+    error = np.linalg.norm(result.flexible_path_m - comp.required_path_m, axis=1).max()
+    assert error == pytest.approx(comp.error_after_m, rel=1e-6)
+
+
+def test_a_payload_that_follows_the_motion_keeps_its_turning_points_at_rest():
+    """The seed line's payload switches where the end point is at rest: the corrected end point rests there."""
+    from flexpin.compensation import _Problem
+
+    study = flexpin.load_study(EXAMPLES / "seed_line.toml", FAST)
+    base = flexpin.analyze(study)
+    problem = _Problem(study, base, flexpin.AnalysisCache())
+    assert problem.at_rest.size == 2  # the two turning points of one period
+    t = problem.t
+    qc = problem.q0 + 1e-3 * np.column_stack([np.sin(2 * np.pi * t / t.size / (t[1] - t[0]))] * 2)
+    v, _ = problem.motion(qc)
+    for k in problem.at_rest:
+        J = problem._jacobian(qc[k])[:3]
+        assert np.linalg.norm(J @ v[k]) < 1e-12
+    moving = np.setdiff1d(np.arange(t.size), problem.at_rest)
+    assert np.abs(v[moving] - problem.v0[moving]).max() > 1e-4  # elsewhere the correction moves

@@ -52,6 +52,8 @@ VELOCITY_PAYLOADS = ("tangential", "seed_line")
 REST_SHARE = 1e-9
 #: The motion's harmonics that the error message compares with the arm's first three modes.
 HINT_HARMONICS = 8
+#: Broyden updates the harmonics whose share of the step is above this (the others keep their block).
+UPDATE_SHARE = 1e-3
 #: Halvings of a step that does not lower the residual before the iteration is given up.
 BACKTRACKS = 3
 
@@ -273,7 +275,7 @@ class _HarmonicBroyden:
         """Broyden's rule per harmonic from the step s and the change y = F_old - F_new."""
         S, Y = np.fft.rfft(s, axis=0), np.fft.rfft(y, axis=0)
         size = np.linalg.norm(S, axis=1)
-        for h in np.flatnonzero(size > 1e-3 * size.max(initial=0.0)):
+        for h in np.flatnonzero(size > UPDATE_SHARE * size.max(initial=0.0)):
             self.B[h] += np.outer(Y[h] - self.B[h] @ S[h], S[h].conj()) / float(np.vdot(S[h], S[h]).real)
 
 
