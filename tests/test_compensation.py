@@ -112,7 +112,7 @@ def test_a_move_compensated_runs_as_a_joint_file_and_follows_the_move(tmp_path):
 
 
 def test_a_payload_that_follows_the_motion_keeps_its_turning_points_at_rest():
-    """The seed line's payload switches where the end point is at rest: the corrected end point rests there."""
+    """The seed line's payload switches where the end point rests: the corrected end point rests there."""
     from flexpin.compensation import _Problem
 
     study = flexpin.load_study(EXAMPLES / "seed_line.toml", FAST)

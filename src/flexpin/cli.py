@@ -463,7 +463,8 @@ def cmd_compensate(args: argparse.Namespace) -> int:
         for line in comp.summary_lines():
             say(line)
         periodic = " with trajectory.periodic = true" if comp.periodic else ""
-        say(f'  wrote {args.out}: run it as trajectory.kind = "joint_file"{periodic}')
+        where = "standard output" if args.out == "-" else args.out
+        say(f'  wrote {where}: run it as trajectory.kind = "joint_file"{periodic}')
         _commit(outputs, say)
     return 0
 
