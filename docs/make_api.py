@@ -28,6 +28,7 @@ FACES = (
     "flexpin.resonance_map",
     "flexpin.reports",
     "flexpin.sizing",
+    "flexpin.compensation",
     "flexpin.export",
     "flexpin.io",
     "flexpin.errors",

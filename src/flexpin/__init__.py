@@ -23,6 +23,7 @@ __all__ = [
     "analyze",
     "build_arm",
     "design",
+    "compensate",
     "load_study",
     "resonance",
     "report",
@@ -39,6 +40,7 @@ _HOMES = {
     "analyze": "flexpin.analysis",
     "build_arm": "flexpin.robot",
     "design": "flexpin.sizing",
+    "compensate": "flexpin.compensation",
     "load_study": "flexpin.study",
     "resonance": "flexpin.resonance_map",
     "report": "flexpin.reports",
@@ -47,7 +49,7 @@ _HOMES = {
 #: Subpackages and modules reachable as attributes (``flexpin.fem.modes``).
 _SUBMODULES = frozenset(
     {"analysis", "base", "cli", "elastic", "errors", "fem", "io", "motion", "plots", "robot", "seed_study"}
-    | {"reports", "resonance_map", "sizing", "study", "sweep", "viz"}
+    | {"compensation", "reports", "resonance_map", "sizing", "study", "sweep", "viz"}
 )
 
 
