@@ -1,7 +1,7 @@
-"""Command line: ``flexpin run | sweep | design | compensate | modes | pose | animate | resonance | report |
-seed-study``.
+"""Command line: the ``flexpin`` commands (run, sweep, design, compensate, modes, pose, animate, ...).
 
-See docs/cli.md.
+The commands: run, sweep, design, compensate, modes, pose, export, animate, resonance, report and
+seed-study (docs/cli.md).
 
 Exit codes: 0 success; 2 user error (one line ``flexpin: error: ...`` on stderr, nothing written);
 1 internal error (a traceback only with ``--debug``); 130 interrupted (SIGINT), 143 terminated
