@@ -127,3 +127,11 @@ def test_a_payload_that_follows_the_motion_keeps_its_turning_points_at_rest():
         assert np.linalg.norm(J @ v[k]) < 1e-12
     moving = np.setdiff1d(np.arange(t.size), problem.at_rest)
     assert np.abs(v[moving] - problem.v0[moving]).max() > 1e-4  # elsewhere the correction moves
+
+
+def test_the_seed_line_reaches_one_percent_within_six_iterations():
+    """The switching payload couples the harmonics: Broyden stalls, the finite-difference Newton finishes."""
+    comp = flexpin.compensate(flexpin.load_study(EXAMPLES / "seed_line.toml", FAST))
+    assert comp.error_after_m < 0.01 * comp.error_before_m
+    assert comp.iterations <= 6
+    assert np.all(np.diff(comp.residual_history_m) < 0)

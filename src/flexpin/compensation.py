@@ -12,7 +12,10 @@ resonance the correction's own loads are amplified and that update diverges, so 
 quasi-Newton step F(q) ~ F_k - B (q - q_k), B block diagonal over the harmonics of the samples (one
 period, or the whole move and hold taken as one: one nv x nv complex block per harmonic, started at the
 identity, updated by Broyden's rule from every evaluated step, refused ones included). A step that does
-not lower the residual is halved (backtracking); the accepted residuals decrease strictly. The
+not lower the residual is halved (backtracking); the accepted residuals decrease strictly. When a step
+keeps more than half of the residual (the block-diagonal model misses the coupling between harmonics,
+e.g. of a payload that switches) and a periodic path is short enough (samples x joints <= 400), the
+next steps are Newton steps on the finite-difference Jacobian of F, one analysis per sample and joint. The
 correction's rates are exact derivatives of its interpolant (Fourier for a period, a clamped cubic
 spline for a move) added to the rigid motion's exact rates.
 """
@@ -56,6 +59,13 @@ HINT_HARMONICS = 8
 UPDATE_SHARE = 1e-3
 #: Halvings of a step that does not lower the residual before the iteration is given up.
 BACKTRACKS = 3
+#: An accepted step that keeps more than this share of the residual has stalled: the next iterate of a
+#: periodic path is a Newton step on the finite-difference Jacobian of F, when it costs at most
+#: NEWTON_ANALYSES analyses (a move keeps the harmonic model: its Jacobian couples the hold to the move).
+STALL_SHARE = 0.5
+NEWTON_ANALYSES = 400
+#: The joint perturbation of the finite differences [rad] (the map is nearly affine in q_c).
+NEWTON_STEP_RAD = 1e-5
 
 FloatArray = NDArray[np.float64]
 
@@ -256,6 +266,19 @@ class _Problem:
         return out
 
 
+def _newton_matrix(problem: _Problem, qc: FloatArray, F: FloatArray) -> FloatArray:
+    """The finite-difference Jacobian dF/dq_c (N nv x N nv), one analysis per sample and joint."""
+    n, nv = qc.shape
+    D = np.empty((n * nv, n * nv))
+    for col in range(n * nv):
+        dq = np.zeros(n * nv)
+        dq[col] = NEWTON_STEP_RAD
+        q = qc + dq.reshape(n, nv)
+        _, e, rot = problem.evaluate(q)
+        D[:, col] = (problem.step(q, e, rot) - F).ravel() / NEWTON_STEP_RAD
+    return D
+
+
 class _HarmonicBroyden:
     """The quasi-Newton model F(q) ~ F_k - B (q - q_k), B block diagonal over the samples' harmonics."""
 
@@ -355,6 +378,8 @@ def compensate(
     current = score(rp, rr)
     model = _HarmonicBroyden(len(qc), qc.shape[1])
     F = problem.step(qc, e, rot)
+    newton: FloatArray | None = None  # the finite-difference Jacobian, once Broyden stalls
+    stalled = False
     while current >= 1.0:
         if len(history) > max_iterations:
             raise NotConverged(
@@ -362,7 +387,13 @@ def compensate(
                 f"{history[-1] * 1e3:.4g} mm, tolerance {tol_p * 1e3:.4g} mm (raise --max-iterations or "
                 "--tolerance-m)"
             )
-        step, lam, tried = model.solve(F), 1.0, []
+        if stalled and newton is None and problem.periodic and qc.size <= NEWTON_ANALYSES:
+            newton = _newton_matrix(problem, qc, F)
+        if newton is not None:
+            step = np.linalg.lstsq(newton, -F.ravel(), rcond=1e-12)[0].reshape(qc.shape)
+        else:
+            step = model.solve(F)
+        lam, tried = 1.0, []
         while True:
             q_new = qc + lam * step
             r_new, e_new, rot_new = problem.evaluate(q_new)
@@ -381,6 +412,7 @@ def compensate(
                 )
             lam *= 0.5
         qc, result, e, rot, F = q_new, r_new, e_new, rot_new, F_new
+        stalled = score(p_new, a_new) > STALL_SHARE * current
         current = score(p_new, a_new)
         history.append(p_new)
         if rot is not None:
