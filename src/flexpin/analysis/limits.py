@@ -186,6 +186,15 @@ def memory_limit_bytes() -> int | None:
     return _limit()[0]
 
 
+def planning_limit() -> tuple[int | None, str]:
+    """The planning limit [bytes] (``None``: none known) and what it is, for the message.
+
+    Reads the environment, /proc and the cgroup files: an analysis reads it once
+    (``check_memory(..., limit=...)``).
+    """
+    return _limit()
+
+
 def _limit() -> tuple[int | None, str]:
     """The planning limit [bytes] and what it is, for the message."""
     given = os.environ.get(ENV_LIMIT)
@@ -286,6 +295,7 @@ def check_memory(
     steps_cause: str | None = None,
     steps_key: str = "analysis.steps_per_period",
     reduced: int | None = None,
+    limit: tuple[int | None, str] | None = None,
 ) -> int:
     """Refuse an analysis whose arrays would not fit in the memory available.
 
@@ -301,6 +311,7 @@ def check_memory(
             ``analysis.steps_per_period``).
         steps_key: The study key that drives ``steps`` (the error's ``key`` when the steps dominate).
         reduced: The reduced model's size, when known better than the default (:func:`estimate`).
+        limit: :func:`planning_limit`, when the caller read it already (one analysis checks often).
 
     Returns:
         The estimate [bytes].
@@ -310,8 +321,8 @@ def check_memory(
     """
     nf = free_dofs(arm, spatial)
     est = estimate(samples, nf, steps, cycles, reduced)
-    limit, limit_what = _limit()
-    if limit is None or est.total_bytes <= limit:
+    limit_bytes, limit_what = _limit() if limit is None else limit
+    if limit_bytes is None or est.total_bytes <= limit_bytes:
         return est.total_bytes
     elements = ", ".join(f"{b.name}: {b.elements}" for b in arm.beams)
     steps_text = steps_cause or f"reduce analysis.steps_per_period ({est.steps})"
@@ -332,11 +343,11 @@ def check_memory(
         else:
             advice = f"reduce links.elements ({elements}), or {steps_text}"
     raise ResourceError(
-        f"the analysis would need about {_gib(est.total_bytes)} but the limit is {_gib(limit)} "
+        f"the analysis would need about {_gib(est.total_bytes)} but the limit is {_gib(limit_bytes)} "
         f"({limit_what}): {advice} ({detail})",
         key=key,
         need_bytes=est.total_bytes,
-        limit_bytes=limit,
+        limit_bytes=limit_bytes,
     )
 
 

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from flexpin import fem
 from flexpin.analysis.cache import AnalysisCache, content_key
-from flexpin.analysis.limits import check_memory
+from flexpin.analysis.limits import check_memory, planning_limit
 from flexpin.analysis.moves import move_metrics, rest_joint_motion, rest_path, rigid_joints, with_motion
 from flexpin.analysis.result import Result, resolved_study
 from flexpin.analysis.warnings import (
@@ -100,6 +100,11 @@ class _Run:
     def payload_key(self) -> Hashable:
         return content_key(self.study.payload)
 
+    @cached_property
+    def memory_limit(self) -> tuple[int | None, str]:
+        """The memory planning limit, read once per analysis."""
+        return planning_limit()
+
     def timed(self, stage: str, start: float) -> None:
         self.timing[stage] = self.timing.get(stage, 0.0) + time.perf_counter() - start
 
@@ -162,6 +167,11 @@ def _numerics() -> Iterator[None]:
             "analysis.cycles (or raise the memory limit)",
             key="trajectory.samples",
         ) from None
+
+
+def _memory_check(run: _Run, *args: Any, **kwargs: Any) -> int:
+    """:func:`flexpin.analysis.limits.check_memory` with the run's planning limit (read once)."""
+    return check_memory(*args, limit=run.memory_limit, **kwargs)
 
 
 def _start(study: Study, arm: ArmModel | None, cache: AnalysisCache | None) -> _Run:
@@ -311,10 +321,11 @@ def _choose_structure(run: _Run, rigid: RigidMotion) -> ArmStructure:
         return planar
     # the modes decide on the first sample alone: both models there, then the chosen one at every sample
     first = _first_sample(rigid)
-    reason = _structure(run, first, False).off_plane
+    planar0 = _structure(run, first, False)
+    reason = planar0.off_plane
     if not reason:
         try:
-            check_memory(run.arm, run.study.trajectory.samples, spatial=True)
+            _memory_check(run, run.arm, run.study.trajectory.samples, spatial=True)
         except ResourceError:  # the planar model is exact for the in-plane response: it runs
             planar = _structure(run, rigid, False)
             if planar.off_plane:
@@ -325,7 +336,7 @@ def _choose_structure(run: _Run, rigid: RigidMotion) -> ArmStructure:
                 "lie lower, does not fit in memory"
             )
             return planar
-        planar0, spatial0 = _structure(run, first, False), _structure(run, first, True)
+        spatial0 = _structure(run, first, True)
         f_planar = float(fem.frequencies(planar0.K[0], planar0.M[0], 1)[0])
         f_spatial = float(fem.frequencies(spatial0.K[0], spatial0.M[0], 1)[0])
         if f_spatial >= f_planar * (1.0 - MODE_MARGIN):
@@ -361,7 +372,7 @@ def _resolution(
         ResourceError: The analysis would not fit in memory.
     """
     study, n_out = run.study, run.study.trajectory.samples
-    check_memory(run.arm, n_out, spatial=not structure.planar, cycles=cycles)
+    _memory_check(run, run.arm, n_out, spatial=not structure.planar, cycles=cycles)
     t0 = time.perf_counter()
     arm_modes = _arm_modes(study, structure)
     n_int, first_hz = _internal_steps(run, structure, arm_modes)
@@ -371,7 +382,8 @@ def _resolution(
         smooth = resolves_in_time(structure)
         cause, key = _steps_cause(study, n_int, first_hz)
         samples, what = (n_out, "trajectory.samples") if smooth else (n_int, key)
-        check_memory(
+        _memory_check(
+            run,
             run.arm,
             samples,
             what,
@@ -594,7 +606,7 @@ def _analyze(
         return _analyze_move(run)
     a, n_out = study.analysis, study.trajectory.samples
     cycles = a.cycles if a.method == "transient" else 0
-    check_memory(run.arm, n_out, spatial=a.spatial, cycles=cycles)
+    _memory_check(run, run.arm, n_out, spatial=a.spatial, cycles=cycles)
     path, rigid = _rigid_stage(run, n_out)
     structure = _choose_structure(run, rigid)
     while True:  # the spatial model chosen by the modes alone falls back to the exact planar one
@@ -661,10 +673,10 @@ def _analyze_move(run: _Run) -> Result:
     """A move from rest: marched once from static equilibrium at its first pose, output at every sample."""
     study = run.study
     a, n = study.analysis, study.trajectory.samples
-    check_memory(run.arm, n, spatial=a.spatial)
+    _memory_check(run, run.arm, n, spatial=a.spatial)
     path, rigid = _rigid_stage(run, n)
     structure = _choose_structure(run, rigid)
-    check_memory(run.arm, n, spatial=not structure.planar)
+    _memory_check(run, run.arm, n, spatial=not structure.planar)
     t0 = time.perf_counter()
     arm_modes = _arm_modes(study, structure)
     rest_load = None
@@ -678,7 +690,8 @@ def _analyze_move(run: _Run) -> Result:
                 "positive one"
             )
         substeps = _move_substeps(study, freqs)
-        check_memory(
+        _memory_check(
+            run,
             run.arm,
             n,
             spatial=not structure.planar,
@@ -1017,7 +1030,7 @@ def natural_frequencies(study: Study, arm: ArmModel | None = None) -> dict[str, 
 
 def _natural_frequencies(study: Study, arm: ArmModel | None) -> dict[str, Any]:
     run = _start(study, arm, None)
-    check_memory(run.arm, study.trajectory.samples, spatial=study.analysis.spatial)
+    _memory_check(run, run.arm, study.trajectory.samples, spatial=study.analysis.spatial)
     _, rigid = _rigid_stage(run, study.trajectory.samples)
     structure = _choose_structure(run, rigid)
     K, M = structure.K[0], structure.M[0]
