@@ -458,7 +458,16 @@ def _joint_loads_smooth(run: _Run, harmonics: int = 16, share: float = 1e-6) -> 
     traj, n = run.study.trajectory, 4096
     joints = joint_motion(run.arm, traj, n)
     path = joint_task_path(run.arm, traj, run.study.payload, joints)
-    for signal in (joints.a, path.acceleration_m_s2, path.payload_force_n, path.payload_moment_nm):
+    signals = (joints.a, path.acceleration_m_s2, path.payload_force_n, path.payload_moment_nm)
+    return _band_limited(signals, harmonics, share)
+
+
+def _band_limited(signals: tuple[NDArray[np.float64], ...], harmonics: int, share: float) -> bool:
+    """Whether each periodic signal (samples first) keeps its varying energy below the cut-off harmonic.
+
+    At most ``share`` of the energy of its varying part may lie above the ``harmonics``-th harmonic.
+    """
+    for signal in signals:
         power = np.sum(np.abs(np.fft.rfft(signal, axis=0)[1:]) ** 2, axis=1)
         total = float(power.sum())
         if total > 0.0 and float(power[harmonics:].sum()) > share * total:
@@ -474,12 +483,9 @@ def loads_are_smooth(study: Study, harmonics: int = 16, share: float = 1e-6) -> 
     tangential payload is (one harmonic); the seed line's switching payload is not.
     """
     path = sample_path(study.trajectory, study.payload, 4096)
-    for signal in (path.acceleration_m_s2, path.payload_force_n, path.payload_moment_nm):
-        power = np.sum(np.abs(np.fft.rfft(signal, axis=0)[1:]) ** 2, axis=1)
-        total = float(power.sum())
-        if total > 0.0 and float(power[harmonics:].sum()) > share * total:
-            return False
-    return True
+    return _band_limited(
+        (path.acceleration_m_s2, path.payload_force_n, path.payload_moment_nm), harmonics, share
+    )
 
 
 def steps_per_period(

@@ -30,6 +30,7 @@ from flexpin.motion.limits import LIMIT_TOLERANCE_RAD, limited_joints
 from flexpin.motion.path import TaskPath, payload_force, rpy_matrix
 from flexpin.robot.joints import angles_from_q, q_from_angles
 from flexpin.robot.model import ArmModel
+from flexpin.study.moves import move_samples
 from flexpin.study.spec import JointTable, MoveSpec, PayloadSpec, TrajectorySpec
 
 __all__ = [
@@ -192,8 +193,7 @@ def trajectory_spec(motion: JointTrajectory, arm: ArmModel, samples: int | None 
         return TrajectorySpec(kind="joint_file", period_s=period, samples=n, orientation="free", move=move)
     step = float(motion.output_step_s)
     move = MoveSpec("file", 0.25, (), float(motion.hold_s), step, table=table)
-    count = move.duration_s / step
-    n = int(round(count) if abs(count - round(count)) <= 1e-9 * max(1.0, count) else np.ceil(count)) + 1
+    n = move_samples(move.duration_s, step)
     if not 4 <= n <= 10**8:
         raise UsageError(
             f"JointTrajectory: {n} output samples at output_step_s = {step:g} s (4..1e8 accepted)"
