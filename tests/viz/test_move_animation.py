@@ -46,3 +46,24 @@ def test_tube_around_a_resting_path_is_finite():
     for points in (still, path):
         vertices, faces = tube_mesh(points, 0.01, closed=False)
         assert np.all(np.isfinite(vertices)) and len(faces)
+
+
+def test_every_keeps_one_sample_in_k_and_a_period_uniform(move_result):
+    data = animation_data(move_result)
+    fewer = data.every(3)
+    np.testing.assert_array_equal(fewer.time_s, data.time_s[::3])
+    np.testing.assert_array_equal(fewer.links[0].displacement_m, data.links[0].displacement_m[::3])
+    assert fewer.frame_step_s == pytest.approx(3 * data.frame_step_s)
+    with pytest.raises(Exception, match="stride"):
+        data.every(0)
+
+
+@pytest.mark.slow
+def test_the_report_of_a_fast_move_stays_small_and_shows_its_numbers(tmp_path):
+    from flexpin.reports import report_html
+
+    study = flexpin.load_study(EXAMPLES / "seed_move.toml")
+    page = report_html(flexpin.analyze(study), study=study)
+    assert len(page.encode("utf-8")) < 5e6
+    assert "max_deflection_during_move_m" in page and "settling_time_s" in page
+    assert "one sample in" in page

@@ -25,6 +25,8 @@ __all__ = ["ANIMATION_BUDGET_BYTES", "result_sections", "study_section", "sweep_
 
 #: An animation page larger than this [bytes] is rebuilt without the arm's visual meshes (the ghost).
 ANIMATION_BUDGET_BYTES = 3_000_000
+#: The frames a move's animation keeps when its page would still be too large.
+MOVE_FRAMES = 200
 
 
 def _flatten(prefix: str, value: Any) -> list[tuple[str, Any]]:
@@ -72,7 +74,10 @@ def _headline(result: Result) -> Section:
             (
                 "max_abs_deviation_m",
                 _mm(result.max_abs_deviation_m),
-                "deviation: the in-plane normal component",
+                "deviation: the in-plane normal component"
+                if result.study.get("trajectory", {}).get("kind")
+                not in ("joint", "joint_file", "joint_array")
+                else "deviation: |deflection| (a joint motion has no path plane)",
             ),
             (
                 "rms_deviation_m",
@@ -89,7 +94,7 @@ def _headline(result: Result) -> Section:
         ("residual_vibration_m", "mm"),
         ("settling_time_s", "s"),
     ):
-        if hasattr(result, key):
+        if result.motion == "move":
             value = getattr(result, key)
             shown = "n/a" if value is None else (_mm(value) if unit == "mm" else f"{value:.4g} s")
             rows.append((key, shown, "move from rest"))
@@ -152,8 +157,13 @@ def _animation(result: Result, title: str, scale: float) -> tuple[Embed, str]:
     page = animation_page(data, scale, 1.0)
     note = ""
     if len(page.encode("utf-8")) > ANIMATION_BUDGET_BYTES:
-        page = animation_page(replace(data, visual_model=pin.GeometryModel()), scale, 1.0)
+        data = replace(data, visual_model=pin.GeometryModel())
+        page = animation_page(data, scale, 1.0)
         note = "the arm's visual meshes are left out of the animation (they would make the page too large)"
+    if len(page.encode("utf-8")) > ANIMATION_BUDGET_BYTES and data.period_s is None:
+        stride = -(-data.time_s.size // MOVE_FRAMES)  # a move of many samples: fewer frames
+        page = animation_page(data.every(stride), scale, 1.0)
+        note += f"; the animation shows one sample in {stride} of the move's {data.time_s.size}"
     caption = (
         f"The arm bending along its path (deflection x{scale:g}, real time; drag to turn, controls top right)"
     )

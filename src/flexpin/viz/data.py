@@ -7,7 +7,7 @@
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -177,6 +177,40 @@ class AnimationData:
     def frames(self) -> NDArray[np.float64]:
         """(N,) animation frame of each sample, ``(t_k - t_0) / frame_step_s``."""
         return self._frames
+
+    def every(self, stride: int) -> AnimationData:
+        """The same animation at every ``stride``-th sample (fewer frames, a smaller page).
+
+        A periodic motion needs a stride that divides its samples (its loop stays uniform).
+
+        Raises:
+            UsageError: A stride below 1, or one that does not divide a periodic motion's samples.
+        """
+        n = self.time_s.size
+        if isinstance(stride, bool) or not isinstance(stride, int) or stride < 1:
+            raise UsageError(f"AnimationData.every: stride must be an integer >= 1, got {stride!r}")
+        if self.period_s is not None and n % stride:
+            raise UsageError(
+                f"AnimationData.every: stride {stride} does not divide the {n} samples of a period"
+            )
+        k = slice(None, None, stride)
+        links = tuple(
+            replace(
+                link,
+                nodes_rigid_m=link.nodes_rigid_m[k],
+                displacement_m=link.displacement_m[k],
+                stress_pa=link.stress_pa[k],
+            )
+            for link in self.links
+        )
+        return replace(
+            self,
+            time_s=self.time_s[k],
+            q=self.q[k],
+            links=links,
+            rigid_path_m=self.rigid_path_m[k],
+            flexible_path_m=self.flexible_path_m[k],
+        )
 
     def __repr__(self) -> str:
         kind = f"period {self.period_s} s" if self.period_s is not None else "transient"
