@@ -12,12 +12,9 @@ from __future__ import annotations
 
 import dataclasses
 import html
-import json
 import os
 import re
 import shutil
-import subprocess
-import time
 from pathlib import Path
 
 import numpy as np
@@ -41,9 +38,8 @@ from flexpin.reports import (
 from flexpin.study import load_study
 from flexpin.sweep import SCALAR_METRICS
 from tests.helpers import EXAMPLES
-from tests.viz.helpers import animation_of, commands_in_page, png_bytes
+from tests.viz.helpers import CHROMIUM, animation_of, commands_in_page, open_logged, png_bytes
 
-CHROMIUM = next((p for p in map(shutil.which, ("chromium", "chromium-browser", "google-chrome")) if p), None)
 needs_chromium = pytest.mark.skipif(
     CHROMIUM is None, reason="chromium not installed (apt-get install chromium; .ci/run does it)"
 )
@@ -206,51 +202,12 @@ def test_report_writes_atomically_and_refuses_what_is_not_a_regular_file(tmp_pat
 
 
 # -- headless chromium -------------------------------------------------------------------------------
-QUIET = [
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--disable-default-apps",
-    "--no-first-run",
-    "--metrics-recording-only",
-    "--host-resolver-rules=MAP * ~NOTFOUND",  # no name resolves: nothing can leave the machine
-]
-
-
-def _open(page: Path, tmp_path: Path) -> tuple[list[str], list[str], str, float]:
-    """Open ``page``: (URLs it requested per the net log, console messages, the DOM, seconds taken)."""
-    net = tmp_path / f"{page.stem}.netlog.json"
-    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", *QUIET,
-           f"--user-data-dir={tmp_path / (page.stem + '-profile')}", f"--log-net-log={net}",
-           "--enable-logging=stderr", "--v=0", "--virtual-time-budget=5000", "--dump-dom",
-           page.resolve().as_uri()]  # fmt: skip
-    start = time.perf_counter()
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-    seconds = time.perf_counter() - start
-    assert net.is_file(), f"chromium wrote no net log (exit {done.returncode}): {done.stderr[-800:]}"
-    text = net.read_text()
-    try:
-        log = json.loads(text)
-    except json.JSONDecodeError:  # a log cut at exit lacks its closing brackets
-        log = json.loads(text.rstrip().rstrip(",") + "]}")
-    start_job = log["constants"]["logEventTypes"]["URL_REQUEST_START_JOB"]
-    requests = [
-        e["params"]["url"]
-        for e in log["events"]
-        if e["type"] == start_job
-        and "url" in e.get("params", {})
-        and e["params"].get("initiator") != "not an origin"  # chromium's own traffic
-    ]
-    console = re.findall(r':CONSOLE(?:\(\d+\))?:?\d*\] "(.*)", source:', done.stderr)
-    return requests, console, done.stdout, seconds
-
-
 @pytest.mark.slow
 @needs_chromium
 def test_chromium_renders_the_seed_report_offline_with_every_figure_and_the_animation(tmp_path, seed_page):
     page = tmp_path / "report.html"
     page.write_text(seed_page, encoding="utf-8")
-    requests, console, dom, seconds = _open(page, tmp_path)
+    requests, console, dom, seconds = open_logged(page, tmp_path)
     assert requests == [], requests
     assert not [c for c in console if re.search(r"Refused|Failed to load|net::ERR|command skipped", c)], (
         console
@@ -272,12 +229,12 @@ def test_the_policy_blocks_a_request_that_the_log_would_see(tmp_path):
     leak = '<html><body><img src="http://example.invalid/leak.png"></body></html>'
     control = tmp_path / "control.html"
     control.write_text(leak, encoding="utf-8")
-    requests, _, _, _ = _open(control, tmp_path)
+    requests, _, _, _ = open_logged(control, tmp_path)
     assert "http://example.invalid/leak.png" in requests, requests
 
     page = tmp_path / "blocked.html"
     page.write_text(page_html("t", [Section("s", embed=Embed("frame", leak))]), encoding="utf-8")
-    requests, console, _, _ = _open(page, tmp_path)
+    requests, console, _, _ = open_logged(page, tmp_path)
     assert requests == [], requests
     assert any("Content Security Policy" in c for c in console), console
 

@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import base64
 import importlib.util
+import json
 import os
 import re
+import shutil
 import subprocess
 import sys
+import time
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -212,3 +215,49 @@ def references_in_commands(decoded: list[dict[str, Any]]) -> list[str]:
             if not re.match(r"(?i)data:image/(png|jpeg|gif|webp|bmp);base64,", rest):
                 found.append(rest)
     return found
+
+
+#: A headless chromium, if installed (the browser tests skip without it).
+CHROMIUM = next((p for p in map(shutil.which, ("chromium", "chromium-browser", "google-chrome")) if p), None)
+#: Chromium flags that keep its own background traffic down and resolve no host name.
+QUIET = [
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-default-apps",
+    "--no-first-run",
+    "--metrics-recording-only",
+    "--host-resolver-rules=MAP * ~NOTFOUND",  # no name resolves: nothing can leave the machine
+]
+
+
+def open_logged(page: Path, tmp_path: Path) -> tuple[list[str], list[str], str, float]:
+    """Open ``page`` in headless chromium: (URLs it requested per the net log, console lines, DOM, seconds).
+
+    Chromium's own traffic (initiator "not an origin") is left out of the requests.
+    """
+    assert CHROMIUM is not None, "no chromium"
+    net = tmp_path / f"{page.stem}.netlog.json"
+    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", *QUIET,
+           f"--user-data-dir={tmp_path / (page.stem + '-profile')}", f"--log-net-log={net}",
+           "--enable-logging=stderr", "--v=0", "--virtual-time-budget=5000", "--dump-dom",
+           page.resolve().as_uri()]  # fmt: skip
+    start = time.perf_counter()
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    seconds = time.perf_counter() - start
+    assert net.is_file(), f"chromium wrote no net log (exit {done.returncode}): {done.stderr[-800:]}"
+    text = net.read_text()
+    try:
+        log = json.loads(text)
+    except json.JSONDecodeError:  # a log cut at exit lacks its closing brackets
+        log = json.loads(text.rstrip().rstrip(",") + "]}")
+    start_job = log["constants"]["logEventTypes"]["URL_REQUEST_START_JOB"]
+    requests = [
+        e["params"]["url"]
+        for e in log["events"]
+        if e["type"] == start_job
+        and "url" in e.get("params", {})
+        and e["params"].get("initiator") != "not an origin"  # chromium's own traffic
+    ]
+    console = re.findall(r':CONSOLE(?:\(\d+\))?:?\d*\] "(.*)", source:', done.stderr)
+    return requests, console, done.stdout, seconds

@@ -13,10 +13,7 @@ Skips (with the reason) only when no chromium is installed; ``.ci/run`` installs
 
 from __future__ import annotations
 
-import json
 import re
-import shutil
-import subprocess
 import warnings
 from pathlib import Path
 
@@ -24,50 +21,19 @@ import pytest
 
 from flexpin.viz import DroppedReferenceWarning, load_visual_model, write_html
 from flexpin.viz.scene import SceneRecorder, import_meshcat, static_html
-from tests.viz.helpers import hostile_package, synthetic_module, with_changes
+from tests.viz.helpers import CHROMIUM, hostile_package, open_logged, synthetic_module, with_changes
 
-CHROMIUM = next((p for p in map(shutil.which, ("chromium", "chromium-browser", "google-chrome")) if p), None)
 pytestmark = [
     pytest.mark.slow,
     pytest.mark.skipif(
         CHROMIUM is None, reason="chromium not installed (apt-get install chromium; .ci/run does it)"
     ),
 ]
-QUIET = [
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--disable-default-apps",
-    "--no-first-run",
-    "--metrics-recording-only",
-    "--host-resolver-rules=MAP * ~NOTFOUND",  # no name resolves: nothing can leave the machine
-]
 
 
 def _open(page: Path, tmp_path: Path) -> tuple[list[str], list[str]]:
     """Open ``page``; return (URLs the page requested, per the net log; its console messages)."""
-    name = page.stem
-    net = tmp_path / f"{name}.netlog.json"
-    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", *QUIET,
-           f"--user-data-dir={tmp_path / (name + '-profile')}", f"--log-net-log={net}",
-           "--enable-logging=stderr", "--v=0", "--virtual-time-budget=5000", "--dump-dom",
-           page.resolve().as_uri()]  # fmt: skip
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-    assert net.is_file(), f"chromium wrote no net log (exit {done.returncode}): {done.stderr[-800:]}"
-    text = net.read_text()
-    try:
-        log = json.loads(text)
-    except json.JSONDecodeError:  # a log cut at exit lacks its closing brackets
-        log = json.loads(text.rstrip().rstrip(",") + "]}")
-    start_job = log["constants"]["logEventTypes"]["URL_REQUEST_START_JOB"]
-    requests = [
-        e["params"]["url"]
-        for e in log["events"]
-        if e["type"] == start_job
-        and "url" in e.get("params", {})
-        and e["params"].get("initiator") != "not an origin"  # chromium's own traffic
-    ]
-    console = re.findall(r':CONSOLE(?:\(\d+\))?:?\d*\] "(.*)", source:', done.stderr)
+    requests, console, _, _ = open_logged(page, tmp_path)
     return requests, console
 
 
