@@ -207,7 +207,9 @@ def test_report_writes_atomically_and_refuses_what_is_not_a_regular_file(tmp_pat
 def test_chromium_renders_the_seed_report_offline_with_every_figure_and_the_animation(tmp_path, seed_page):
     page = tmp_path / "report.html"
     page.write_text(seed_page, encoding="utf-8")
-    requests, console, dom, seconds = open_logged(page, tmp_path)
+    # ready once the animation in the frame has told the page it loaded
+    loaded = 'document.querySelector("iframe[data-actions]") !== null'
+    requests, console, dom, seconds = open_logged(page, tmp_path, ready=loaded)
     assert requests == [], requests
     assert not [c for c in console if re.search(r"Refused|Failed to load|net::ERR|command skipped", c)], (
         console
@@ -216,7 +218,7 @@ def test_chromium_renders_the_seed_report_offline_with_every_figure_and_the_anim
     assert tuple(shown) == PLOT_NAMES
     assert dom.count("<iframe") == 1, "no animation frame in the DOM"
     animated = len(animation_of(commands_in_page(_embedded(seed_page))))
-    actions = re.search(r'data-actions="(\d+)"', dom)  # set when the frame's animation has loaded
+    actions = re.search(r'data-actions="(\d+)"', dom)
     assert actions and int(actions.group(1)) == animated
     duration = re.search(r'data-duration="([0-9.e+-]+)"', dom)
     assert duration and float(duration.group(1)) == pytest.approx(0.1, rel=1e-6)  # one period, real time

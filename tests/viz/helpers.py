@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import base64
+import contextlib
 import importlib.util
 import json
 import os
@@ -231,21 +232,124 @@ QUIET = [
 ]
 
 
-def open_logged(page: Path, tmp_path: Path) -> tuple[list[str], list[str], str, float]:
+#: Real seconds a browser test waits for its page to be ready (the virtual time runs first).
+READY_DEADLINE_S = 90.0
+
+
+class _DevTools:
+    """A headless chromium driven over its DevTools pipe (``--remote-debugging-pipe``: fd 3 in, fd 4 out).
+
+    Messages are JSON, each ended by a NUL byte; events are kept until asked for.
+    """
+
+    def __init__(self, args: list[str], log: Path) -> None:
+        import fcntl
+
+        to_chrome_r, self._to_chrome = os.pipe()
+        self._from_chrome, from_chrome_w = os.pipe()
+        # above fd 10, so that moving them onto 3 and 4 in the child cannot overwrite one with the other
+        high = [fcntl.fcntl(fd, fcntl.F_DUPFD, 10) for fd in (to_chrome_r, from_chrome_w)]
+        for fd in (to_chrome_r, from_chrome_w):
+            os.close(fd)
+
+        def onto_3_and_4() -> None:
+            os.dup2(high[0], 3)
+            os.dup2(high[1], 4)
+
+        self._log = log
+        with open(log, "wb") as out:  # a file, not a pipe: a full pipe would stall the browser
+            self.process = subprocess.Popen(
+                [CHROMIUM, "--remote-debugging-pipe", *args], stdin=subprocess.DEVNULL, stdout=out,
+                stderr=subprocess.STDOUT, pass_fds=(3, 4), preexec_fn=onto_3_and_4,
+            )  # fmt: skip
+        for fd in high:
+            os.close(fd)
+        self._buffer = b""
+        self._id = 0
+        self.events: list[dict[str, Any]] = []
+
+    def _message(self) -> dict[str, Any]:
+        while b"\0" not in self._buffer:
+            chunk = os.read(self._from_chrome, 1 << 16)
+            if not chunk:
+                raise AssertionError(f"chromium closed its pipe (exit {self.process.poll()})")
+            self._buffer += chunk
+        raw, self._buffer = self._buffer.split(b"\0", 1)
+        return json.loads(raw)
+
+    def call(self, method: str, session: str | None = None, **params: Any) -> dict[str, Any]:
+        """Send one command and return its result (events that come first are kept)."""
+        self._id += 1
+        message: dict[str, Any] = {"id": self._id, "method": method, "params": params}
+        if session is not None:
+            message["sessionId"] = session
+        os.write(self._to_chrome, json.dumps(message).encode() + b"\0")
+        while True:
+            reply = self._message()
+            if reply.get("id") == self._id:
+                assert "error" not in reply, f"{method}: {reply['error']}"
+                return reply.get("result", {})
+            self.events.append(reply)
+
+    def wait_event(self, method: str, deadline: float) -> None:
+        """Read until an event named ``method`` has come (an assertion past ``deadline``)."""
+        while not any(e.get("method") == method for e in self.events):
+            assert time.perf_counter() < deadline, f"no {method} event in time"
+            self.events.append(self._message())
+
+    def close(self) -> str:
+        """Close the browser; what it printed."""
+        with contextlib.suppress(AssertionError, OSError):
+            self.call("Browser.close")
+        try:
+            self.process.wait(timeout=60)
+        finally:
+            self.process.kill()
+            os.close(self._to_chrome)
+            os.close(self._from_chrome)
+        return self._log.read_text(errors="replace")
+
+
+def open_logged(
+    page: Path, tmp_path: Path, ready: str = 'document.readyState === "complete"', budget_ms: int = 5000
+) -> tuple[list[str], list[str], str, float]:
     """Open ``page`` in headless chromium: (URLs it requested per the net log, console lines, DOM, seconds).
 
+    The page first runs ``budget_ms`` of virtual time (its timers fire as fast as the machine allows,
+    the clock waiting while a fetch is pending), then the JavaScript expression ``ready`` is polled in
+    real time until it is true: a loaded machine only makes the test slower, up to ``READY_DEADLINE_S``.
     Chromium's own traffic (initiator "not an origin") is left out of the requests.
     """
     assert CHROMIUM is not None, "no chromium"
     net = tmp_path / f"{page.stem}.netlog.json"
-    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", *QUIET,
-           f"--user-data-dir={tmp_path / (page.stem + '-profile')}", f"--log-net-log={net}",
-           "--enable-logging=stderr", "--v=0", "--virtual-time-budget=5000", "--dump-dom",
-           page.resolve().as_uri()]  # fmt: skip
+    browser = _DevTools(["--headless", "--no-sandbox", "--disable-gpu", *QUIET,
+                         f"--user-data-dir={tmp_path / (page.stem + '-profile')}", f"--log-net-log={net}",
+                         "--enable-logging=stderr", "--v=0", "about:blank"],
+                       tmp_path / f"{page.stem}.chromium.log")  # fmt: skip
     start = time.perf_counter()
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    deadline = start + READY_DEADLINE_S
+    try:
+        target = browser.call("Target.createTarget", url="about:blank")["targetId"]
+        session = browser.call("Target.attachToTarget", targetId=target, flatten=True)["sessionId"]
+        browser.call("Page.navigate", session, url=page.resolve().as_uri())  # (set before, the clock stalls)
+        browser.call("Emulation.setVirtualTimePolicy", session, policy="pauseIfNetworkFetchesPending",
+                     budget=budget_ms)  # fmt: skip
+        browser.wait_event("Emulation.virtualTimeBudgetExpired", deadline)
+        browser.call("Emulation.setVirtualTimePolicy", session, policy="advance")
+
+        def value(expression: str) -> Any:
+            return browser.call("Runtime.evaluate", session, expression=expression, returnByValue=True)[
+                "result"
+            ].get("value")
+
+        while not value(ready):
+            assert time.perf_counter() < deadline, f"{page.name} not ready: {ready}"
+            time.sleep(0.2)
+        dom = value("document.documentElement.outerHTML")
+    finally:
+        stderr = browser.close()
     seconds = time.perf_counter() - start
-    assert net.is_file(), f"chromium wrote no net log (exit {done.returncode}): {done.stderr[-800:]}"
+    assert net.is_file(), f"chromium wrote no net log: {stderr[-800:]}"
     text = net.read_text()
     try:
         log = json.loads(text)
@@ -259,5 +363,5 @@ def open_logged(page: Path, tmp_path: Path) -> tuple[list[str], list[str], str, 
         and "url" in e.get("params", {})
         and e["params"].get("initiator") != "not an origin"  # chromium's own traffic
     ]
-    console = re.findall(r':CONSOLE(?:\(\d+\))?:?\d*\] "(.*)", source:', done.stderr)
-    return requests, console, done.stdout, seconds
+    console = re.findall(r':CONSOLE(?:\(\d+\))?:?\d*\] "(.*)", source:', stderr)
+    return requests, console, dom, seconds

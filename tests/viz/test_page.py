@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import re
-import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -13,9 +11,7 @@ import pytest
 from flexpin.viz import write_html
 from flexpin.viz.decimate import FACE_BUDGET, MIN_BYTES, cluster_vertices, decimated_stl, stl_bytes
 from flexpin.viz.scene import LEGEND_LINES, static_html
-from tests.viz.helpers import synthetic_module
-
-CHROMIUM = next((p for p in map(shutil.which, ("chromium", "chromium-browser", "google-chrome")) if p), None)
+from tests.viz.helpers import CHROMIUM, open_logged, synthetic_module
 
 
 @pytest.fixture(scope="module")
@@ -44,10 +40,9 @@ def test_the_overlay_escapes_its_text_and_is_absent_without_a_clock():
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (apt-get install chromium)")
 def test_the_clock_advances_in_a_real_browser(data, tmp_path):
     page = write_html(data, tmp_path / "a.html")
-    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-           f"--user-data-dir={tmp_path / 'profile'}", "--virtual-time-budget=3000", "--dump-dom",
-           page.resolve().as_uri()]  # fmt: skip
-    dom = subprocess.run(cmd, capture_output=True, text=True, timeout=120).stdout
+    clock = 'document.getElementById("flexpin-time")'
+    advanced = f"{clock} !== null && parseFloat({clock}.textContent.slice(4)) > {float(data.time_s[0])!r}"
+    _, _, dom, _ = open_logged(page, tmp_path, ready=advanced, budget_ms=3000)
     shown = re.search(r'id="flexpin-time">t = ([0-9.]+) s<', dom)
     assert shown is not None, dom[-500:]
     assert float(shown.group(1)) > float(data.time_s[0])
