@@ -13,6 +13,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import scipy.linalg as sla
+from numpy.typing import NDArray
 
 from flexpin.base.digest import content_digest
 from flexpin.errors import StudyError
@@ -21,7 +23,7 @@ from flexpin.robot.segments import LinkSegment
 from flexpin.study.sections import Material, Section
 from flexpin.study.spec import PayloadSpec, Study
 
-__all__ = ["BeamSpec", "beam_specs", "section_arm", "payload_body_inertia"]
+__all__ = ["BeamSpec", "beam_specs", "beam_share", "section_arm", "payload_body_inertia"]
 
 
 @dataclass(frozen=True)
@@ -64,6 +66,7 @@ def section_arm(arm: KinematicArm, specs: Sequence[BeamSpec], payload: PayloadSp
         raise ValueError(f"section_arm: {len(specs)} beam specs for {len(arm.segments)} flexible links")
     model = arm.model.copy()
     beams = []
+    notes = list(arm.notes)
     for k, (seg, spec) in enumerate(zip(arm.segments, specs, strict=True)):
         L, R = seg.length_m, seg.rotation_beam_in_joint
         if arm.beam_free_inertias is not None:  # mass mode "section"
@@ -80,6 +83,10 @@ def section_arm(arm: KinematicArm, specs: Sequence[BeamSpec], payload: PayloadSp
                     "links.mass",
                 )
             mu = mass / L
+            share = beam_share(model.inertias[seg.joint_id].matrix(), _line_matrix(mu, seg))
+            if share < 1.0:
+                mu *= share
+                notes.append(_share_note(seg, share, mass))
         beams.append(_link_beam(model, seg, spec, mu))
     body = payload_body_inertia(model, arm.end_frame_id, payload)
     digest = content_digest(arm.digest, [repr(s) for s in specs])
@@ -103,7 +110,7 @@ def section_arm(arm: KinematicArm, specs: Sequence[BeamSpec], payload: PayloadSp
         visual_model=arm.visual_model,
         kinematic_digest=arm.kinematics_digest,
         digest=digest,
-        notes=arm.notes,
+        notes=tuple(notes),
         payload_inertia_in_joint=np.zeros((6, 6)) if body is None else body.matrix(),
     )
 
@@ -126,12 +133,63 @@ def payload_body_inertia(model: Any, end_frame_id: int, payload: PayloadSpec | N
     return model.frames[end_frame_id].placement.act(local)
 
 
-def _link_beam(model: Any, seg: LinkSegment, spec: BeamSpec, mu: float) -> LinkBeam:
-    """The :class:`LinkBeam` of a segment, with the part of its body's inertia the beam does not carry."""
+#: Shares of the beam's mass within this of 1 count as 1 (a URDF inertia that holds the uniform beam).
+SHARE_TOLERANCE = 1e-9
+
+
+def beam_share(body: NDArray[np.float64], line: NDArray[np.float64]) -> float:
+    """The largest share s <= 1 of a line of mass that a body's inertia holds: body - s line >= 0.
+
+    Mass mode "urdf" puts the link's URDF mass on its beam, uniform along the segment; when the URDF
+    inertia is not that line of mass plus a physical rest (its centre of mass off the segment's middle,
+    or less inertia across the segment than m L^2 / 12), the beam gets the share s of the mass and the
+    rest, ``body - s line``, is a rigid body of positive semi-definite inertia: the arm with stiff links
+    tends to the arm of rigid links. The beam's own torsional inertia (from its section) is left out
+    of the share: a URDF often lists a token one, and the beam keeps it. s = 1 / lambda_max of
+    ``line v = lambda body v``, clipped to [0, 1].
+
+    Args:
+        body: (6, 6) spatial inertia of the link's body (Pinocchio's layout), joint frame.
+        line: (6, 6) spatial inertia of the link's whole mass spread uniformly along the segment
+            (no torsional inertia), same frame.
+    """
+    body = 0.5 * (body + body.T)
+    floor = 1e-12 * max(float(np.trace(body)), 1e-300)  # a body of some zero inertias stays definite
+    top = float(sla.eigh(0.5 * (line + line.T), body + floor * np.eye(6), eigvals_only=True)[-1])
+    return 1.0 if top <= 1.0 + SHARE_TOLERANCE else 1.0 / top
+
+
+def _line_matrix(mu: float, seg: LinkSegment) -> NDArray[np.float64]:
+    """Spatial inertia (6, 6) of mass mu per length along the segment, without torsional inertia."""
     import pinocchio as pin
 
     L, R = seg.length_m, seg.rotation_beam_in_joint
-    Y_beam = pin.Inertia(*beam_inertia(mu, L, spec.section, seg.start_in_joint_m, R)).matrix()
+    m = mu * L
+    rotational = R @ np.diag([0.0, m * L**2 / 12, m * L**2 / 12]) @ R.T
+    centre = seg.start_in_joint_m + R[:, 0] * L / 2
+    return np.asarray(pin.Inertia(m, centre, rotational).matrix(), dtype=float)
+
+
+def _beam_matrix(mu: float, seg: LinkSegment, spec: BeamSpec) -> NDArray[np.float64]:
+    import pinocchio as pin
+
+    inertia = beam_inertia(mu, seg.length_m, spec.section, seg.start_in_joint_m, seg.rotation_beam_in_joint)
+    return np.asarray(pin.Inertia(*inertia).matrix(), dtype=float)
+
+
+def _share_note(seg: LinkSegment, share: float, mass_kg: float) -> str:
+    return (
+        f"links.mass = 'urdf': the URDF inertia of link {seg.name!r} ({mass_kg:.4g} kg, "
+        f"{seg.length_m:.4g} m segment) does not hold a uniform beam of its mass: the beam carries "
+        f"{100 * share:.3g} % of it, the rest is a rigid body on the node nearest its centre of mass, so "
+        "the link's total inertia stays the URDF's"
+    )
+
+
+def _link_beam(model: Any, seg: LinkSegment, spec: BeamSpec, mu: float) -> LinkBeam:
+    """The :class:`LinkBeam` of a segment, with the part of its body's inertia the beam does not carry."""
+    L, R = seg.length_m, seg.rotation_beam_in_joint
+    Y_beam = _beam_matrix(mu, seg, spec)
     remainder = model.inertias[seg.joint_id].matrix() - Y_beam
     remainder[np.abs(remainder) < 1e-14 * max(1.0, np.abs(Y_beam).max())] = 0.0
     return LinkBeam(
