@@ -154,8 +154,10 @@ def beam_share(body: NDArray[np.float64], line: NDArray[np.float64]) -> float:
             (no torsional inertia), same frame.
     """
     body = 0.5 * (body + body.T)
-    floor = 1e-12 * max(float(np.trace(body)), 1e-300)  # a body of some zero inertias stays definite
-    top = float(sla.eigh(0.5 * (line + line.T), body + floor * np.eye(6), eigvals_only=True)[-1])
+    # shifted to definite: a body with zero inertias, or slightly indefinite within the URDF check's slack
+    scale = max(float(np.trace(body)), float(np.trace(line)), 1e-300)
+    shift = max(0.0, -float(np.linalg.eigvalsh(body)[0])) + 1e-12 * scale
+    top = float(sla.eigh(0.5 * (line + line.T), body + shift * np.eye(6), eigvals_only=True)[-1])
     return 1.0 if top <= 1.0 + SHARE_TOLERANCE else 1.0 / top
 
 
