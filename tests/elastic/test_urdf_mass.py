@@ -64,7 +64,7 @@ def test_the_ur5_beams_and_rests_add_up_to_the_urdf_inertia_and_the_notes_say_so
     assert shares["upper_arm_link"] == pytest.approx(0.288, abs=0.005)  # its centre of mass is 0.09 m off
     assert shares["forearm_link"] == pytest.approx(0.798, abs=0.005)
     notes = [n for n in arm.notes if n.startswith("links.mass = 'urdf'")]
-    assert len(notes) == 2 and "'upper_arm_link'" in notes[0] and "28.8 % of it" in notes[0]
+    assert len(notes) == 1 and "('upper_arm_link' 28.8 %, 'forearm_link' 79.8 %)" in notes[0]
 
 
 @pytest.mark.parametrize("joint", ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint"])

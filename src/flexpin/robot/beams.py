@@ -66,7 +66,7 @@ def section_arm(arm: KinematicArm, specs: Sequence[BeamSpec], payload: PayloadSp
         raise ValueError(f"section_arm: {len(specs)} beam specs for {len(arm.segments)} flexible links")
     model = arm.model.copy()
     beams = []
-    notes = list(arm.notes)
+    shares: list[tuple[str, float]] = []
     for k, (seg, spec) in enumerate(zip(arm.segments, specs, strict=True)):
         L, R = seg.length_m, seg.rotation_beam_in_joint
         if arm.beam_free_inertias is not None:  # mass mode "section"
@@ -86,7 +86,7 @@ def section_arm(arm: KinematicArm, specs: Sequence[BeamSpec], payload: PayloadSp
             share = beam_share(model.inertias[seg.joint_id].matrix(), _line_matrix(mu, seg))
             if share < 1.0:
                 mu *= share
-                notes.append(_share_note(seg, share, mass))
+                shares.append((seg.name, share))
         beams.append(_link_beam(model, seg, spec, mu))
     body = payload_body_inertia(model, arm.end_frame_id, payload)
     digest = content_digest(arm.digest, [repr(s) for s in specs])
@@ -110,7 +110,7 @@ def section_arm(arm: KinematicArm, specs: Sequence[BeamSpec], payload: PayloadSp
         visual_model=arm.visual_model,
         kinematic_digest=arm.kinematics_digest,
         digest=digest,
-        notes=tuple(notes),
+        notes=arm.notes + ((_share_note(shares),) if shares else ()),
         payload_inertia_in_joint=np.zeros((6, 6)) if body is None else body.matrix(),
     )
 
@@ -179,12 +179,13 @@ def _beam_matrix(mu: float, seg: LinkSegment, spec: BeamSpec) -> NDArray[np.floa
     return np.asarray(pin.Inertia(*inertia).matrix(), dtype=float)
 
 
-def _share_note(seg: LinkSegment, share: float, mass_kg: float) -> str:
+def _share_note(shares: Sequence[tuple[str, float]]) -> str:
+    listed = ", ".join(f"{name!r} {100 * share:.3g} %" for name, share in shares)
     return (
-        f"links.mass = 'urdf': the URDF inertia of link {seg.name!r} ({mass_kg:.4g} kg, "
-        f"{seg.length_m:.4g} m segment) does not hold a uniform beam of its mass: the beam carries "
-        f"{100 * share:.3g} % of it, the rest is a rigid body on the node nearest its centre of mass, so "
-        "the link's total inertia stays the URDF's"
+        f"links.mass = 'urdf': the URDF inertia of {len(shares)} flexible link(s) does not hold a uniform "
+        f"beam of the link's mass (its centre of mass off the segment's middle, or less inertia across it): "
+        f"the beam carries a share of the mass ({listed}), the rest is a rigid body on the node nearest "
+        "the centre of mass, so each link's total inertia stays the URDF's"
     )
 
 
