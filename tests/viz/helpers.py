@@ -8,6 +8,7 @@ import importlib.util
 import json
 import os
 import re
+import select
 import shutil
 import subprocess
 import sys
@@ -268,8 +269,13 @@ class _DevTools:
         self._id = 0
         self.events: list[dict[str, Any]] = []
 
-    def _message(self) -> dict[str, Any]:
+    def _message(self, deadline: float | None = None) -> dict[str, Any]:
+        """The next message; an assertion when none has come by ``deadline`` (default: READY_DEADLINE_S)."""
+        deadline = time.perf_counter() + READY_DEADLINE_S if deadline is None else deadline
         while b"\0" not in self._buffer:
+            wait = max(0.0, deadline - time.perf_counter())
+            if not select.select([self._from_chrome], [], [], wait)[0]:
+                raise AssertionError("chromium sent nothing by the deadline")
             chunk = os.read(self._from_chrome, 1 << 16)
             if not chunk:
                 raise AssertionError(f"chromium closed its pipe (exit {self.process.poll()})")
@@ -295,7 +301,7 @@ class _DevTools:
         """Read until an event named ``method`` has come (an assertion past ``deadline``)."""
         while not any(e.get("method") == method for e in self.events):
             assert time.perf_counter() < deadline, f"no {method} event in time"
-            self.events.append(self._message())
+            self.events.append(self._message(deadline))
 
     def close(self) -> str:
         """Close the browser; what it printed."""
