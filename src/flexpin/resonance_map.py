@@ -42,14 +42,13 @@ from flexpin import fem
 from flexpin.analysis.cache import AnalysisCache
 from flexpin.analysis.pipeline import analyze
 from flexpin.base import interrupt
-from flexpin.base.workers import stop_pool
 from flexpin.elastic.geometric import with_geometric
 from flexpin.errors import FlexpinError, StudyError, UsageError, one_line
 from flexpin.fem.reduction import excited_modes
 from flexpin.plots import plain_text
 from flexpin.study.parse import load_study, with_overrides
 from flexpin.study.spec import Study
-from flexpin.sweep import make_executor
+from flexpin.sweep import executor_in_use
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -323,11 +322,8 @@ def _run(
     stops the pool's workers first, as in :func:`flexpin.sweep.run_sweep`.
     """
     wrap = progress or (lambda it, n: it)
-    closer = None
-    if executor is None and workers > 1:
-        executor, closer = make_executor(min(workers, speeds.size))
-    try:
-        if executor is None:
+    with executor_in_use(executor, workers > 1, min(workers, speeds.size)) as (pool, _):
+        if pool is None:
             memo: dict[str, tuple[FloatArray, FloatArray]] = {}
             cache = AnalysisCache()
 
@@ -339,7 +335,7 @@ def _run(
             return list(wrap((one(n) for n in speeds), speeds.size))
         size = max(1, math.ceil(speeds.size / (2 * max(workers, 1))))
         chunks = [list(map(float, speeds[k : k + size])) for k in range(0, speeds.size, size)]
-        futures = [executor.submit(_speed_points, study, chunk) for chunk in chunks]
+        futures = [pool.submit(_speed_points, study, chunk) for chunk in chunks]
 
         def rows(future: Any) -> list[dict[str, Any]]:
             got: list[dict[str, Any]] = future.result()
@@ -348,13 +344,6 @@ def _run(
 
         done = wrap((rows(f) for f in futures), len(futures))
         return [row for chunk_rows in done for row in chunk_rows]
-    except BaseException:
-        if executor is not None and closer is not None:
-            stop_pool(executor)
-        raise
-    finally:
-        if closer is not None:
-            closer.shutdown()
 
 
 def _interp(x: float, xs: FloatArray, ys: FloatArray) -> FloatArray:

@@ -19,8 +19,9 @@ import itertools
 import math
 import os
 import re
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import Executor
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -48,6 +49,7 @@ __all__ = [
     "run_point",
     "run_sweep",
     "make_executor",
+    "executor_in_use",
     "SCALAR_METRICS",
     "scalar_metrics",
     "sweep_csv",
@@ -158,16 +160,6 @@ def grid(varies: Sequence[Vary]) -> list[dict[str, Any]]:
     return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*(v.values for v in varies))]
 
 
-def _value_of(study: Study, key: str) -> Any:
-    """The study's resolved value of a dotted key, or ``None`` when it has none."""
-    node: Any = study.raw
-    for part in key.split("."):
-        if not isinstance(node, dict) or part not in node:
-            return None
-        node = node[part]
-    return node
-
-
 def _whole(vary: Vary) -> Vary:
     """The values of an integer key as ints; refused when a step is not whole."""
     values = vary.values
@@ -203,14 +195,14 @@ def check_varies(study: Study, varies: Sequence[Vary]) -> list[Vary]:
     """
     out = []
     for vary in varies:
-        if _value_of(study, vary.key) is None:  # not a key with a value: an optional one, or a typo
+        if study.value(vary.key) is None:  # not a key with a value: an optional one, or a typo
             try:
                 with_overrides(study, {vary.key: vary.values[0]})
             except StudyError as exc:
                 text = re.sub(r" \(from --set [^()]*\)$", "", str(exc))
                 if any(word in text for word in _KEY_WORDS):
                     raise UsageError(f"--vary {vary.key}: {text}", key=vary.key) from None
-        current = _value_of(study, vary.key)
+        current = study.value(vary.key)
         is_int = isinstance(current, int) and not isinstance(current, bool)
         out.append(_whole(vary) if is_int else vary)
     return out
@@ -348,6 +340,30 @@ class _Closers:
         self.close()
 
 
+@contextmanager
+def executor_in_use(
+    executor: Executor | None, make: bool, workers: int | None = None, scheduler: str | None = None
+) -> Iterator[tuple[Executor | None, bool]]:
+    """The executor to run on, and whether it was made here: the one given, or one of make_executor.
+
+    ``make``: make one when none is given (``workers``, ``scheduler`` as :func:`make_executor`). A pool
+    made here is stopped at once on an error or a signal (its workers first, so
+    that Ctrl-C ends the run) and shut down at the end; a given executor is the caller's to close.
+    """
+    closer = None
+    if executor is None and make:
+        executor, closer = make_executor(workers, scheduler)
+    try:
+        yield executor, closer is not None
+    except BaseException:
+        if executor is not None and closer is not None:
+            stop_pool(executor)
+        raise
+    finally:
+        if closer is not None:
+            closer.shutdown()
+
+
 def _chunks(points: list[dict[str, Any]], workers: int) -> list[list[dict[str, Any]]]:
     """Contiguous chunks, a few per worker: neighbouring points share rigid stages."""
     size = max(1, math.ceil(len(points) / (4 * max(workers, 1))))
@@ -440,25 +456,19 @@ def run_sweep(
     _check_memory(base, varies, size, concurrent if scheduler is None else workers)
     points = grid(varies)
     wrap = progress or (lambda it, n: it)
-    closer = None
-    if executor is None and (concurrent > 1 or scheduler is not None):
-        executor, closer = make_executor(concurrent if scheduler is None else workers, scheduler)
-    try:
-        if executor is None:
+    make = concurrent > 1 or scheduler is not None
+    with executor_in_use(executor, make, concurrent if scheduler is None else workers, scheduler) as (
+        pool,
+        own,
+    ):
+        if pool is None:
             cache = AnalysisCache()
             runs = list(wrap((_checked(run_point(base, p, cache)) for p in points), len(points)))
         else:
-            chunks = _chunks(points, workers if closer is not None else 8)
-            futures = [executor.submit(run_points, base, chunk) for chunk in chunks]
+            chunks = _chunks(points, workers if own else 8)
+            futures = [pool.submit(run_points, base, chunk) for chunk in chunks]
             done = wrap((_collect(f, chunk) for f, chunk in zip(futures, chunks, strict=True)), len(futures))
             runs = [row for rows in done for row in rows]
-    except BaseException:
-        if executor is not None and closer is not None:
-            stop_pool(executor)
-        raise
-    finally:
-        if closer is not None:
-            closer.shutdown()
     return {
         "schema": "flexpin.sweep/1",
         "study": None if study is None or base.path is None else str(base.path),

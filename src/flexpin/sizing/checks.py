@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -16,23 +15,12 @@ from flexpin.sweep import SCALAR_METRICS, Vary, check_varies
 
 __all__ = [
     "Tube",
-    "lookup",
     "check_metric",
     "tubes_of",
     "geometry_margins",
     "check_geometry",
     "check_variables",
 ]
-
-
-def lookup(study: Study, key: str) -> Any:
-    """The study's resolved value of a dotted key, or ``None`` when it has none."""
-    node: Any = study.raw
-    for part in key.split("."):
-        if not isinstance(node, dict) or part not in node:
-            return None
-        node = node[part]
-    return node
 
 
 def check_metric(name: str, flag: str, links: Sequence[str]) -> None:
@@ -82,12 +70,12 @@ def tubes_of(study: Study, variables: Sequence[Variable]) -> list[Tube]:
     tables = {v.key.rpartition(".")[0] for v in variables}
     out = []
     for table in sorted(tables):
-        if lookup(study, f"{table}.shape") != "tube":
+        if study.value(f"{table}.shape") != "tube":
             continue
         parts: list[int | float] = []
         for item in ("outer_diameter_m", "wall_m"):
             key = f"{table}.{item}"
-            parts.append(index[key] if key in index else float(lookup(study, key)))
+            parts.append(index[key] if key in index else float(study.value(key)))
         if isinstance(parts[0], int) or isinstance(parts[1], int):
             out.append(Tube(table, parts[0], parts[1]))
     return out
@@ -131,13 +119,11 @@ def check_geometry(tubes: Sequence[Tube], variables: Sequence[Variable]) -> None
 def _partner(study: Study, key: str, value: float) -> dict[str, float]:
     """For a tube's diameter or wall, the other one made compatible (the box's geometry is checked apart)."""
     table, _, item = key.rpartition(".")
-    if lookup(study, f"{table}.shape") != "tube" or item not in ("outer_diameter_m", "wall_m"):
+    if study.value(f"{table}.shape") != "tube" or item not in ("outer_diameter_m", "wall_m"):
         return {}
     if item == "wall_m":
-        return {
-            f"{table}.outer_diameter_m": max(float(lookup(study, f"{table}.outer_diameter_m")), 2 * value)
-        }
-    return {f"{table}.wall_m": min(float(lookup(study, f"{table}.wall_m")), value / 2)}
+        return {f"{table}.outer_diameter_m": max(float(study.value(f"{table}.outer_diameter_m")), 2 * value)}
+    return {f"{table}.wall_m": min(float(study.value(f"{table}.wall_m")), value / 2)}
 
 
 def check_variables(study: Study, variables: Sequence[Variable]) -> None:
@@ -156,13 +142,13 @@ def check_variables(study: Study, variables: Sequence[Variable]) -> None:
     keys = [v.key for v in variables]
     if len(set(keys)) != len(keys):
         raise UsageError(f"--var names a key twice: {keys}", key="--var")
-    absent = [Vary(v.key, (v.low, v.high)) for v in variables if lookup(study, v.key) is None]
+    absent = [Vary(v.key, (v.low, v.high)) for v in variables if study.value(v.key) is None]
     try:
         check_varies(study, absent)  # a misspelt key, with the nearest valid one
     except UsageError as exc:
         raise UsageError(str(exc).replace("--vary", "--var", 1), key="--var") from None
     for v in variables:
-        current = lookup(study, v.key)
+        current = study.value(v.key)
         if isinstance(current, bool) or not isinstance(current, int | float):
             raise UsageError(
                 f"--var {v.key}: not a numeric key of the study (its value: {current!r})", key="--var"

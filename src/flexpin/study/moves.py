@@ -25,7 +25,7 @@ from flexpin.study import ranges as rg
 from flexpin.study.joint_file import parse_joint_file
 from flexpin.study.spec import MoveSpec, TrajectorySpec
 
-__all__ = ["MOVE_KINDS", "MOVE_KEYS", "resolve_move", "move_samples", "LAWS"]
+__all__ = ["MOVE_KINDS", "MOVE_KEYS", "resolve_move", "move_samples", "orientation_keys", "LAWS"]
 
 MOVE_KINDS = ("joint", "joint_file", "move")
 LAWS = ("quintic", "trapezoid")
@@ -172,15 +172,7 @@ def _task_move(t: dict[str, Any]) -> tuple[TrajectorySpec, dict[str, Any]]:
     d = np.subtract(b, a)
     if np.linalg.norm(np.cross(d, n)) < 1e-9 * np.linalg.norm(d):
         raise StudyError("trajectory.normal must not be parallel to the move", key="trajectory.normal")
-    orientation = ck.choice(t.get("orientation", "free"), "trajectory.orientation", ("free", "fixed"))
-    rpy = None
-    if "orientation_rpy_rad" in t:
-        if orientation != "fixed":
-            raise StudyError(
-                "trajectory.orientation_rpy_rad needs trajectory.orientation = 'fixed'",
-                key="trajectory.orientation_rpy_rad",
-            )
-        rpy = ck.vector(t["orientation_rpy_rad"], "trajectory.orientation_rpy_rad", rng=rg.ANGLE_RAD)
+    orientation, rpy = orientation_keys(t)
     timing = _timing(t, 1, "task-space")
     hold, step = _hold_and_step(t)
     moves = timing.pop("_moves")
@@ -264,6 +256,20 @@ def _joint_file(t: dict[str, Any], base: Path, read: Any) -> tuple[TrajectorySpe
     move = MoveSpec("file", DEFAULT_BLEND, (), hold, step, table=table)
     samples = _check_samples(move_samples(move.duration_s, step), move.duration_s, step)
     return _spec("joint_file", samples, step, move), raw
+
+
+def orientation_keys(t: dict[str, Any]) -> tuple[str, list[float] | None]:
+    """``trajectory.orientation`` ("free" or "fixed") and ``orientation_rpy_rad`` (``None`` if absent)."""
+    orientation = ck.choice(t.get("orientation", "free"), "trajectory.orientation", ("free", "fixed"))
+    if "orientation_rpy_rad" not in t:
+        return orientation, None
+    if orientation != "fixed":
+        raise StudyError(
+            "trajectory.orientation_rpy_rad needs trajectory.orientation = 'fixed'",
+            key="trajectory.orientation_rpy_rad",
+        )
+    rpy = ck.vector(t["orientation_rpy_rad"], "trajectory.orientation_rpy_rad", rng=rg.ANGLE_RAD)
+    return orientation, rpy
 
 
 def resolve_move(

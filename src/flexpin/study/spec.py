@@ -342,6 +342,15 @@ class Study:
         """Return a deep copy of the resolved study tables."""
         return _copy_plain(self.raw)
 
+    def value(self, key: str) -> Any:
+        """The resolved value of a dotted key (``"section.area_m2"``), or ``None`` when it has none."""
+        node: Any = self.raw
+        for part in key.split("."):
+            if not isinstance(node, dict) or part not in node:
+                return None
+            node = node[part]
+        return node
+
     def __repr__(self) -> str:
         return (
             f"Study(path={str(self.path)!r}, urdf={self.raw['robot'].get('urdf')!r}, "

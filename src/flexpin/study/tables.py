@@ -17,7 +17,7 @@ from flexpin.base.arrays import readonly
 from flexpin.errors import StudyError
 from flexpin.study import checks as ck
 from flexpin.study import ranges as rg
-from flexpin.study.moves import MOVE_KINDS, resolve_move
+from flexpin.study.moves import MOVE_KINDS, orientation_keys, resolve_move
 from flexpin.study.sections import make_material, make_section
 from flexpin.study.seed_inp import parse_seed_inp
 from flexpin.study.spec import AnalysisOptions, IKOptions, LinkOverride, PayloadSpec, TrajectorySpec
@@ -226,16 +226,9 @@ def resolve_trajectory(t: dict[str, Any], base: Path, read: Reader) -> tuple[Tra
     ck.check_keys(t, COMMON_TRAJ + KIND_KEYS[kind], "trajectory")
     speed = ck.bounded(t.get("speed_cpm", 600.0), "trajectory.speed_cpm", rg.SPEED_CPM)
     samples = ck.integer(t.get("samples", 32), "trajectory.samples", rg.SAMPLES)
-    orientation = ck.choice(t.get("orientation", "free"), "trajectory.orientation", ("free", "fixed"))
+    orientation, rpy = orientation_keys(t)
     raw: dict[str, Any] = {"kind": kind, "speed_cpm": speed, "samples": samples, "orientation": orientation}
-    rpy = None
-    if "orientation_rpy_rad" in t:
-        if orientation != "fixed":
-            raise StudyError(
-                "trajectory.orientation_rpy_rad needs trajectory.orientation = 'fixed'",
-                key="trajectory.orientation_rpy_rad",
-            )
-        rpy = ck.vector(t["orientation_rpy_rad"], "trajectory.orientation_rpy_rad", rng=rg.ANGLE_RAD)
+    if rpy is not None:
         raw["orientation_rpy_rad"] = rpy
     normal = _direction(t.get("normal", [0.0, 0.0, 1.0]), "trajectory.normal")
     n = _unit(normal)
