@@ -18,6 +18,7 @@ import pytest
 import flexpin
 from flexpin import fem
 from flexpin.elastic.geometric import with_geometric
+from flexpin.elastic.whole_arm import build_structure
 from tests.helpers import EXAMPLES
 
 SPINUP = EXAMPLES / "spinup" / "beam8_w6.toml"
@@ -31,6 +32,14 @@ def _lag(result):
     theta = result.q_rad[:, 0]
     d = result.deflection_m
     return result.time_s, -np.sin(theta) * d[:, 0] + np.cos(theta) * d[:, 1]
+
+
+def _at_the_end(result):
+    """The arm with its matrices at the last sample (a move's result holds its loads at every sample and
+    builds its matrices only at the move's nodes)."""
+    s = build_structure(result.arm, result.rigid.take(slice(-1, None)), spatial=result.model == "spatial")
+    assert np.array_equal(s.F[0], result.structure.F[-1])
+    return s
 
 
 @pytest.fixture(scope="module")
@@ -63,8 +72,8 @@ def test_spinup_without_stiffening_lags_far_more():
 def test_centrifugal_tension_is_the_spinning_beams(stiffened):
     """After T the hub spins at W: each element's axial force is the mean of rho A W^2 (L^2 - x^2) / 2 at
     its ends (to 1e-6 of the root tension)."""
-    s = stiffened.structure
-    k = len(stiffened.time_s) - 1  # t = 20 s, uniform spin
+    s = _at_the_end(stiffened)
+    k = 0  # t = 20 s, uniform spin
     _, axial = with_geometric(s)
     link = s.links[0]
     L, x = link.length_m, link.s_m
@@ -81,8 +90,8 @@ def test_geometric_stiffness_follows_southwell(stiffened):
     rotating about its root; omega^2 = omega_0^2 + alpha Omega^2, Southwell alpha = 1.193), at speed 2
     it is 4.1373 (to 0.2 %; 5 elements give 3.6809 and 4.1345). At W itself (speed 7.25) the effective
     alpha has fallen to 1.144 (1.151 converged): Southwell's relation is a low-speed slope."""
-    s = stiffened.structure
-    k = len(stiffened.time_s) - 1  # t = 20 s, uniform spin at W
+    s = _at_the_end(stiffened)
+    k = 0  # t = 20 s, uniform spin at W
     geo, _ = with_geometric(s)
     K, K_G, M = s.K[k], geo.K[k] - s.K[k], s.M[k]
     unit = np.sqrt(6.8952e10 * 8.2189e-9 / (2766.67 * 7.2968e-5 * 8.0**4))  # [rad/s]

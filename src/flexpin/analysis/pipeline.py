@@ -17,7 +17,7 @@ from __future__ import annotations
 import contextlib
 import time
 from collections.abc import Callable, Hashable, Iterator
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any, TypeVar
 
@@ -27,7 +27,14 @@ from numpy.typing import NDArray
 from flexpin import fem
 from flexpin.analysis.cache import AnalysisCache, content_key
 from flexpin.analysis.limits import check_memory, planning_limit
-from flexpin.analysis.moves import move_metrics, rest_joint_motion, rest_path, rigid_joints, with_motion
+from flexpin.analysis.moves import (
+    move_metrics,
+    move_nodes,
+    rest_joint_motion,
+    rest_path,
+    rigid_joints,
+    with_motion,
+)
 from flexpin.analysis.result import Result, resolved_study
 from flexpin.analysis.warnings import (
     add_safety_factors,
@@ -39,7 +46,7 @@ from flexpin.analysis.warnings import (
 from flexpin.base.fourier import resample
 from flexpin.elastic.deflection import deviation, end_deflection
 from flexpin.elastic.links import link_frequency_hz, resonance_warnings
-from flexpin.elastic.response import elastic_response, resolves_in_time, world_fields
+from flexpin.elastic.response import elastic_response, move_response, resolves_in_time, world_fields
 from flexpin.elastic.whole_arm import ArmStructure, build_structure
 from flexpin.errors import ModelError, ResourceError, StudyError, UsageError
 from flexpin.fem.reduction import excited_modes
@@ -86,6 +93,9 @@ class _Run:
     model_reason: str = ""  # why a planar arm runs the spatial model
     #: The exact planar model (built on demand), when the modes alone chose the spatial one.
     planar_fallback: Callable[[], ArmStructure] | None = None
+    #: Without a cache, what the run's own structure builds share (the FE topology, its assembly plans,
+    #: the load maps): one analysis builds the arm at its first sample, its nodes and its rest.
+    own: AnalysisCache = field(default_factory=AnalysisCache)
 
     def reuse(self, stage: str, key: Hashable, make: Callable[[], T]) -> T:
         return make() if self.cache is None else self.cache.get(stage, key, make)
@@ -259,14 +269,38 @@ def _rigid_of(
     if n == run.study.trajectory.samples and not run.study.trajectory.in_joint_space:
         run.joints = joints
     t0 = time.perf_counter()
-    links = run.reuse("link kinematics", ik_key, lambda: link_kinematics(arm, joints))
+    rest = _final_rest(joints, path)
+    if rest < n - 1:  # a final rest (a move's hold): its samples are the same, computed once
+        head = slice(0, rest + 1)
+        joints_head = replace(
+            joints,
+            **{k: getattr(joints, k)[head] for k in ("time_s", "q", "v", "a", "iterations")},
+            conditioning=None if joints.conditioning is None else joints.conditioning[head],
+        )
+        path_head = path.take(head)
+    else:
+        joints_head, path_head = joints, path
+    links = run.reuse("link kinematics", ik_key, lambda: link_kinematics(arm, joints_head))
     rnea_key = (arm.digest, ik_key, run.payload_key)
-    rigid = run.reuse("rnea", rnea_key, lambda: rigid_motion(arm, path, joints, links))
+    rigid = run.reuse("rnea", rnea_key, lambda: rigid_motion(arm, path_head, joints_head, links))
+    if rest < n - 1:
+        rigid = replace(rigid.take(np.minimum(np.arange(n), rest)), time_s=path.time_s)
     run.timed("dynamics", t0)
     return path, rigid
 
 
-def _structure(run: _Run, rigid: RigidMotion, spatial: bool | None = None) -> ArmStructure:
+def _final_rest(joints: JointMotion, path: TaskPath) -> int:
+    """The first sample from which the joint motion and the payload's loads repeat the last sample."""
+    same = np.ones(joints.time_s.size, dtype=bool)
+    for a in (joints.q, joints.v, joints.a, path.payload_force_n, path.payload_moment_nm):
+        same &= np.all(a == a[-1], axis=1)
+    moving = np.flatnonzero(~same)
+    return int(moving[-1]) + 1 if moving.size else 0
+
+
+def _structure(
+    run: _Run, rigid: RigidMotion, spatial: bool | None = None, matrices: bool = True
+) -> ArmStructure:
     t0 = time.perf_counter()
     a = run.study.analysis
     if spatial is None:
@@ -277,7 +311,8 @@ def _structure(run: _Run, rigid: RigidMotion, spatial: bool | None = None) -> Ar
         dict(run.study.joint_stiffness_nm_rad),
         a.timoshenko,
         spatial,
-        reuse=None if run.cache is None else run.cache.get,
+        reuse=(run.own if run.cache is None else run.cache).get,
+        matrices=matrices,
     )
     run.timed("structure", t0)
     return structure
@@ -288,16 +323,20 @@ def _structure(run: _Run, rigid: RigidMotion, spatial: bool | None = None) -> Ar
 MODE_MARGIN = 1e-6
 
 
-def _choose_structure(run: _Run, rigid: RigidMotion) -> ArmStructure:
+def _choose_structure(
+    run: _Run, rigid: RigidMotion, matrices: bool = True, stack_samples: int | None = None
+) -> ArmStructure:
     """The structure at the output samples in the model that holds: planar or spatial.
 
     A planar arm (parallel joint axes) runs the planar model only when its beams lie in the plane, its
     loads and inertia act in it (gravity is checked by :func:`build_structure`) and its out-of-plane
     modes are not the lower ones (the spatial model's first frequency at the first sample is not below
     the planar one's); otherwise the spatial model runs and ``run.model_reason`` says why. Sets
-    ``run.spatial``.
+    ``run.spatial``. ``matrices``: assemble K and M at every sample (``False``: a move's loads alone,
+    its matrices built at ``stack_samples`` nodes, which the memory check counts).
     """
     a = run.study.analysis
+    samples = run.study.trajectory.samples if stack_samples is None else stack_samples
     if a.in_plane_only and run.arm.plane_normal is None:
         raise StudyError(
             "analysis.in_plane_only: the arm is not planar (its joint axes are not parallel)",
@@ -305,9 +344,9 @@ def _choose_structure(run: _Run, rigid: RigidMotion) -> ArmStructure:
         )
     if a.spatial or run.arm.plane_normal is None:
         run.spatial = True
-        return _structure(run, rigid, True)
+        return _structure(run, rigid, True, matrices)
     if a.in_plane_only:
-        planar = _structure(run, rigid, False)
+        planar = _structure(run, rigid, False, matrices)
         if planar.off_plane:
             raise StudyError(
                 f"analysis.in_plane_only: the planar model does not hold ({planar.off_plane})",
@@ -325,9 +364,9 @@ def _choose_structure(run: _Run, rigid: RigidMotion) -> ArmStructure:
     reason = planar0.off_plane
     if not reason:
         try:
-            _memory_check(run, run.arm, run.study.trajectory.samples, spatial=True)
+            _memory_check(run, run.arm, samples, spatial=True)
         except ResourceError:  # the planar model is exact for the in-plane response: it runs
-            planar = _structure(run, rigid, False)
+            planar = _structure(run, rigid, False, matrices)
             if planar.off_plane:
                 raise
             run.spatial = False
@@ -340,27 +379,24 @@ def _choose_structure(run: _Run, rigid: RigidMotion) -> ArmStructure:
         f_planar = float(fem.frequencies(planar0.K[0], planar0.M[0], 1)[0])
         f_spatial = float(fem.frequencies(spatial0.K[0], spatial0.M[0], 1)[0])
         if f_spatial >= f_planar * (1.0 - MODE_MARGIN):
-            planar = _structure(run, rigid, False)
+            planar = _structure(run, rigid, False, matrices)
             reason = planar.off_plane  # loads or inertia out of the plane at a later sample
             if not reason:
                 run.spatial = False
                 return planar
         else:
-            run.planar_fallback = lambda: _structure(run, rigid, False)
+            run.planar_fallback = lambda: _structure(run, rigid, False, matrices)
             reason = (
                 f"its first out-of-plane mode ({f_spatial:.4g} Hz) lies below its first in-plane mode "
                 f"({f_planar:.4g} Hz)"
             )
     run.spatial, run.model_reason = True, f"the planar model does not hold: {reason}"
-    return _structure(run, rigid, True)
+    return _structure(run, rigid, True, matrices)
 
 
 def _first_sample(rigid: RigidMotion) -> RigidMotion:
     """The rigid motion at its first sample only (for one-sample structures)."""
-    return replace(
-        rigid,
-        **{f.name: getattr(rigid, f.name)[:1] for f in fields(rigid) if f.name != "equilibrium_residual"},
-    )
+    return rigid.take(slice(0, 1))
 
 
 def _resolution(
@@ -676,63 +712,91 @@ def _move_substeps(study: Study, frequencies_hz: NDArray[np.float64]) -> int:
 
 
 def _analyze_move(run: _Run) -> Result:
-    """A move from rest: marched once from static equilibrium at its first pose, output at every sample."""
+    """A move from rest: marched once from static equilibrium at its first pose, output at every sample.
+
+    Its loads are built at every output sample, its matrices at the nodes of :func:`move_nodes` (every
+    sample for the quasi-static method, which solves K u = f at each).
+    """
     study = run.study
     a, n = study.analysis, study.trajectory.samples
-    _memory_check(run, run.arm, n, spatial=a.spatial)
+    if a.method != "transient":
+        return _quasistatic_move(run)
+    path, rigid = _rigid_stage(run, n)
+    loads = _choose_structure(run, rigid, matrices=False, stack_samples=1)  # matrices: checked below
+    nodes = move_nodes(rigid, loads)
+    built = nodes.nodes[: nodes.built]
+    _memory_check(run, run.arm, len(built), spatial=not loads.planar)
+    rigid_nodes = rigid.take(built)
+    structure = _structure(run, rigid_nodes, not loads.planar)
+    t0 = time.perf_counter()
+    arm_modes = _arm_modes(study, structure)
+    freqs = (arm_modes or fem.modes(structure.K[0], structure.M[0], min(3, structure.K.shape[1])))[0]
+    first_hz = float(freqs[0])
+    if not np.isfinite(first_hz) or first_hz <= 0.0:
+        raise ModelError(
+            f"the arm's first natural frequency is {first_hz:g} Hz: a dynamic analysis needs a positive one"
+        )
+    substeps = _move_substeps(study, freqs)
+    _memory_check(
+        run,
+        run.arm,
+        len(built),
+        spatial=not structure.planar,
+        steps=n * substeps,
+        steps_cause=(
+            f"{substeps} Newmark steps per output step resolve the third arm mode "
+            f"({freqs[min(2, len(freqs) - 1)]:.4g} Hz): raise analysis.time_step_s or "
+            "trajectory.output_step_s, or shorten the motion"
+        ),
+        steps_key="analysis.time_step_s",
+        reduced=MOVE_REDUCED,
+    )
+    rest_rigid = rigid_motion(run.arm, rest_path(path, study.payload), rest_joint_motion(rigid_joints(rigid)))
+    rest_load = _structure(run, rest_rigid, not structure.planar).F[0]
+    run.timed("structure", t0)
+    t0 = time.perf_counter()
+    response = move_response(
+        structure,
+        loads,
+        rigid_nodes,
+        nodes,
+        path.period_s / n,
+        rest_load,
+        a.damping_ratio,
+        a.modes,
+        a.geometric_stiffness,
+        substeps,
+        arm_modes,
+    )
+    run.timed("solve", t0)
+    result = _result(run, path, rigid, loads, response, 1, n * substeps, arm_modes, matrices=structure)
+    moving = _moving_at_start(run, rigid)
+    return replace(result, warnings=(*result.warnings, moving)) if moving else result
+
+
+def _quasistatic_move(run: _Run) -> Result:
+    """A move by the quasi-static method: K u = f at every output sample."""
+    study = run.study
+    n = study.trajectory.samples
+    _memory_check(run, run.arm, n, spatial=study.analysis.spatial)
     path, rigid = _rigid_stage(run, n)
     structure = _choose_structure(run, rigid)
     _memory_check(run, run.arm, n, spatial=not structure.planar)
     t0 = time.perf_counter()
     arm_modes = _arm_modes(study, structure)
-    rest_load = None
-    substeps = 1
-    if a.method == "transient":
-        freqs = (arm_modes or fem.modes(structure.K[0], structure.M[0], min(3, structure.K.shape[1])))[0]
-        first_hz = float(freqs[0])
-        if not np.isfinite(first_hz) or first_hz <= 0.0:
-            raise ModelError(
-                f"the arm's first natural frequency is {first_hz:g} Hz: a dynamic analysis needs a "
-                "positive one"
-            )
-        substeps = _move_substeps(study, freqs)
-        _memory_check(
-            run,
-            run.arm,
-            n,
-            spatial=not structure.planar,
-            steps=n * substeps,
-            steps_cause=(
-                f"{substeps} Newmark steps per output step resolve the third arm mode "
-                f"({freqs[min(2, len(freqs) - 1)]:.4g} Hz): raise analysis.time_step_s or "
-                "trajectory.output_step_s, or shorten the motion"
-            ),
-            steps_key="analysis.time_step_s",
-            reduced=MOVE_REDUCED,
-        )
-        rest_rigid = rigid_motion(
-            run.arm, rest_path(path, study.payload), rest_joint_motion(rigid_joints(rigid))
-        )
-        rest_load = _structure(run, rest_rigid, not structure.planar).F[0]
-    run.timed("structure", t0)
-    t0 = time.perf_counter()
+    a = study.analysis
     response = elastic_response(
         structure,
         rigid,
         path.period_s,
-        a.method,
+        "quasistatic",
         a.damping_ratio,
         a.modes,
-        1,
         geometric_stiffness=a.geometric_stiffness,
-        steps=n * substeps,
         arm_modes=arm_modes,
-        rest_load=rest_load,
     )
     run.timed("solve", t0)
-    result = _result(run, path, rigid, structure, response, 1, n * substeps, arm_modes)
-    moving = _moving_at_start(run, rigid)
-    return replace(result, warnings=(*result.warnings, moving)) if moving else result
+    return _result(run, path, rigid, structure, response, 1, n, arm_modes)
 
 
 def _moving_at_start(run: _Run, rigid: RigidMotion) -> str:
@@ -757,12 +821,15 @@ def _result(
     stride: int,
     steps: int,
     arm_modes: _Modes | None = None,
+    matrices: ArmStructure | None = None,
 ) -> Result:
     """The result at the output samples, with the link table and the warnings.
 
     ``arm_modes``: the modes the response used at the first sample, when it had them (else solved here
-    when the warnings need them).
+    when the warnings need them). ``matrices``: the structure with K and M (a move's, at its nodes:
+    the first of them the first sample, the last the last) when ``structure`` holds the loads alone.
     """
+    matrices = structure if matrices is None else matrices
     t0 = time.perf_counter()
     out = slice(None, None, stride)
     traj = run.study.trajectory
@@ -776,19 +843,17 @@ def _result(
         normal,
         magnitude=traj.in_joint_space,
     )
-    move = (
-        _move_fields(run, structure, response, path.time_s[out], dev.deflection_m) if traj.from_rest else {}
-    )
+    move = _move_fields(run, matrices, response, path.time_s[out], dev.deflection_m) if traj.from_rest else {}
     alone = (run.arm.digest, run.study.analysis.timoshenko, structure.planar)
     frequencies = run.reuse("link frequencies", alone, lambda: _link_frequencies(structure))
     links = link_table(structure, response, frequencies)
     warnings = list(run.arm.notes) + _ik_warnings(run, path)
-    warnings += _residual_check(run, structure, rigid, response, path, stride)
+    warnings += _residual_check(run, matrices, rigid, response, path, stride)
     excited = None
     if run.arm.plane_normal is not None and not structure.planar:  # out-of-plane modes may rest
         count = len(response.arm_frequencies_hz)
         given = arm_modes is not None and arm_modes[1].shape[1] >= count
-        shapes = arm_modes[1][:, :count] if given else fem.modes(structure.K[0], structure.M[0], count)[1]  # type: ignore[index]
+        shapes = arm_modes[1][:, :count] if given else fem.modes(matrices.K[0], matrices.M[0], count)[1]  # type: ignore[index]
         excited = [int(m) for m in excited_modes(shapes, structure.F)]
     if not traj.from_rest:  # a move has no period whose harmonics could meet a mode
         warnings += resonance_warnings(structure, path.period_s, response.arm_frequencies_hz, excited)

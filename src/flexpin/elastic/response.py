@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from flexpin import fem
@@ -27,7 +28,15 @@ from flexpin.errors import SingularStiffness
 from flexpin.fem.reduction import excited_modes
 from flexpin.fem.series import CholeskyFactors
 
-__all__ = ["ElasticResponse", "elastic_response", "resolves_in_time", "world_fields", "TIME_RESOLUTION_TAIL"]
+__all__ = [
+    "ElasticResponse",
+    "MoveNodes",
+    "elastic_response",
+    "move_response",
+    "resolves_in_time",
+    "world_fields",
+    "TIME_RESOLUTION_TAIL",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -110,14 +119,10 @@ def _dynamic_u(
     cycles: int,
     steps: int,
     reduced: bool,
-    rest_load: FloatArray | None = None,
 ) -> FloatArray:
     """The displacements at the samples: the periodic orbit, or the transient's last period from rest.
 
-    With ``rest_load`` (a move): marched once from rest in static equilibrium under that load, K and C
-    cubic in time between the samples (they turn with the links: linear interpolation would leak a
-    fast-turning slender link's axial stiffness into its bending), M and the loads linear. Reduced:
-    solved on the Ritz basis, u recovered by the mode-acceleration method.
+    Reduced: solved on the Ritz basis, u recovered by the mode-acceleration method.
     """
     K, M, F = structure.K, structure.M, structure.F
     basis = fem.ritz_basis(K, M, F, static_u=u_qs, factors=factors) if reduced else None
@@ -132,12 +137,7 @@ def _dynamic_u(
         Kd, Cd = Kr + Gr, beta * Kr
     n = F.shape[0]
     sub, between = steps // n, "trigonometric"
-    if rest_load is not None:  # the reduced system's own static equilibrium under the rest load
-        K0 = K[0] if basis is None else Kr[0]
-        f0 = rest_load if basis is None else rest_load @ basis
-        u0 = np.linalg.solve(K0, f0)
-        orbit = fem.transient_series(Md, Cd, Kd, Fd, period_s, 1, u0=u0, substeps=sub, interpolation="cubic")
-    elif method == "periodic":
+    if method == "periodic":
         orbit = fem.periodic_series(Md, Cd, Kd, Fd, period_s, sub, interpolation=between)
     else:
         orbit = fem.transient_series(Md, Cd, Kd, Fd, period_s, cycles, substeps=sub, interpolation=between)
@@ -161,7 +161,6 @@ def elastic_response(
     check_every: int = 1,
     steps: int | None = None,
     arm_modes: tuple[FloatArray, FloatArray] | None = None,
-    rest_load: FloatArray | None = None,
 ) -> ElasticResponse:
     """Solve the arm's elastic motion and recover what the result needs.
 
@@ -185,9 +184,6 @@ def elastic_response(
             response is kept at the N samples.
         arm_modes: ``fem.modes(K[0], M[0], min(modes, nf))`` of the structure solved (after the
             geometric stiffness), when the caller has it already.
-        rest_load: (nf,) for a move from rest (``transient``): the load on the arm at rest before the
-            motion starts (gravity, a payload force); the march starts at rest in static equilibrium
-            under it and runs once over the N samples (not periodic: linear in time between them).
 
     Returns:
         The :class:`ElasticResponse`.
@@ -219,22 +215,48 @@ def elastic_response(
         freqs, shapes = fem.modes(K0, M0, count) if arm_modes is None else arm_modes
         # the damping ratio holds for the first mode the loads excite (a planar arm analysed in 3D
         # keeps its out-of-plane modes at rest, and they do not set the damping)
-        excited = excited_modes(shapes, structure.F)
-        beta = 2.0 * damping_ratio / (2.0 * np.pi * float(freqs[excited[0] if excited.size else 0]))
-        u = _dynamic_u(structure, u_qs, factors, beta, period_s, method, cycles, fine, reduced, rest_load)
+        beta = _damping_beta(freqs, shapes, structure.F, damping_ratio)
+        u = _dynamic_u(structure, u_qs, factors, beta, period_s, method, cycles, fine, reduced)
     del factors  # N factors of nf^2 values: not kept through the recovery
     ends = fem.end_forces(
         structure.frame, structure.frame_dofs(u), structure.element_axes, structure.element_loads
     )
     static_ends = ends if method == "quasistatic" and check_every == 1 and axial is None else None
+    residual, at_sample, at_joint = equilibrium_worst(linear, rigid, check_every, u_static, static_ends)
+    return _fields(structure, u, ends, fine, freqs, beta, residual, (at_sample, at_joint))
+
+
+def _damping_beta(freqs: FloatArray, shapes: FloatArray, F: FloatArray, damping_ratio: float) -> float:
+    """The damping coefficient beta = 2 zeta / omega of the first mode the loads F excite.
+
+    A planar arm analysed in 3D keeps its out-of-plane modes at rest, and they do not set the damping.
+    """
+    excited = excited_modes(shapes, F)
+    return 2.0 * damping_ratio / (2.0 * np.pi * float(freqs[excited[0] if excited.size else 0]))
+
+
+def _fields(
+    structure: ArmStructure,
+    u: FloatArray,
+    ends: FloatArray,
+    fine: int,
+    freqs: FloatArray,
+    beta: float,
+    residual: float,
+    at: tuple[int, int],
+) -> ElasticResponse:
+    """The response's fields at the structure's samples from the free-dof displacements u (N, nf).
+
+    ``fine`` > N: the peaks are those of the trigonometric interpolant at ``fine`` instants (a periodic
+    response resolved between its samples).
+    """
     stress = fem.stresses(structure.frame, ends)
     trans, rot = world_fields(structure, u)
     end = end_deflection(trans[:, structure.end_node], rot[:, structure.end_node], structure.end_offset_m)
     peak_stress, peak_trans = stress.max(axis=0), np.linalg.norm(trans, axis=-1).max(axis=0)
-    if fine > len(u) and rest_load is None:  # the resolved response between the samples
+    if fine > len(u):  # the resolved response between the samples
         peak_stress = fem.stresses(structure.frame, resample(ends, fine)).max(axis=0)
         peak_trans = np.linalg.norm(resample(trans, fine), axis=-1).max(axis=0)
-    residual, at_sample, at_joint = equilibrium_worst(linear, rigid, check_every, u_static, static_ends)
     return ElasticResponse(
         translation_m=trans,
         rotation_rad=rot,
@@ -247,5 +269,134 @@ def elastic_response(
         arm_frequencies_hz=np.asarray(freqs, dtype=float),
         damping_beta_s=float(beta),
         equilibrium_residual=residual,
-        equilibrium_at=(at_sample, at_joint),
+        equilibrium_at=at,
     )
+
+
+@dataclass(frozen=True)
+class MoveNodes:
+    """The samples of a move at which its structure's matrices are built (its nodes in time).
+
+    Attributes:
+        nodes: (n_nodes,) increasing output-sample indices, 0 first and N - 1 last.
+        built: How many of the first nodes the matrices are built at; the nodes after them lie in the
+            final rest, whose matrices are those of node ``built - 1``.
+        still_from: The index of the first node in the final rest (``None``: the motion does not end at
+            rest over two nodes); from it on the matrices are constant.
+    """
+
+    nodes: NDArray[np.int64]
+    built: int
+    still_from: int | None = None
+
+    def of_built(self) -> NDArray[np.int64]:
+        """For each node, the built node whose matrices it has."""
+        return np.minimum(np.arange(len(self.nodes)), self.built - 1)
+
+
+def move_response(
+    structure: ArmStructure,
+    loads: ArmStructure,
+    rigid_nodes: Any,
+    nodes: MoveNodes,
+    step_s: float,
+    rest_load: FloatArray,
+    damping_ratio: float = 0.02,
+    modes: int = 6,
+    geometric_stiffness: bool = False,
+    substeps: int = 1,
+    arm_modes: tuple[FloatArray, FloatArray] | None = None,
+) -> ElasticResponse:
+    """The arm's response to a move from rest, at every output sample.
+
+    The matrices come from ``structure``, built at the first ``nodes.built`` nodes (K, M, the
+    co-rotational damping, the geometric stiffness); the loads and the element frames from ``loads``,
+    built at every output sample. The march (:func:`flexpin.fem.march_from_rest`) starts at rest in
+    static equilibrium under ``rest_load`` and runs on the Ritz basis of the nodes' quasi-static
+    deflections, with the step maps interpolated between the nodes. u is recovered at every sample by
+    the mode-acceleration method with the full matrices interpolated between the nodes in the same way:
+    u_k = sum_j w_kj K_j^-1 (f_k - (M Phi)_k a_k - d_k), w the Lagrange weights of sample k
+    (:func:`flexpin.fem.lagrange_weights`). With a node at every sample this is the mode-acceleration
+    recovery of every sample.
+
+    Args:
+        structure: The arm at the built nodes (matrices and loads).
+        loads: The arm at every output sample (``build_structure(..., matrices=False)``).
+        rigid_nodes: The rigid motion at the built nodes (the equilibrium check).
+        nodes: The nodes (:class:`MoveNodes`).
+        step_s: The output sample interval [s].
+        rest_load: (nf,) the load on the arm at rest before the motion (gravity, a payload force).
+        damping_ratio: zeta of the first excited arm mode at the first pose.
+        modes: How many arm frequencies to report.
+        geometric_stiffness: Add the geometric stiffness of the quasi-static axial forces at each node.
+        substeps: Newmark steps per output interval.
+        arm_modes: ``fem.modes(K[0], M[0], ...)`` when the caller has them.
+
+    Returns:
+        The :class:`ElasticResponse` at every output sample; its equilibrium check ran at the built
+        nodes (``equilibrium_at`` names an output sample).
+    """
+    axial, linear = None, structure
+    if geometric_stiffness:
+        structure, axial = with_geometric(structure)
+    try:
+        u_qs, factors = fem.factor_and_solve(structure.K, structure.F)
+    except SingularStiffness:
+        if axial is not None:
+            check_buckling(structure, structure.K, axial)
+        raise
+    K0, M0 = structure.K[0], structure.M[0]
+    count = min(modes, K0.shape[0])
+    freqs, shapes = fem.modes(K0, M0, count) if arm_modes is None else arm_modes
+    beta = _damping_beta(freqs, shapes, loads.F, damping_ratio)
+    u = _move_u(structure, loads.F, u_qs, factors, beta, nodes, step_s, rest_load, substeps)
+    ends = fem.end_forces(loads.frame, loads.frame_dofs(u), loads.element_axes, loads.element_loads)
+    residual, at_node, at_joint = equilibrium_worst(linear, rigid_nodes, 1, u_qs if axial is None else None)
+    return _fields(loads, u, ends, len(u), freqs, beta, residual, (int(nodes.nodes[at_node]), at_joint))
+
+
+def _move_u(
+    structure: ArmStructure,
+    F: FloatArray,
+    u_qs: FloatArray,
+    factors: CholeskyFactors | None,
+    beta: float,
+    nodes: MoveNodes,
+    step_s: float,
+    rest_load: FloatArray,
+    substeps: int,
+) -> FloatArray:
+    """The free-dof displacements (N, nf) of a move at every output sample (see :func:`move_response`)."""
+    K, M = structure.K, structure.M
+    basis = fem.ritz_basis(K, M, structure.F, static_u=u_qs, factors=factors)
+    if basis.shape[1] == 0:  # no load acts: nothing moves
+        return np.zeros_like(F)
+    G = corotational_damping(structure, beta)
+    (Gr,) = fem.project(basis, G)
+    Kr, Mr = fem.project(basis, K, M)
+    pick = nodes.of_built()
+    Kd, Cd, Md = (Kr + Gr)[pick], beta * Kr[pick], Mr[pick]
+    u0 = np.linalg.solve(Kr[0], rest_load @ basis)  # the reduced system's static equilibrium at rest
+    q = fem.march_from_rest(Md, Cd, Kd, F @ basis, step_s, u0, substeps, nodes.nodes, nodes.still_from)
+    # the mode-acceleration recovery: the full matrices times Phi interpolated between the nodes
+    W = fem.lagrange_weights(nodes.nodes, np.arange(len(F)), nodes.still_from)
+    W = W @ sp.csr_matrix((np.ones(len(pick)), (np.arange(len(pick)), pick)), shape=(len(pick), len(K)))
+    W = W.tocsc()
+    rhs = F.copy()
+    for A, x in ((M, q.a), (K, beta * q.v), (G, q.u)):
+        A_phi = fem.along_time(W, A @ basis)  # (N, nf, r)
+        rhs -= np.einsum("nir,nr->ni", A_phi, x)
+    u = np.zeros_like(F)
+    for j in range(W.shape[1]):  # each node's K_j^-1 on the samples that lean on it
+        rows = W.indices[W.indptr[j] : W.indptr[j + 1]]
+        weights = W.data[W.indptr[j] : W.indptr[j + 1]]
+        if rows.size:
+            u[rows] += weights[:, None] * _solve_at(K, factors, j, rhs[rows])
+    return u
+
+
+def _solve_at(K: FloatArray, factors: CholeskyFactors | None, j: int, f: FloatArray) -> FloatArray:
+    """K_j^-1 f for the rows of f (m, nf): one solve with many right-hand sides."""
+    if factors is None:
+        return np.linalg.solve(K[j], f.T).T
+    return factors.solve_many(f, j)

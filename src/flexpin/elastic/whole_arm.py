@@ -97,7 +97,8 @@ class ArmStructure:
         element_loads: (N, n_el, 2 dpn) consistent element loads in element frames [N, N m].
         nodal_loads: (N, n_nodes, dpn) loads applied at nodes, FE coordinates [N, N m].
         body_masses: (N, n_bodies, 6, 6) rigid bodies' spatial inertia about their node, FE coordinates.
-        K, M: (N, nf, nf) stiffness and mass on the free dofs.
+        K, M: (N, nf, nf) stiffness and mass on the free dofs ((0, nf, nf) for a structure built for its
+            loads alone: ``build_structure(..., matrices=False)``).
         F: (N, nf) load on the free dofs.
         end_node: Node the end frame hangs on.
         end_offset_m: (N, 3) world vector from that node to the end frame [m].
@@ -217,6 +218,7 @@ def build_structure(
     timoshenko: bool = False,
     spatial: bool = False,
     reuse: Reuse | None = None,
+    matrices: bool = True,
 ) -> ArmStructure:
     """Build the whole arm's structure, matrices and d'Alembert loads at every sample.
 
@@ -229,6 +231,8 @@ def build_structure(
         reuse: ``reuse(kind, key, make)`` returns an earlier ``make()`` for an equal content ``key``
             (``AnalysisCache.get``): the FE model, its topology (with the dof map and the assembly
             plans) and the load maps of an element length are then built once; ``None``: all built here.
+        matrices: Assemble K and M; ``False``: the loads, element frames and node positions alone (K
+            and M are then (0, nf, nf): a move builds its matrices at fewer samples than its loads).
 
     Returns:
         The :class:`ArmStructure`.
@@ -264,7 +268,7 @@ def build_structure(
             f"joint stiffness given for {sorted(b.stiffness)}, which are not on the chain from the base "
             "to the end frame (joints.stiffness_nm_rad)"
         )
-    return _assemble(b, end_node, timoshenko)
+    return _assemble(b, end_node, timoshenko, matrices)
 
 
 def _link_nodes(rigid: RigidMotion, beam: LinkBeam) -> FloatArray:
@@ -520,8 +524,8 @@ def _hang_end(b: _Builder, end_node: int | None) -> int:
     return node
 
 
-def _assemble(b: _Builder, end_node: int, timoshenko: bool) -> ArmStructure:
-    """The FE structure of what the steps collected, its K, M and F at every sample."""
+def _assemble(b: _Builder, end_node: int, timoshenko: bool, matrices: bool = True) -> ArmStructure:
+    """The FE structure of what the steps collected: its F and (``matrices``) K and M at every sample."""
     P, planar, N = b.P, b.planar, b.rigid.time_s.shape[0]
     dpn = 3 if planar else 6
     node_world = np.stack(b.positions, axis=1)  # (N, nn, 3)
@@ -561,15 +565,21 @@ def _assemble(b: _Builder, end_node: int, timoshenko: bool) -> ArmStructure:
             "the in-plane load)"
         )
     frame = _frame(b, node_fe[0], element_axes[0], bodies[0], timoshenko)
-    K, M = fem.assemble_series(frame, element_axes, bodies)
     F = fem.element_loads_to_global(frame, element_loads, element_axes) + fem.nodal_loads(frame, nodal)
+    K = M = np.zeros((0, F.shape[1], F.shape[1]))
+    if matrices:
+        K, M = fem.assemble_series(frame, element_axes, bodies)
     links = tuple(fem.RigidLink(m, s) for m, s in b.rigid_links)
     T = None
     if b.ties:
         vectors = [_tie_vector(t, v, node_fe) for t, v in b.ties]
         T = fem.constraint_transform(frame, [t for t, _ in b.ties], np.stack(vectors, axis=1))
-        K, M, F = T.reduce(K), T.reduce(M), T.reduce(F)
-        K, M = 0.5 * (K + np.swapaxes(K, 1, 2)), 0.5 * (M + np.swapaxes(M, 1, 2))
+        F = T.reduce(F)
+        if matrices:
+            K, M = T.reduce(K), T.reduce(M)
+            K, M = 0.5 * (K + np.swapaxes(K, 1, 2)), 0.5 * (M + np.swapaxes(M, 1, 2))
+        else:
+            K = M = np.zeros((0, F.shape[1], F.shape[1]))
     return ArmStructure(
         frame=frame,
         links=tuple(b.meshes),

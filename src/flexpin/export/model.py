@@ -133,6 +133,11 @@ def reference_solution(structure: ArmStructure, k: int, count: int = 3) -> tuple
         ((n, 3) elastic translation of every node in FE coordinates [m], (count,) frequencies [Hz]).
     """
     k = _sample(structure, k)
+    if len(structure.K) != len(structure.F):
+        raise UsageError(
+            "reference_solution: the structure holds its loads alone (a move's Result.structure); build "
+            "the sample with flexpin.elastic.whole_arm.build_structure(arm, rigid.take([k]))"
+        )
     u = fem.static(structure.K[k], structure.F[k])
     full = fem.expand(structure.frame, structure.frame_dofs(u[None], slice(k, k + 1))[0])
     trans = np.zeros((structure.frame.n_nodes, 3))

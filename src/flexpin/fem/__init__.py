@@ -35,7 +35,15 @@ from flexpin.fem.elements import (
 )
 from flexpin.fem.recovery import end_forces, nodal_displacements, section_forces, stresses
 from flexpin.fem.reduction import mode_acceleration, project, ritz_basis
-from flexpin.fem.series import factor_and_solve, periodic_series, quasistatic_series, transient_series
+from flexpin.fem.series import (
+    along_time,
+    factor_and_solve,
+    lagrange_weights,
+    march_from_rest,
+    periodic_series,
+    quasistatic_series,
+    transient_series,
+)
 from flexpin.fem.solvers import (
     SeriesResult,
     buckling,
@@ -79,6 +87,9 @@ __all__ = [
     "nodal_loads",
     "periodic",
     "periodic_series",
+    "march_from_rest",
+    "lagrange_weights",
+    "along_time",
     "point_load_local",
     "project",
     "quasistatic_series",

@@ -1,9 +1,10 @@
-"""Solvers for a time-periodic system given at N samples over one period: quasi-static, transient, periodic.
+"""Solvers for a time-varying system given at samples: quasi-static, transient, periodic, a march from rest.
 
 M(t) u'' + C(t) u' + K(t) u = f(t), with (N, nf, nf) stacks at t_k = k T / N. Between samples (with
-``substeps`` Newmark steps per interval) the matrices and loads are interpolated linearly in time (K
-and C of a march from rest optionally cubically), or the step maps trigonometrically (smooth motions
-resolved by the samples).
+``substeps`` Newmark steps per interval) the matrices and loads are interpolated linearly in time, or
+the step maps trigonometrically (smooth motions resolved by the samples). A march from rest
+(:func:`march_from_rest`, a move) takes its matrices at a subset of the samples and interpolates the
+step maps between them cubically (they turn with the links), the loads linearly.
 The periodic steady state is the fixed point of the one-period Newmark map (shooting): the march
 carries the Newmark predictors y = (p, q) = (c0 u + c1 v + a, c2 u + v), which hold the whole state;
 y_N = Phi y_0 + b (Phi the monodromy matrix, propagated as a block of 2 nf unit columns through the N
@@ -36,6 +37,9 @@ __all__ = [
     "quasistatic_series",
     "transient_series",
     "periodic_series",
+    "march_from_rest",
+    "lagrange_weights",
+    "along_time",
 ]
 
 Array = NDArray[np.float64]
@@ -65,45 +69,58 @@ def _inputs(M: ArrayLike, C: ArrayLike | None, K: ArrayLike, F: ArrayLike, perio
     return f, Ks, Ms, Cs, n, nf
 
 
+def lagrange_weights(nodes: ArrayLike, targets: ArrayLike, still_from: int | None = None) -> sp.csr_matrix:
+    """The (len(targets), len(nodes)) weights of 4-point Lagrange interpolation in time.
+
+    A target in [nodes[i], nodes[i + 1]] takes the nodes i - 1 .. i + 2, the stencil moved inwards at the
+    ends (one-sided in the first and last intervals); with 2 or 3 nodes the interpolation is linear,
+    with 1 constant. Error O(dt^4): a matrix that turns with its link (R K R^T) is interpolated without
+    the transverse leak of its axial stiffness that linear interpolation makes (about EA (omega dt)^2 / 4
+    of spurious tension on a link turning at omega).
+
+    Args:
+        nodes: (n,) increasing node times (any unit; targets in the same one).
+        targets: (m,) times within [nodes[0], nodes[-1]].
+        still_from: A node index from which the values are all equal (the arm at rest): targets at or
+            after that node take its value (a stencil reaching back into the motion would make the
+            rest wiggle).
+    """
+    x, t = np.asarray(nodes, dtype=float), np.asarray(targets, dtype=float)
+    n, m = len(x), len(t)
+    if n == 1:
+        return sp.csr_matrix((np.ones(m), (np.arange(m), np.zeros(m, dtype=int))), shape=(m, 1))
+    i = np.clip(np.searchsorted(x, t, side="right") - 1, 0, n - 2)  # interval of each target
+    width = 4 if n >= 4 else 2
+    start = np.clip(i - 1, 0, n - 4) if width == 4 else i
+    stencil = start[:, None] + np.arange(width)[None, :]
+    xs = x[stencil]
+    w = np.ones((m, width))
+    for j in range(width):
+        for k in range(width):
+            if k != j:
+                w[:, j] *= (t - xs[:, k]) / (xs[:, j] - xs[:, k])
+    if still_from is not None:
+        rest = i >= still_from
+        stencil[rest], w[rest] = still_from, 0.0
+        w[rest, 0] = 1.0
+    rows = np.repeat(np.arange(m), width)
+    return sp.csr_matrix((w.ravel(), (rows, stencil.ravel())), shape=(m, n))
+
+
 def _interp(A: Array, n: int, s: int) -> Array:
-    """Values at the ends of the n s > n steps of one period: t = (j + 1) h, j = 0..n s - 1 (periodic)."""
+    """Values at the ends of the n s > n steps of one period, linear in time (periodic)."""
     if len(A) == 1:
         return A
-    theta = (np.arange(1, s + 1) / s)[None, :]
-    k = np.arange(n)[:, None]
-    lo, hi = A[k], A[(k + 1) % n]
-    th = theta.reshape((1, s) + (1,) * (A.ndim - 1))
-    out = (1.0 - th) * lo[:, None] + th * hi[:, None]
-    return out.reshape((n * s,) + A.shape[1:])
+    theta = np.arange(1, s + 1) / s
+    cols = np.stack([np.repeat(np.arange(n), s), np.repeat((np.arange(n) + 1) % n, s)], -1)
+    vals = np.stack([np.tile(1.0 - theta, n), np.tile(theta, n)], -1)
+    W = sp.csr_matrix((vals.ravel(), (np.repeat(np.arange(n * s), 2), cols.ravel())), shape=(n * s, n))
+    return along_time(W, A)
 
 
-def _interp_cubic(A: Array, n: int, s: int) -> Array:
-    """Values at the ends of the n s steps by 4-point Lagrange interpolation in time (not periodic).
-
-    Interval k uses the samples k - 1 .. k + 2, moved inwards at the ends (the first and last intervals
-    use one-sided stencils; the interval from the last sample back to the first, which a march from
-    rest never takes, is linear). Error O(dt^4): a matrix that turns with its link (R K R^T) is
-    interpolated without the transverse leak of its axial stiffness that linear interpolation makes,
-    about EA (omega dt)^2 / 4 of spurious tension on a link turning at omega.
-    """
-    if len(A) == 1 or n < 4:
-        return _interp(A, n, s)
-    theta = np.arange(1, s + 1) / s  # (s,)
-    k = np.arange(n - 1)
-    start = np.clip(k - 1, 0, n - 4)  # (n - 1,) first stencil sample
-    x = (k - start)[:, None] + theta[None, :]  # (n - 1, s) position in the stencil, 0..3
-    nodes = np.arange(4.0)
-    w = np.ones((n - 1, s, 4))
-    for j in range(4):  # Lagrange basis on the nodes 0, 1, 2, 3
-        for m in range(4):
-            if m != j:
-                w[..., j] *= (x - nodes[m]) / (nodes[j] - nodes[m])
-    shape = (n - 1, s) + (1,) * (A.ndim - 1)
-    out = w[..., 0].reshape(shape) * A[start][:, None]
-    for j in range(1, 4):
-        out += w[..., j].reshape(shape) * A[start + j][:, None]
-    last = _interp(A[[n - 1, 0]], 2, s)[:s]  # the wrap-around interval: linear
-    return np.concatenate([out.reshape(((n - 1) * s,) + A.shape[1:]), last])
+def along_time(W: sp.spmatrix, A: Array) -> Array:
+    """The time weights W (m, n) (:func:`lagrange_weights`) along the first axis of a stack A (n, ...)."""
+    return np.asarray(W @ A.reshape(len(A), -1)).reshape((W.shape[0],) + A.shape[1:])
 
 
 def _step_operators(
@@ -117,20 +134,18 @@ def _step_operators(
     trigonometric interpolation the maps at the samples, interpolated to the n s step instants
     (:func:`flexpin.base.fourier.resample`, shift 1).
     """
-    if interpolation not in ("linear", "cubic", "trigonometric"):
-        raise ModelError(f"interpolation must be 'linear', 'cubic' or 'trigonometric', got {interpolation!r}")
+    if interpolation not in ("linear", "trigonometric"):
+        raise ModelError(f"interpolation must be 'linear' or 'trigonometric', got {interpolation!r}")
     c0, c2 = 4.0 / h**2, 2.0 / h
-    trigonometric = s > 1 and interpolation == "trigonometric"
-    if s > 1 and not trigonometric:
-        turning = _interp_cubic if interpolation == "cubic" else _interp  # K and C turn with the links
-        Ms, Cs, Ks, f = _interp(Ms, n, s), turning(Cs, n, s), turning(Ks, n, s), _interp(f, n, s)
+    if s > 1 and interpolation == "linear":
+        Ms, Cs, Ks, f = (_interp(A, n, s) for A in (Ms, Cs, Ks, f))
     G = np.linalg.inv(Ks + c2 * Cs + c0 * Ms)
     count, nf = f.shape
     H = np.empty((count, nf, 2 * nf + 1))
     np.matmul(G, Ms, out=H[..., :nf])
     np.matmul(G, Cs, out=H[..., nf : 2 * nf])
     H[..., -1] = np.einsum("nij,nj->ni", np.broadcast_to(G, (count, nf, nf)), f)
-    if trigonometric:
+    if s > 1 and interpolation == "trigonometric":
         return resample(H, n * s), 1
     return H, 1 if s == 1 else 0
 
@@ -188,6 +203,41 @@ def _march(
     return kept[:, 0], kept[:, 1], kept[:, 2]
 
 
+def _march_still(H: Array, h: float, s: int, samples: int, p: Array, q: Array) -> tuple[Array, Array, Array]:
+    """The Newmark march of one constant step map H (nf, 2 nf + 1) over ``samples`` sample intervals.
+
+    The state y = (p, q) obeys y' = A y + b each step; s steps are one affine map (A^s, the sum of
+    A^i b), so the rest of a move costs a product a sample rather than s. Exactly the steps of
+    :func:`_march` (to rounding).
+
+    Returns:
+        u, p, q (samples, nf) at the ends of the sample intervals.
+    """
+    nf = p.size
+    c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
+    Hy, hb = H[:, : 2 * nf], H[:, -1]
+    eye = np.eye(nf)
+    A = np.block(
+        [
+            [4.0 * c0 * Hy[:, :nf] - eye, 4.0 * c0 * Hy[:, nf:] - c1 * eye],
+            [2.0 * c2 * Hy[:, :nf], 2.0 * c2 * Hy[:, nf:] - eye],
+        ]
+    )
+    b = np.concatenate([4.0 * c0 * hb, 2.0 * c2 * hb])
+    A_pre, b_pre = np.eye(2 * nf), np.zeros(2 * nf)  # s - 1 steps: to the step before a sample
+    for _ in range(s - 1):
+        A_pre, b_pre = A @ A_pre, A @ b_pre + b
+    A_all, b_all = A @ A_pre, A @ b_pre + b  # s steps
+    z = A_pre @ np.concatenate([p, q]) + b_pre  # the state one step before the first sample
+    out = np.empty((samples, 2 * nf))
+    for k in range(samples):
+        out[k] = z
+        z = A_all @ z + b_all
+    u = out @ Hy.T + hb
+    y = out @ A.T + b
+    return u, y[:, :nf], y[:, nf:]
+
+
 @dataclass(frozen=True)
 class CholeskyFactors:
     """Lower Cholesky factors of an (N, nf, nf) stiffness stack, kept for more solves with it.
@@ -211,6 +261,12 @@ class CholeskyFactors:
         for row, k in enumerate(which):
             out[row] = trs(self.factors[0 if single else k], f[row], lower=1)[0]
         return out
+
+    def solve_many(self, f: Array, sample: int) -> Array:
+        """K_sample^-1 f for every row of f (m, nf): one LAPACK call with m right-hand sides."""
+        trs = lapack.dpbtrs if self.banded else lapack.dpotrs
+        factor = self.factors[0 if len(self.factors) == 1 else sample]
+        return np.asarray(trs(factor, np.ascontiguousarray(f.T), lower=1)[0]).T
 
 
 #: Samples per chunk when the band of a stack is found (bounds the temporary boolean array).
@@ -359,51 +415,6 @@ def _cholesky_solves(Ks: Array, f: Array) -> tuple[Array, CholeskyFactors] | Non
     return u, CholeskyFactors(tuple(factors), banded)
 
 
-def _held_operators(
-    Ms: Array, Cs: Array, Ks: Array, f: Array, h: float, n: int, s: int
-) -> tuple[Array, Array]:
-    """Per sample interval the maps [G M | G C] of its mid-interval matrices, per step the load term G f.
-
-    Interval k (samples k, k + 1) holds M, C, K at their mean over the interval, G = (K + c2 C + c0 M)^-1
-    with them; the loads stay linear in time, ``g_j = G f(t_(j+1))`` for the s steps of the interval.
-    One inversion per interval (not per step): for a move marched in many steps per output sample.
-    """
-    c0, c2 = 4.0 / h**2, 2.0 / h
-
-    def mid(A: Array) -> Array:
-        return A if len(A) == 1 else 0.5 * (A[:-1] + A[1:])
-
-    Mm, Cm, Km = mid(Ms), mid(Cs), mid(Ks)
-    G = np.linalg.inv(Km + c2 * Cm + c0 * Mm)
-    count = max(len(G), 1)
-    intervals = n - 1
-    G = np.broadcast_to(G, (intervals, *G.shape[1:])) if count == 1 else G
-    HM = np.concatenate([G @ np.broadcast_to(Mm, G.shape), G @ np.broadcast_to(Cm, G.shape)], axis=2)
-    theta = np.arange(1, s + 1) / s
-    loads = (1.0 - theta)[None, :, None] * f[:-1, None] + theta[None, :, None] * f[1:, None]  # (n-1, s, nf)
-    g = np.einsum("kij,ksj->ksi", G, loads).reshape(intervals * s, -1)
-    return np.ascontiguousarray(HM), g
-
-
-def _march_held(HM: Array, g: Array, h: float, s: int, p: Array, q: Array) -> tuple[Array, Array, Array]:
-    """March the held maps (:func:`_held_operators`) from the predictors (p, q) (nf,); kept every s steps.
-
-    Returns u, p, q (n - 1, nf) at the samples 1..n-1.
-    """
-    c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
-    nf = p.size
-    intervals = len(HM)
-    out = np.empty((3, intervals, nf))
-    pq = np.concatenate([p, q])
-    for k in range(intervals):
-        H = HM[k]
-        for j in range(k * s, (k + 1) * s):
-            u = H @ pq + g[j]
-            pq = np.concatenate([4.0 * c0 * u - pq[:nf] - c1 * pq[nf:], 2.0 * c2 * u - pq[nf:]])
-        out[0, k], out[1, k], out[2, k] = u, pq[:nf], pq[nf:]
-    return out[0], out[1], out[2]
-
-
 def transient_series(
     M: ArrayLike,
     C: ArrayLike | None,
@@ -429,14 +440,8 @@ def transient_series(
         v0: (nf,) velocity at t = 0 (default 0).
         substeps: Newmark steps per sample interval.
         interpolation: Between samples, ``"linear"``: matrices and loads linear in time;
-            ``"cubic"`` (a march from rest, not periodic): K and C by 4-point Lagrange interpolation
-            in time, M and the loads linear (no transverse leak of the axial stiffness of fast-turning
-            links; the loads may have kinks);
             ``"trigonometric"``: the step maps interpolated trigonometrically (exact for smooth
-            periodic data resolved by the samples, see :func:`flexpin.base.fourier.spectral_tail`);
-            ``"held"`` (one cycle only: a motion that is not periodic): the matrices of each sample
-            interval held at their mean over it, the loads linear in time (one inversion per interval
-            instead of one per step).
+            periodic data resolved by the samples, see :func:`flexpin.base.fourier.spectral_tail`).
 
     Returns:
         u, v, a at the sample instants of every cycle: (cycles N, nf), t = 0 .. (cycles N - 1) T / N.
@@ -444,8 +449,6 @@ def transient_series(
     f, Ks, Ms, Cs, n, nf = _inputs(M, C, K, F, period_s, substeps)
     if int(cycles) < 1:
         raise ModelError(f"transient_series: cycles must be >= 1, got {cycles!r}")
-    if interpolation == "held" and (int(cycles) != 1 or n < 2):
-        raise ModelError("transient_series: 'held' interpolation marches one cycle of at least 2 samples")
     s = int(substeps)
     h = period_s / (n * s)
     u = np.zeros(nf) if u0 is None else np.asarray(u0, dtype=float).reshape(nf)
@@ -453,11 +456,6 @@ def transient_series(
     a = _initial_acc(Ms, Cs, Ks, f[0], u, v)
     c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
     p, q = c0 * u + c1 * v + a, c2 * u + v
-    if interpolation == "held":
-        HM, g = _held_operators(Ms, Cs, Ks, f, h, n, s)
-        U, P, Q = _march_held(HM, g, h, s, p, q)
-        U, P, Q = (np.concatenate([x[None], X]) for x, X in ((u, U), (p, P), (q, Q)))
-        return SeriesResult(np.arange(n) * period_s / n, *_states(U, P, Q, h))
     H, shift = _step_operators(Ms, Cs, Ks, f, h, n, s, interpolation)
     total = int(cycles) * n
     U, P, Q = _march(H, shift, h, (total - 1) * s, s, p[:, None], q[:, None], np.ones(1))
@@ -484,7 +482,7 @@ def periodic_series(
         period_s: T [s].
         substeps: Newmark steps per sample interval.
         interpolation: Between samples, ``"linear"`` or ``"trigonometric"`` as for
-            :func:`transient_series` (``"cubic"`` is not periodic: refused).
+            :func:`transient_series`.
 
     Returns:
         u, v, a at the N samples of the periodic orbit.
@@ -496,10 +494,6 @@ def periodic_series(
     _check_restrained(Ks[0])
     s = int(substeps)
     h = period_s / (n * s)
-    if interpolation == "cubic":
-        raise ModelError(
-            "periodic_series: interpolation 'cubic' is for a march from rest; use 'linear' or 'trigonometric'"
-        )
     H, shift = _step_operators(Ms, Cs, Ks, f, h, n, s, interpolation)
     # one march of 2 nf + 1 columns: the unit predictor states y = (p, q) and last the loads from y = 0,
     # kept at the samples when that is small (else only at the end, and the orbit marched once more)
@@ -525,3 +519,83 @@ def periodic_series(
         y1 = np.ones(1)
     u, p, q = (np.roll(X @ y1, 1, axis=0) for X in (U, P, Q))
     return SeriesResult(np.arange(n) * period_s / n, *_states(u, p, q, h))
+
+
+def march_from_rest(
+    M: ArrayLike,
+    C: ArrayLike | None,
+    K: ArrayLike,
+    F: ArrayLike,
+    step_s: float,
+    u0: ArrayLike | None = None,
+    substeps: int = 1,
+    nodes: ArrayLike | None = None,
+    still_from: int | None = None,
+) -> SeriesResult:
+    """Newmark average acceleration once over the samples of a motion that is not periodic (a move).
+
+    The matrices are given at node samples, the loads at every sample t_k = k ``step_s``. Each step's
+    map [G M | G C] (G = (K + c2 C + c0 M)^-1) is formed at the nodes, one inversion a node, and
+    interpolated to the step ends by 4-point Lagrange interpolation (:func:`lagrange_weights`): the
+    matrices turn with the links, and linear interpolation would leak a fast-turning slender link's
+    axial stiffness into its bending. The load term G f is formed at the samples (G interpolated there)
+    and is linear in time between them, so a kink of the loads at a sample stays a kink.
+
+    Args:
+        M: (n_nodes, nf, nf) mass at the nodes, or one (nf, nf) matrix.
+        C: Damping, same shapes, or ``None``.
+        K: Stiffness, same shapes.
+        F: (N, nf) loads at the samples.
+        step_s: The sample interval [s].
+        u0: (nf,) displacement at t = 0 (default 0), at rest; a_0 from equilibrium.
+        substeps: Newmark steps per sample interval.
+        nodes: (n_nodes,) increasing sample indices of the matrices, 0 first and N - 1 last (default
+            every sample).
+        still_from: The index (into ``nodes``) of a node from which the matrices stay those of a rest;
+            between the nodes after it they are constant.
+
+    Returns:
+        u, v, a at the N samples, t = 0 .. (N - 1) ``step_s``.
+    """
+    f = np.asarray(F, dtype=float)
+    if f.ndim != 2 or len(f) < 2:
+        raise ModelError(f"march_from_rest: loads F must be (N >= 2, nf), got {f.shape}")
+    n, nf = f.shape
+    at = np.arange(n) if nodes is None else np.asarray(nodes)
+    count = len(at)
+    if at.ndim != 1 or at[0] != 0 or at[-1] != n - 1 or np.any(np.diff(at) <= 0):
+        raise ModelError(f"march_from_rest: nodes must increase from sample 0 to sample {n - 1}")
+    Ks, Ms, Cs = (_stack(A, count, nf, f"march_from_rest: {k}") for A, k in ((K, "K"), (M, "M"), (C, "C")))
+    if not step_s > 0.0 or int(substeps) < 1:
+        raise ModelError(
+            f"march_from_rest: step_s > 0 and substeps >= 1 needed, got {step_s!r}, {substeps!r}"
+        )
+    s = int(substeps)
+    h = step_s / s
+    c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
+    u = np.zeros(nf) if u0 is None else np.asarray(u0, dtype=float).reshape(nf)
+    v = np.zeros(nf)
+    a = _initial_acc(Ms, Cs, Ks, f[0], u, v)
+    G = np.linalg.inv(Ks + c2 * Cs + c0 * Ms)
+    maps = np.concatenate(np.broadcast_arrays(G @ Ms, G @ Cs), axis=2)
+    node_at = at if len(maps) > 1 else at[:1]
+    G_samples = along_time(lagrange_weights(node_at, np.arange(n), still_from), G)
+    g = np.einsum("nij,nj->ni", G_samples, f)
+    # the final rest (matrices and loads constant from sample `rest` on) is marched a sample at a time
+    rest = n - 1
+    if still_from is not None and len(maps) > 1 and np.all(f[at[still_from] :] == f[-1]):
+        rest = int(at[still_from])
+    steps = rest * s
+    ends = np.arange(1, steps + 1) / s  # step ends, in samples
+    H = np.empty((steps, nf, 2 * nf + 1))
+    H[..., : 2 * nf] = along_time(lagrange_weights(node_at, ends, still_from), maps)
+    theta = (np.arange(1, s + 1) / s)[None, :, None]
+    H[..., -1] = ((1.0 - theta) * g[:rest, None] + theta * g[1 : rest + 1, None]).reshape(steps, nf)
+    p, q = c0 * u + c1 * v + a, c2 * u + v
+    U, P, Q = _march(H, 0, h, steps, s, p[:, None], q[:, None], np.ones(1))
+    U, P, Q = (np.concatenate([x[None], X[..., 0]]) for x, X in ((u, U), (p, P), (q, Q)))
+    if rest < n - 1:
+        held = np.concatenate([maps[-1 if still_from is None else still_from], g[-1, :, None]], axis=1)
+        tail = _march_still(held, h, s, n - 1 - rest, P[-1], Q[-1])
+        U, P, Q = (np.concatenate([X, T]) for X, T in zip((U, P, Q), tail, strict=True))
+    return SeriesResult(np.arange(n) * step_s, *_states(U, P, Q, h))

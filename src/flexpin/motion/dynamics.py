@@ -9,7 +9,7 @@ Every body's loads are checked against its rate of momentum (:mod:`flexpin.motio
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -68,6 +68,19 @@ class RigidMotion:
         for name in ("time_s", *_SHAPES):
             want = (n,) + tuple(dims[d] if isinstance(d, str) else d for d in _SHAPES.get(name, ()))
             object.__setattr__(self, name, readonly(getattr(self, name), want, f"RigidMotion.{name}"))
+
+    def take(self, index: slice | NDArray[np.int64]) -> RigidMotion:
+        """The same motion at a subset of its samples (e.g. ``slice(0, 1)``: the first one)."""
+        return replace(self, **{name: getattr(self, name)[index] for name in ("time_s", *_SHAPES)})
+
+    def still_from(self) -> int:
+        """The first sample of the final rest: from it on every sample is the last one (its time aside)."""
+        moving = np.zeros(self.time_s.size, dtype=bool)
+        for name in _SHAPES:
+            a = getattr(self, name)
+            moving |= np.any((a != a[-1]).reshape(len(a), -1), axis=1)
+        changed = np.flatnonzero(moving)
+        return int(changed[-1]) + 1 if changed.size else 0
 
     def __repr__(self) -> str:
         return (
