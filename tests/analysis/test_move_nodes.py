@@ -1,8 +1,9 @@
 """A move's matrices at nodes (every few samples, one in the final rest) against every sample's.
 
-The loads act at every output sample; K, M and the damping are built at the nodes of
-:func:`flexpin.analysis.moves.move_nodes` and interpolated between them. With a node at every sample
-the analysis is the one that builds the arm at every sample, so the nodes' answer is checked against it.
+The loads act at every output sample; K, M and the damping are built at nodes and interpolated between
+them (first spaced by :func:`flexpin.analysis.moves.move_nodes`, narrowed while the stiffness check at
+the middle samples fails). With a node at every sample the analysis is the one that builds the arm at
+every sample, so the nodes' answer is checked against it.
 """
 
 from __future__ import annotations
@@ -11,10 +12,11 @@ import numpy as np
 import pytest
 
 import flexpin
-import flexpin.analysis.moves as moves
-from flexpin.analysis.moves import move_nodes, uniform_nodes
+import flexpin.analysis.pipeline as pipeline
+from flexpin.analysis.moves import check_samples, move_nodes, stiffness_miss, uniform_nodes
+from flexpin.elastic.whole_arm import build_structure
 from flexpin.motion.dynamics import rigid_motion
-from flexpin.study import load_study, with_overrides
+from flexpin.study import load_study
 from tests.helpers import EXAMPLES
 
 KEYS = ("max_deflection_during_move_m", "residual_vibration_m")
@@ -23,7 +25,7 @@ KEYS = ("max_deflection_during_move_m", "residual_vibration_m")
 def _every_sample(study, monkeypatch):
     """The analysis with a node at every output sample."""
     with monkeypatch.context() as m:
-        m.setattr(moves, "NODE_TURN_RAD", 1e-12)
+        m.setattr(pipeline, "MOVE_STIFFNESS_MISS", 0.0)  # no spacing passes: a node at every sample
         return flexpin.analyze(study)
 
 
@@ -41,21 +43,33 @@ def test_seed_move_at_its_nodes_is_the_move_at_every_sample(monkeypatch):
     its largest (measured 8.8e-6)."""
     study = load_study(EXAMPLES / "seed_move.toml")
     r = flexpin.analyze(study)
-    nodes = move_nodes(r.rigid, r.structure)
+    nodes = move_nodes(r.rigid)
     assert nodes.built < 100 and nodes.nodes[-1] == r.time_s.size - 1
     assert np.all(np.diff(nodes.nodes[: nodes.still_from]) <= 3)
     assert r.time_s[nodes.nodes[nodes.still_from]] >= 0.25  # the nodes after it lie in the hold
     _agree(r, _every_sample(study, monkeypatch), 1e-4)
 
 
-def test_a_trapezoid_keeps_a_node_at_every_moving_sample(monkeypatch):
-    """The trapezoid's acceleration steps: its frames are not smooth enough for cubic interpolation across
-    them (the check refines to every sample while it moves), and the answer is every sample's."""
+def test_the_stiffness_check_weighs_the_interpolation_by_the_response():
+    """At the seed move's nodes (every 3rd sample) the interpolated K changes the quasi-static deflection
+    at the middle samples by 7.4e-5 (below the 1e-4 allowed); at every 6th by about 16 times that."""
+    r = flexpin.analyze(load_study(EXAMPLES / "seed_move.toml"))
+    spatial = r.model == "spatial"
+    misses = []
+    for m in (3, 6):
+        nodes = uniform_nodes(r.time_s.size, m, r.rigid.still_from())
+        structure = build_structure(r.arm, r.rigid.take(nodes.nodes[: nodes.built]), spatial=spatial)
+        checks = check_samples(nodes, pipeline.MOVE_CHECKS)
+        assert 0 < checks.size <= pipeline.MOVE_CHECKS and not np.isin(checks, nodes.nodes).any()
+        at = build_structure(r.arm, r.rigid.take(checks), spatial=spatial)
+        misses.append(stiffness_miss(structure, nodes, at, checks))
+    assert misses[0] < pipeline.MOVE_STIFFNESS_MISS < misses[1]
+    assert 8.0 < misses[1] / misses[0] < 40.0
+
+
+def test_a_trapezoid_at_its_nodes_is_the_move_at_every_sample(monkeypatch):
     study = load_study(EXAMPLES / "seed_move.toml", {"trajectory.law": "trapezoid"})
-    r = flexpin.analyze(study)
-    nodes = move_nodes(r.rigid, r.structure)
-    assert np.all(np.diff(nodes.nodes[: nodes.still_from]) == 1) and nodes.built < r.time_s.size
-    _agree(r, _every_sample(study, monkeypatch), 1e-9)
+    _agree(flexpin.analyze(study), _every_sample(study, monkeypatch), 1e-4)
 
 
 def test_ur5_move_with_a_payload_body_at_its_nodes_is_the_move_at_every_sample(monkeypatch):
@@ -64,9 +78,9 @@ def test_ur5_move_with_a_payload_body_at_its_nodes_is_the_move_at_every_sample(m
     _agree(flexpin.analyze(study), _every_sample(study, monkeypatch), 1e-4)
 
 
-def test_a_slow_small_move_is_refined_by_its_interpolation_check(monkeypatch):
-    """A 0.05 rad move over 2 s turns the links by less than the node turn over the whole move, so the turn
-    alone would leave two nodes (linear interpolation); the frames' interpolation check refines them."""
+def test_a_slow_small_move_is_refined_by_its_stiffness_check(monkeypatch):
+    """A 0.05 rad move over 2 s at 2 ms: the first guess (a 0.02 rad turn between nodes) spaces its nodes
+    213 samples apart; the stiffness check narrows them, and the answer is every sample's."""
     study = load_study(
         EXAMPLES / "seed_move.toml",
         {
@@ -76,12 +90,18 @@ def test_a_slow_small_move_is_refined_by_its_interpolation_check(monkeypatch):
             "trajectory.output_step_s": 0.002,
         },
     )
+    calls = []
+    real = pipeline.stiffness_miss
+
+    def spy(*args):
+        calls.append(real(*args))
+        return calls[-1]
+
+    monkeypatch.setattr(pipeline, "stiffness_miss", spy)
     r = flexpin.analyze(study)
-    coarse = uniform_nodes(r.time_s.size, r.time_s.size - 1, r.rigid.still_from())
-    assert len(coarse.nodes) <= 4
-    assert moves._interpolation_leak(r.structure, coarse) > moves.NODE_LEAK
-    nodes = move_nodes(r.rigid, r.structure)
-    assert len(nodes.nodes) > 4 and moves._interpolation_leak(r.structure, nodes) <= moves.NODE_LEAK
+    assert len(move_nodes(r.rigid).nodes) <= 8
+    assert len(calls) >= 2 and calls[0] > pipeline.MOVE_STIFFNESS_MISS >= calls[-1]
+    monkeypatch.undo()
     _agree(r, _every_sample(study, monkeypatch), 1e-4)
 
 
@@ -110,3 +130,24 @@ def test_a_move_ending_in_motion_has_nodes_to_its_last_sample():
     nodes = uniform_nodes(n, 7, n - 1)
     assert nodes.still_from is None and nodes.built == len(nodes.nodes)
     assert nodes.nodes[-1] == n - 1 and list(nodes.nodes[:3]) == [0, 7, 14]
+
+
+def test_a_move_with_rigid_links_and_a_hinged_spring_keeps_its_static_end(monkeypatch):
+    """A rigid link between flexible ones (a master-slave tie) and a spring whose axis turns (a hinge):
+    the move's static end deflection is the quasi-static deflection of its last pose, and the nodes'
+    answer is every sample's."""
+    over = {
+        "trajectory.output_step_s": 0.005,
+        "links.flexible": ["upper_arm_link", "wrist_2_link"],
+        "joints.stiffness_nm_rad": {"wrist_1_joint": 1.2e5},
+    }
+    study = load_study(EXAMPLES / "ur5_move.toml", over)
+    r = flexpin.analyze(study)
+    assert r.structure.rigid_links and r.structure.frame.springs
+    quasi = flexpin.analyze(
+        load_study(EXAMPLES / "ur5_move.toml", {**over, "analysis.method": "quasistatic"})
+    )
+    end = quasi.deflection_m[-1]
+    np.testing.assert_allclose(r.static_end_deflection_m, end, rtol=0, atol=1e-9 * np.linalg.norm(end))
+    assert r.equilibrium_residual < 1e-8
+    _agree(r, _every_sample(study, monkeypatch), 1e-4)

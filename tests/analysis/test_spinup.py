@@ -108,9 +108,9 @@ def test_geometric_stiffness_follows_southwell(stiffened):
 
 @pytest.mark.slow
 def test_spinup_at_the_examples_step_matches_the_reference():
-    """At the example's 10 ms output (10 elements, 96 Newmark steps per third-mode period, K and C cubic
+    """At the example's 10 ms output (10 elements, 96 Newmark steps per third-mode period, the step maps cubic
     between the samples) the minimum is within 1 % and 0.05 s of the 1 ms reference (-0.7536 m, 6.547 s);
-    measured -0.7498 m at 6.51 s."""
+    measured -0.7519 m at 6.53 s."""
     t, lag = _lag(flexpin.analyze(flexpin.load_study(SPINUP, {"analysis.geometric_stiffness": True})))
     k = int(np.argmin(lag))
     assert lag[k] == pytest.approx(-0.7536, rel=0.01)

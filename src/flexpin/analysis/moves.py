@@ -25,10 +25,11 @@ from flexpin.study.spec import Study, TrajectorySpec
 
 __all__ = [
     "MoveMetrics",
-    "NODE_LEAK",
     "NODE_TURN_RAD",
     "move_metrics",
+    "check_samples",
     "move_nodes",
+    "stiffness_miss",
     "uniform_nodes",
     "rest_joint_motion",
     "rest_path",
@@ -79,52 +80,29 @@ def rest_path(path: TaskPath, payload: Any) -> TaskPath:
     return replace(first, velocity_m_s=zeros, acceleration_m_s2=zeros, payload_force_n=F, payload_moment_nm=M)
 
 
-#: The largest angle [rad] a link turns between two nodes of a move's matrices (the first guess of their
-#: spacing, which :data:`NODE_LEAK` then bounds).
+#: The largest angle [rad] a link turns between two nodes of a move's matrices at first (the
+#: analysis then checks the stiffness between them, :func:`stiffness_miss`, and narrows the spacing).
 NODE_TURN_RAD = 0.02
 
-#: The largest stiffness the interpolation of a move's matrices between its nodes may leak, relative to
-#: an element's bending stiffness: an element frame interpolated with an error eps leaks about
-#: eps EA / l of axial stiffness across, against 12 EI / l^3 of bending stiffness. At 1e-5 the seed
-#: arm's fast move and the UR5's move keep every sample's deflection to 1e-5 of its largest (nodes
-#: every 3rd and 6th sample).
-NODE_LEAK = 1e-5
 
+def move_nodes(rigid: Any, turn_rad: float | None = None) -> MoveNodes:
+    """A first guess of the samples at which a move's matrices are built: every m-th, few at rest.
 
-def move_nodes(rigid: Any, loads: Any, turn_rad: float | None = None, leak: float | None = None) -> MoveNodes:
-    """The output samples at which a move's matrices are built: every m-th while it moves, few at rest.
-
-    m starts as the count of sample intervals over which no link turns by more than ``turn_rad``
-    (default :data:`NODE_TURN_RAD`) at the largest angular rate of the motion; when the cubic
-    interpolation (:func:`flexpin.fem.lagrange_weights`) of the element frames, the spring axes and the
-    node positions between nodes that far apart misses them at some sample by more than ``leak``
-    (default :data:`NODE_LEAK`, see there; on unit vectors and relative to the arm's extent), m is
-    bisected down to a spacing that does not. In the final rest (every sample the same) two nodes carry
-    the stencil of the last moving interval and one more the last sample; only the first is built.
+    m is the largest count of sample intervals over which no link turns by more than ``turn_rad``
+    (default :data:`NODE_TURN_RAD`) at the largest angular rate of the motion. In the final rest (every
+    sample the same) two nodes carry the stencil of the last moving interval and one more the last
+    sample; only the first of them is built.
 
     Args:
         rigid: The :class:`~flexpin.motion.dynamics.RigidMotion` at the output samples (equally spaced).
-        loads: The arm at every output sample (its loads alone: its frames and positions are read).
         turn_rad: The largest turn between two nodes [rad].
-        leak: The largest relative leak.
     """
     n = rigid.time_s.size
     turn = NODE_TURN_RAD if turn_rad is None else float(turn_rad)
-    bound = NODE_LEAK if leak is None else float(leak)
     rate = float(np.linalg.norm(rigid.omega_world, axis=-1).max(initial=0.0))
     dt = float(rigid.time_s[1] - rigid.time_s[0]) if n > 1 else 1.0
     m = n - 1 if rate * dt * (n - 1) <= turn else int(turn / (rate * dt))
-    still = rigid.still_from()
-    best, m = 1, max(1, m)
-    if _interpolation_leak(loads, uniform_nodes(n, m, still)) <= bound:
-        return uniform_nodes(n, m, still)
-    while m - best > 1:  # bisect: the leak grows with the spacing
-        mid = (best + m) // 2
-        if _interpolation_leak(loads, uniform_nodes(n, mid, still)) <= bound:
-            best = mid
-        else:
-            m = mid
-    return uniform_nodes(n, best, still)
+    return uniform_nodes(n, max(1, m), rigid.still_from())
 
 
 def uniform_nodes(n: int, m: int, still: int) -> MoveNodes:
@@ -139,34 +117,33 @@ def uniform_nodes(n: int, m: int, still: int) -> MoveNodes:
     return MoveNodes(nodes, first_rest + 1, first_rest)
 
 
-def _interpolation_leak(loads: Any, nodes: MoveNodes) -> float:
-    """How far the interpolation between ``nodes`` misses the arm's geometry at its samples (relative).
+def check_samples(nodes: MoveNodes, count: int) -> NDArray[np.int64]:
+    """The middle samples of up to ``count`` node intervals, evenly over the moving part (not the rest)."""
+    moving = nodes.nodes[: (nodes.still_from if nodes.still_from is not None else len(nodes.nodes) - 1) + 1]
+    middle = (moving[:-1] + moving[1:]) // 2
+    middle = middle[middle > moving[:-1]]  # intervals of one sample have none
+    if middle.size > count:
+        middle = middle[np.linspace(0, middle.size - 1, count).round().astype(int)]
+    return np.unique(middle)
 
-    Element frames weighted by A l^2 / (12 I) (axial stiffness leaked across, against the element's
-    bending stiffness), spring axes as unit vectors, node positions relative to the arm's extent.
+
+def stiffness_miss(structure: Any, nodes: MoveNodes, at: Any, samples: NDArray[np.int64]) -> float:
+    """How much K interpolated between the nodes changes the quasi-static deflection at ``samples``.
+
+    max_k |K_k^-1 (K~_k - K_k) u_k| / max_k |u_k| with u_k = K_k^-1 f_k, K_k and f_k those of ``at``
+    (the arm built at ``samples``), K~_k the 4-point Lagrange interpolant of the nodes' (``structure``,
+    built at the first ``nodes.built`` nodes). It weighs an interpolation error by what it does to the
+    response: a turning stiff link's leaked axial stiffness, a soft mode coupled to a stiff one.
     """
-    n = loads.F.shape[0]
-    if len(nodes.nodes) == n:
-        return 0.0
-    W = fem.lagrange_weights(nodes.nodes, np.arange(n), nodes.still_from)
-
-    def miss(A: FloatArray) -> FloatArray:
-        return np.abs(fem.along_time(W, A[nodes.nodes]) - A).reshape(n, A.shape[1], -1).max(axis=(0, 2))
-
-    worst = 0.0
-    frame = loads.frame
-    if frame.n_elements:
-        ends = frame.nodes_m[frame.elements]  # (n_el, 2, 3)
-        length = np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1)
-        area = np.array([p.area_m2 for p in frame.properties])
-        inertia = np.array([p.iz_m4 if frame.planar else min(p.iy_m4, p.iz_m4) for p in frame.properties])
-        slender = area * length**2 / (12.0 * np.maximum(inertia, 1e-300))
-        worst = float((miss(loads.element_axes) * slender).max())
-    if loads.spring_axes.shape[1]:
-        worst = max(worst, float(miss(loads.spring_axes).max()))
-    positions = loads.node_positions_m
-    extent = max(float(np.ptp(positions.reshape(-1, 3), axis=0).max()), 1e-300)
-    return max(worst, float(miss(positions).max()) / extent)
+    W = fem.lagrange_weights(nodes.nodes, samples, nodes.still_from).tocsc()
+    used = np.flatnonzero(np.diff(W.indptr))  # the nodes the samples' stencils reach
+    built = np.minimum(used, nodes.built - 1)
+    K_interp = fem.along_time(W[:, used], structure.K[built])
+    u, factors = fem.factor_and_solve(at.K, at.F)
+    force = np.einsum("nij,nj->ni", K_interp - at.K, u)
+    change = factors.solve(force) if factors is not None else np.linalg.solve(at.K, force[..., None])[..., 0]
+    size = float(np.linalg.norm(u, axis=1).max())
+    return float(np.linalg.norm(change, axis=1).max()) / size if size > 0.0 else 0.0
 
 
 @dataclass(frozen=True)

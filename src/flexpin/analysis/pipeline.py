@@ -28,11 +28,14 @@ from flexpin import fem
 from flexpin.analysis.cache import AnalysisCache, content_key
 from flexpin.analysis.limits import check_memory, planning_limit
 from flexpin.analysis.moves import (
+    check_samples,
     move_metrics,
     move_nodes,
     rest_joint_motion,
     rest_path,
     rigid_joints,
+    stiffness_miss,
+    uniform_nodes,
     with_motion,
 )
 from flexpin.analysis.result import Result, resolved_study
@@ -46,7 +49,13 @@ from flexpin.analysis.warnings import (
 from flexpin.base.fourier import resample
 from flexpin.elastic.deflection import deviation, end_deflection
 from flexpin.elastic.links import link_frequency_hz, resonance_warnings
-from flexpin.elastic.response import elastic_response, move_response, resolves_in_time, world_fields
+from flexpin.elastic.response import (
+    MoveNodes,
+    elastic_response,
+    move_response,
+    resolves_in_time,
+    world_fields,
+)
 from flexpin.elastic.whole_arm import ArmStructure, build_structure
 from flexpin.errors import ModelError, ResourceError, StudyError, UsageError
 from flexpin.fem.reduction import excited_modes
@@ -696,6 +705,15 @@ def _analyze(
 MOVE_STEPS_PER_MODE = 96
 
 
+#: The largest relative change of the quasi-static deflection that the stiffness interpolated between a
+#: move's nodes may make at a checked sample (the seed arm's fast move: 7.4e-5 at nodes every 3rd
+#: sample; its response then keeps every sample's deflection to 1e-5 of its largest).
+MOVE_STIFFNESS_MISS = 1e-4
+
+#: How many node intervals of a move have their middle sample checked (evenly over the motion).
+MOVE_CHECKS = 24
+
+
 #: The reduced (Ritz) model size assumed by a move's memory estimate: its bases hold 10 to 30 vectors on
 #: the arms tried (the load patterns of a few joints' accelerations, two blocks each).
 MOVE_REDUCED = 64
@@ -723,11 +741,8 @@ def _analyze_move(run: _Run) -> Result:
         return _quasistatic_move(run)
     path, rigid = _rigid_stage(run, n)
     loads = _choose_structure(run, rigid, matrices=False, stack_samples=1)  # matrices: checked below
-    nodes = move_nodes(rigid, loads)
-    built = nodes.nodes[: nodes.built]
-    _memory_check(run, run.arm, len(built), spatial=not loads.planar)
-    rigid_nodes = rigid.take(built)
-    structure = _structure(run, rigid_nodes, not loads.planar)
+    nodes, structure = _move_structure(run, rigid, loads)
+    rigid_nodes = rigid.take(nodes.nodes[: nodes.built])
     t0 = time.perf_counter()
     arm_modes = _arm_modes(study, structure)
     freqs = (arm_modes or fem.modes(structure.K[0], structure.M[0], min(3, structure.K.shape[1])))[0]
@@ -740,7 +755,7 @@ def _analyze_move(run: _Run) -> Result:
     _memory_check(
         run,
         run.arm,
-        len(built),
+        nodes.built,
         spatial=not structure.planar,
         steps=n * substeps,
         steps_cause=(
@@ -772,6 +787,33 @@ def _analyze_move(run: _Run) -> Result:
     result = _result(run, path, rigid, loads, response, 1, n * substeps, arm_modes, matrices=structure)
     moving = _moving_at_start(run, rigid)
     return replace(result, warnings=(*result.warnings, moving)) if moving else result
+
+
+def _move_structure(run: _Run, rigid: RigidMotion, loads: ArmStructure) -> tuple[MoveNodes, ArmStructure]:
+    """A move's nodes and its structure there, the spacing narrowed until the stiffness between them holds.
+
+    :func:`move_nodes` gives the first spacing (a small turn of the fastest link); the stiffness is then
+    checked at the middle samples of up to :data:`MOVE_CHECKS` node intervals
+    (:func:`stiffness_miss`): while the interpolated K changes the quasi-static deflection there by
+    more than :data:`MOVE_STIFFNESS_MISS`, the spacing shrinks (at least by half, to where the miss,
+    which goes with its 4th power, would hold).
+    """
+    nodes = move_nodes(rigid)
+    while True:
+        built = nodes.nodes[: nodes.built]
+        _memory_check(run, run.arm, len(built), spatial=not loads.planar)
+        structure = _structure(run, rigid.take(built), not loads.planar)
+        spacing = int(nodes.nodes[1] - nodes.nodes[0]) if len(nodes.nodes) > 1 else 1
+        checks = check_samples(nodes, MOVE_CHECKS)
+        if spacing == 1 or not checks.size:
+            return nodes, structure
+        at = _structure(run, rigid.take(checks), not loads.planar)
+        miss = stiffness_miss(structure, nodes, at, checks)
+        if miss <= MOVE_STIFFNESS_MISS:
+            return nodes, structure
+        # the interpolation error goes with the spacing to the 4th power: aim there, at least halve
+        aim = int(spacing * (MOVE_STIFFNESS_MISS / miss) ** 0.25)
+        nodes = uniform_nodes(rigid.time_s.size, max(1, min(spacing // 2, aim)), rigid.still_from())
 
 
 def _quasistatic_move(run: _Run) -> Result:
@@ -907,7 +949,7 @@ def _move_fields(
     """The result fields of a move: its metrics and the arm's frequencies at the last pose."""
     K, M, F = structure.K[-1], structure.M[-1], structure.F[-1]
     u_end = fem.static(K, F)
-    trans, rot = world_fields(structure, u_end[None])
+    trans, rot = world_fields(structure, u_end[None], slice(-1, None))
     static_end = end_deflection(
         trans[:, structure.end_node], rot[:, structure.end_node], structure.end_offset_m[-1:]
     )[0]

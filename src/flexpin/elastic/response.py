@@ -78,9 +78,11 @@ class ElasticResponse:
     equilibrium_at: tuple[int, int] = (0, 0)
 
 
-def world_fields(structure: ArmStructure, u_free: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Nodal translations and rotations in world axes from free-dof vectors (N, nf)."""
-    full = fem.expand(structure.frame, structure.frame_dofs(u_free))  # (N, n, dpn) FE coordinates
+def world_fields(
+    structure: ArmStructure, u_free: FloatArray, k: slice = slice(None)
+) -> tuple[FloatArray, FloatArray]:
+    """Nodal translations and rotations in world axes from free-dof vectors (n, nf) at samples ``k``."""
+    full = fem.expand(structure.frame, structure.frame_dofs(u_free, k))  # (n, nodes, dpn) FE coordinates
     P = structure.world_to_fe
     if structure.planar:
         zeros = np.zeros(full.shape[:2])
@@ -382,10 +384,11 @@ def _move_u(
     W = fem.lagrange_weights(nodes.nodes, np.arange(len(F)), nodes.still_from)
     W = W @ sp.csr_matrix((np.ones(len(pick)), (np.arange(len(pick)), pick)), shape=(len(pick), len(K)))
     W = W.tocsc()
+    assert q.v is not None and q.a is not None  # a march gives the rates
     rhs = F.copy()
     for A, x in ((M, q.a), (K, beta * q.v), (G, q.u)):
-        A_phi = fem.along_time(W, A @ basis)  # (N, nf, r)
-        rhs -= np.einsum("nir,nr->ni", A_phi, x)
+        A_phi: FloatArray = fem.along_time(W, A @ basis)  # (N, nf, r)
+        rhs -= np.einsum("nir,nr->ni", A_phi, np.asarray(x, dtype=float))
     u = np.zeros_like(F)
     for j in range(W.shape[1]):  # each node's K_j^-1 on the samples that lean on it
         rows = W.indices[W.indptr[j] : W.indptr[j + 1]]

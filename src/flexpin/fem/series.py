@@ -576,7 +576,7 @@ def march_from_rest(
     u = np.zeros(nf) if u0 is None else np.asarray(u0, dtype=float).reshape(nf)
     v = np.zeros(nf)
     a = _initial_acc(Ms, Cs, Ks, f[0], u, v)
-    G = np.linalg.inv(Ks + c2 * Cs + c0 * Ms)
+    G = cast(Array, np.linalg.inv(Ks + c2 * Cs + c0 * Ms))
     maps = np.concatenate(np.broadcast_arrays(G @ Ms, G @ Cs), axis=2)
     node_at = at if len(maps) > 1 else at[:1]
     G_samples = along_time(lagrange_weights(node_at, np.arange(n), still_from), G)
@@ -598,4 +598,5 @@ def march_from_rest(
         held = np.concatenate([maps[-1 if still_from is None else still_from], g[-1, :, None]], axis=1)
         tail = _march_still(held, h, s, n - 1 - rest, P[-1], Q[-1])
         U, P, Q = (np.concatenate([X, T]) for X, T in zip((U, P, Q), tail, strict=True))
-    return SeriesResult(np.arange(n) * step_s, *_states(U, P, Q, h))
+    u, v, a = _states(cast(Array, U), cast(Array, P), cast(Array, Q), h)
+    return SeriesResult(step_s * np.arange(n, dtype=np.float64), u, v, a)
