@@ -48,8 +48,8 @@ def stiffened():
 
 
 def test_spinup_with_stiffening_lags_boundedly_and_returns_near_zero(stiffened):
-    """With stiffening (20 ms output): the lag's minimum is -0.714 m at 6.22 s (the 1 ms reference:
-    -0.7536 m at 6.547 s), bounded by 0.8 m; after T it stays within 0.01 m of zero (measured 5.5e-3 m)."""
+    """With stiffening (20 ms output): the lag's minimum is -0.752 m at 6.52 s (the 1 ms reference:
+    -0.7536 m at 6.547 s), bounded by 0.8 m; after T it stays within 0.01 m of zero (measured 5.3e-3 m)."""
     t, lag = _lag(stiffened)
     assert np.all(np.isfinite(lag))
     k = int(np.argmin(lag))
@@ -61,8 +61,8 @@ def test_spinup_with_stiffening_lags_boundedly_and_returns_near_zero(stiffened):
 
 def test_spinup_without_stiffening_lags_far_more():
     """Without stiffening (10 ms output, 5 elements): the in-plane bending is unstable above 2.91 rad/s;
-    the lag passes -1.5 m near 7 s and grows without bound (-1.1e24 m at 20 s with 10 elements), against
-    the stiffened minimum of -0.714 m."""
+    the lag passes -1.5 m near 7 s and grows without bound (-5.2e24 m at 20 s with 10 elements), against
+    the stiffened minimum of -0.752 m."""
     fast = {**FAST, "trajectory.output_step_s": 0.01, "analysis.geometric_stiffness": False}
     t, lag = _lag(flexpin.analyze(flexpin.load_study(SPINUP, fast)))
     assert lag[t < 8.0].min() < -1.5
