@@ -151,3 +151,48 @@ def test_a_move_with_rigid_links_and_a_hinged_spring_keeps_its_static_end(monkey
     np.testing.assert_allclose(r.static_end_deflection_m, end, rtol=0, atol=1e-9 * np.linalg.norm(end))
     assert r.equilibrium_residual < 1e-8
     _agree(r, _every_sample(study, monkeypatch), 1e-4)
+
+
+UR3_FAST = """[robot]
+urdf = "example-robot-data:ur3"
+end_frame = "tool0"
+gravity_m_s2 = [0.0, 0.0, -9.81]
+[material]
+youngs_modulus_pa = 70e9
+density_kg_m3 = 2700.0
+poisson_ratio = 0.33
+[section]
+shape = "tube"
+outer_diameter_m = 0.06
+wall_m = 0.003
+[links]
+elements = 4
+[trajectory]
+kind = "joint"
+q_start_rad = [-1.885, -1.885, -0.9425, -1.885, -1.885, -1.885]
+q_end_rad = [1.885, 1.885, 0.9425, 1.885, 1.885, 1.885]
+move_s = 0.8
+hold_s = 0.05
+output_step_s = 0.003
+[payload]
+kind = "none"
+mass_kg = 0.5
+"""
+
+
+@pytest.mark.slow
+def test_a_fast_arm_is_warned_when_its_output_step_is_too_coarse(tmp_path):
+    """A UR3 with all six links flexible, its joints turning at up to 8.8 rad/s (links at up to 31 rad/s,
+    0.093 rad per 3 ms sample): a node at every sample, and between two samples the interpolated K
+    changes the quasi-static deflection by 5.7e-3 (above 1e-3): a warning names the output step. At
+    1 ms that is 7e-5 (order 4) and there is none."""
+    path = tmp_path / "ur3.toml"
+    path.write_text(UR3_FAST)
+
+    def between(step):
+        r = flexpin.analyze(load_study(path, {"trajectory.output_step_s": step}))
+        return [w for w in r.warnings if "between two output samples" in w]
+
+    coarse = between(0.003)
+    assert len(coarse) == 1 and "trajectory.output_step_s (now 0.003 s)" in coarse[0]
+    assert not between(0.001)

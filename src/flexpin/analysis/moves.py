@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from flexpin import fem
 from flexpin.elastic.response import MoveNodes
@@ -127,8 +127,11 @@ def check_samples(nodes: MoveNodes, count: int) -> NDArray[np.int64]:
     return np.unique(middle)
 
 
-def stiffness_miss(structure: Any, nodes: MoveNodes, at: Any, samples: NDArray[np.int64]) -> float:
+def stiffness_miss(structure: Any, nodes: MoveNodes, at: Any, samples: ArrayLike) -> float:
     """How much K interpolated between the nodes changes the quasi-static deflection at ``samples``.
+
+    ``samples``: the instants, in output samples (a middle instant between two: k + 0.5).
+
 
     max_k |K_k^-1 (K~_k - K_k) u_k| / max_k |u_k| with u_k = K_k^-1 f_k, K_k and f_k those of ``at``
     (the arm built at ``samples``), K~_k the 4-point Lagrange interpolant of the nodes' (``structure``,

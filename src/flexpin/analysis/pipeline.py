@@ -713,6 +713,11 @@ MOVE_STIFFNESS_MISS = 1e-4
 #: How many node intervals of a move have their middle sample checked (evenly over the motion).
 MOVE_CHECKS = 24
 
+#: With a node at every sample: the largest change of the quasi-static deflection that the stiffness
+#: interpolated between two output samples may make before a move warns (the output step is too coarse
+#: for how fast the links turn).
+MOVE_BETWEEN_MISS = 1e-3
+
 
 #: The reduced (Ritz) model size assumed by a move's memory estimate: its bases hold 10 to 30 vectors on
 #: the arms tried (the load patterns of a few joints' accelerations, two blocks each).
@@ -742,6 +747,7 @@ def _analyze_move(run: _Run) -> Result:
     path, rigid = _rigid_stage(run, n)
     loads = _choose_structure(run, rigid, matrices=False, stack_samples=1)  # matrices: checked below
     nodes, structure = _move_structure(run, rigid, loads)
+    between = _between_samples(run, rigid, structure, nodes)
     rigid_nodes = rigid.take(nodes.nodes[: nodes.built])
     t0 = time.perf_counter()
     arm_modes = _arm_modes(study, structure)
@@ -785,8 +791,42 @@ def _analyze_move(run: _Run) -> Result:
     )
     run.timed("solve", t0)
     result = _result(run, path, rigid, loads, response, 1, n * substeps, arm_modes, matrices=structure)
-    moving = _moving_at_start(run, rigid)
-    return replace(result, warnings=(*result.warnings, moving)) if moving else result
+    more = tuple(w for w in (between, _moving_at_start(run, rigid)) if w)
+    return replace(result, warnings=(*result.warnings, *more)) if more else result
+
+
+def _between_samples(run: _Run, rigid: RigidMotion, structure: ArmStructure, nodes: MoveNodes) -> str:
+    """A warning when the stiffness the solver interpolates between two output samples does not hold.
+
+    With a node at every sample the Newmark steps between two samples see step maps interpolated from
+    the samples'. For a motion given in joint space the arm is built at the middle instants of up to
+    :data:`MOVE_CHECKS` sample intervals, and K interpolated there is checked as the nodes' spacing is
+    (:func:`stiffness_miss`); beyond :data:`MOVE_BETWEEN_MISS` the output step is too coarse for how
+    fast the links turn (a task-space move is not checked: its joint motion is known at the samples).
+    """
+    traj = run.study.trajectory
+    if len(nodes.nodes) < 2 or nodes.nodes[1] != 1 or not traj.in_joint_space:  # spaced nodes are checked
+        return ""
+    n, still = rigid.time_s.size, rigid.still_from()
+    intervals = np.arange(max(1, min(still, n - 1)))
+    if intervals.size > MOVE_CHECKS:
+        intervals = intervals[np.linspace(0, intervals.size - 1, MOVE_CHECKS).round().astype(int)]
+    fine = joint_motion(run.arm, traj, 2 * n)  # the samples and the middle instants between them
+    k = 2 * intervals + 1
+    joints = JointMotion(fine.time_s[k], fine.q[k], fine.v[k], fine.a[k], np.zeros(k.size, dtype=np.int64))
+    middle = rigid_motion(run.arm, joint_task_path(run.arm, traj, run.study.payload, joints), joints)
+    at = _structure(run, middle, not structure.planar)
+    miss = stiffness_miss(structure, nodes, at, intervals + 0.5)
+    if miss <= MOVE_BETWEEN_MISS:
+        return ""
+    dt = float(rigid.time_s[1] - rigid.time_s[0])
+    turn = float(np.linalg.norm(rigid.omega_world, axis=-1).max()) * dt
+    return (
+        f"the links turn by up to {turn:.3g} rad between two output samples: the stiffness interpolated "
+        f"between them (which the time steps between the samples see) changes the quasi-static "
+        f"deflection by up to {miss:.2g} of its size; a smaller trajectory.output_step_s (now {dt:g} s) "
+        "resolves it"
+    )
 
 
 def _move_structure(run: _Run, rigid: RigidMotion, loads: ArmStructure) -> tuple[MoveNodes, ArmStructure]:
