@@ -86,15 +86,7 @@ urdf = "{(data_dir / "l_arm.urdf").as_posix()}"
 end_frame = "tip"
 gravity_m_s2 = [0.0, 0.0, -9.81]
 initial_q_rad = [0.0, 0.0]
-[material]
-youngs_modulus_pa = 70e9
-density_kg_m3 = 2700.0
-poisson_ratio = 0.33
-[section]
-shape = "tube"
-outer_diameter_m = {TUBE_D_M}
-wall_m = {TUBE_WALL_M}
-[links]
+{aluminium_tube(TUBE_D_M, TUBE_WALL_M)}[links]
 flexible = ["link1", "link2"]
 elements = 8
 [trajectory]
@@ -112,3 +104,17 @@ method = "quasistatic"
     path = tmp_path / "l_arm.toml"
     path.write_text(text)
     return path
+
+
+def aluminium_tube(outer_diameter_m: float = 0.06, wall_m: float = 0.003) -> str:
+    """A study's material and section tables: an aluminium tube (60 mm x 3 mm by default)."""
+    return f"""
+[material]
+youngs_modulus_pa = 70e9
+density_kg_m3 = 2700.0
+poisson_ratio = 0.33
+[section]
+shape = "tube"
+outer_diameter_m = {outer_diameter_m}
+wall_m = {wall_m}
+"""

@@ -17,7 +17,7 @@ from flexpin.analysis.moves import check_samples, move_nodes, stiffness_miss, un
 from flexpin.elastic.whole_arm import build_structure
 from flexpin.motion.dynamics import rigid_motion
 from flexpin.study import load_study
-from tests.helpers import EXAMPLES
+from tests.helpers import EXAMPLES, aluminium_tube
 
 KEYS = ("max_deflection_during_move_m", "residual_vibration_m")
 
@@ -153,18 +153,11 @@ def test_a_move_with_rigid_links_and_a_hinged_spring_keeps_its_static_end(monkey
     _agree(r, _every_sample(study, monkeypatch), 1e-4)
 
 
-UR3_FAST = """[robot]
+UR3_FAST = f"""[robot]
 urdf = "example-robot-data:ur3"
 end_frame = "tool0"
 gravity_m_s2 = [0.0, 0.0, -9.81]
-[material]
-youngs_modulus_pa = 70e9
-density_kg_m3 = 2700.0
-poisson_ratio = 0.33
-[section]
-shape = "tube"
-outer_diameter_m = 0.06
-wall_m = 0.003
+{aluminium_tube()}
 [links]
 elements = 4
 [trajectory]

@@ -17,6 +17,7 @@ from flexpin.robot import build_arm
 from flexpin.robot.joints import angles_from_q, q_from_angles
 from flexpin.study import load_study
 from flexpin.study import registry as reg
+from tests.helpers import aluminium_tube
 
 
 @pytest.fixture(autouse=True)
@@ -32,21 +33,10 @@ QUICK = """
 method = "quasistatic"
 """
 
-ALUMINIUM_TUBE = """
-[material]
-youngs_modulus_pa = 70e9
-density_kg_m3 = 2700.0
-poisson_ratio = 0.33
-[section]
-shape = "tube"
-outer_diameter_m = 0.06
-wall_m = 0.003
-"""
-
 
 def study_file(tmp_path, robot, trajectory, extra=""):
     path = tmp_path / "study.toml"
-    path.write_text(f"[robot]\n{robot}\n{ALUMINIUM_TUBE}\n[trajectory]\n{trajectory}\n{QUICK}\n{extra}")
+    path.write_text(f"[robot]\n{robot}\n{aluminium_tube()}\n[trajectory]\n{trajectory}\n{QUICK}\n{extra}")
     return path
 
 
