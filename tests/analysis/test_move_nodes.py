@@ -176,9 +176,9 @@ mass_kg = 0.5
 @pytest.mark.slow
 def test_a_fast_arm_is_warned_when_its_output_step_is_too_coarse(tmp_path):
     """A UR3 with all six links flexible, its joints turning at up to 8.8 rad/s (links at up to 31 rad/s,
-    0.093 rad per 3 ms sample): a node at every sample, and between two samples the interpolated K
-    changes the quasi-static deflection by 5.7e-3 (above 1e-3): a warning names the output step. At
-    1 ms that is 7e-5 (order 4) and there is none."""
+    0.155 rad per 5 ms sample): a node at every sample, and between two samples the interpolated K
+    changes the quasi-static deflection by 4.3e-2 (above 1e-2): a warning names the output step. At
+    2 ms that is 1.1e-3 (order 4) and there is none."""
     path = tmp_path / "ur3.toml"
     path.write_text(UR3_FAST)
 
@@ -186,6 +186,6 @@ def test_a_fast_arm_is_warned_when_its_output_step_is_too_coarse(tmp_path):
         r = flexpin.analyze(load_study(path, {"trajectory.output_step_s": step}))
         return [w for w in r.warnings if "between two output samples" in w]
 
-    coarse = between(0.003)
-    assert len(coarse) == 1 and "trajectory.output_step_s (now 0.003 s)" in coarse[0]
-    assert not between(0.001)
+    coarse = between(0.005)
+    assert len(coarse) == 1 and "trajectory.output_step_s (now 0.005 s)" in coarse[0]
+    assert not between(0.002)

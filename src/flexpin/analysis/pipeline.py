@@ -48,6 +48,7 @@ from flexpin.analysis.warnings import (
 )
 from flexpin.base.fourier import resample
 from flexpin.elastic.deflection import deviation, end_deflection
+from flexpin.elastic.geometric import with_geometric
 from flexpin.elastic.links import link_frequency_hz, resonance_warnings
 from flexpin.elastic.response import (
     MoveNodes,
@@ -57,7 +58,7 @@ from flexpin.elastic.response import (
     world_fields,
 )
 from flexpin.elastic.whole_arm import ArmStructure, build_structure
-from flexpin.errors import ModelError, ResourceError, StudyError, UsageError
+from flexpin.errors import ModelError, ResourceError, SingularStiffness, StudyError, UsageError
 from flexpin.fem.reduction import excited_modes
 from flexpin.motion.dynamics import RigidMotion, rigid_motion
 from flexpin.motion.ik import JointMotion, conditioning_warning, solve_ik
@@ -715,8 +716,10 @@ MOVE_CHECKS = 24
 
 #: With a node at every sample: the largest change of the quasi-static deflection that the stiffness
 #: interpolated between two output samples may make before a move warns (the output step is too coarse
-#: for how fast the links turn).
-MOVE_BETWEEN_MISS = 1e-3
+#: for how fast the links turn). The measure is conservative: the spin-up beam at 6 rad/s and 10 ms
+#: output misses by 1.4e-2 while its tip lag's minimum holds to 0.3 % of the 1 ms reference (its
+#: ringing after the spin-up, a few mm, to 30 %).
+MOVE_BETWEEN_MISS = 1e-2
 
 
 #: The reduced (Ritz) model size assumed by a move's memory estimate: its bases hold 10 to 30 vectors on
@@ -816,7 +819,7 @@ def _between_samples(run: _Run, rigid: RigidMotion, structure: ArmStructure, nod
     joints = JointMotion(fine.time_s[k], fine.q[k], fine.v[k], fine.a[k], np.zeros(k.size, dtype=np.int64))
     middle = rigid_motion(run.arm, joint_task_path(run.arm, traj, run.study.payload, joints), joints)
     at = _structure(run, middle, not structure.planar)
-    miss = stiffness_miss(structure, nodes, at, intervals + 0.5)
+    miss = _stiffness_miss(run, structure, nodes, at, intervals + 0.5)
     if miss <= MOVE_BETWEEN_MISS:
         return ""
     dt = float(rigid.time_s[1] - rigid.time_s[0])
@@ -848,12 +851,28 @@ def _move_structure(run: _Run, rigid: RigidMotion, loads: ArmStructure) -> tuple
         if spacing == 1 or not checks.size:
             return nodes, structure
         at = _structure(run, rigid.take(checks), not loads.planar)
-        miss = stiffness_miss(structure, nodes, at, checks)
+        miss = _stiffness_miss(run, structure, nodes, at, checks)
         if miss <= MOVE_STIFFNESS_MISS:
             return nodes, structure
         # the interpolation error goes with the spacing to the 4th power: aim there, at least halve
         aim = int(spacing * (MOVE_STIFFNESS_MISS / miss) ** 0.25)
         nodes = uniform_nodes(rigid.time_s.size, max(1, min(spacing // 2, aim)), rigid.still_from())
+
+
+def _stiffness_miss(
+    run: _Run, structure: ArmStructure, nodes: MoveNodes, at: ArmStructure, instants: NDArray[Any]
+) -> float:
+    """:func:`stiffness_miss` of the stiffness the solver uses.
+
+    With ``analysis.geometric_stiffness`` that is K + K_G (0 when K + K_G is singular at a checked
+    instant: the analysis then names the buckling).
+    """
+    if run.study.analysis.geometric_stiffness:
+        structure, at = with_geometric(structure)[0], with_geometric(at)[0]
+    try:
+        return stiffness_miss(structure, nodes, at, instants)
+    except (SingularStiffness, np.linalg.LinAlgError):
+        return 0.0
 
 
 def _quasistatic_move(run: _Run) -> Result:
