@@ -130,9 +130,7 @@ def check_samples(nodes: MoveNodes, count: int) -> NDArray[np.int64]:
 def stiffness_miss(structure: Any, nodes: MoveNodes, at: Any, samples: ArrayLike) -> float:
     """How much K interpolated between the nodes changes the quasi-static deflection at ``samples``.
 
-    ``samples``: the instants, in output samples (a middle instant between two: k + 0.5).
-
-
+    ``samples``: the instants, in output samples (a middle instant between two: k + 0.5):
     max_k |K_k^-1 (K~_k - K_k) u_k| / max_k |u_k| with u_k = K_k^-1 f_k, K_k and f_k those of ``at``
     (the arm built at ``samples``), K~_k the 4-point Lagrange interpolant of the nodes' (``structure``,
     built at the first ``nodes.built`` nodes). It weighs an interpolation error by what it does to the
@@ -140,8 +138,7 @@ def stiffness_miss(structure: Any, nodes: MoveNodes, at: Any, samples: ArrayLike
     """
     W = fem.lagrange_weights(nodes.nodes, samples, nodes.still_from).tocsc()
     used = np.flatnonzero(np.diff(W.indptr))  # the nodes the samples' stencils reach
-    built = np.minimum(used, nodes.built - 1)
-    K_interp = fem.along_time(W[:, used], structure.K[built])
+    K_interp = fem.along_time(W[:, used], structure.K[nodes.of_built()[used]])
     u, factors = fem.factor_and_solve(at.K, at.F)
     force = np.einsum("nij,nj->ni", K_interp - at.K, u)
     change = factors.solve(force) if factors is not None else np.linalg.solve(at.K, force[..., None])[..., 0]

@@ -46,6 +46,7 @@ from flexpin.analysis.warnings import (
     link_table,
     safety_warnings,
 )
+from flexpin.base.arrays import repeats_last_from
 from flexpin.base.fourier import resample
 from flexpin.elastic.deflection import deviation, end_deflection
 from flexpin.elastic.geometric import with_geometric
@@ -279,15 +280,9 @@ def _rigid_of(
     if n == run.study.trajectory.samples and not run.study.trajectory.in_joint_space:
         run.joints = joints
     t0 = time.perf_counter()
-    rest = _final_rest(joints, path)
+    rest = repeats_last_from(joints.q, joints.v, joints.a, path.payload_force_n, path.payload_moment_nm)
     if rest < n - 1:  # a final rest (a move's hold): its samples are the same, computed once
-        head = slice(0, rest + 1)
-        joints_head = replace(
-            joints,
-            **{k: getattr(joints, k)[head] for k in ("time_s", "q", "v", "a", "iterations")},
-            conditioning=None if joints.conditioning is None else joints.conditioning[head],
-        )
-        path_head = path.take(head)
+        joints_head, path_head = joints.take(slice(0, rest + 1)), path.take(slice(0, rest + 1))
     else:
         joints_head, path_head = joints, path
     links = run.reuse("link kinematics", ik_key, lambda: link_kinematics(arm, joints_head))
@@ -297,15 +292,6 @@ def _rigid_of(
         rigid = replace(rigid.take(np.minimum(np.arange(n), rest)), time_s=path.time_s)
     run.timed("dynamics", t0)
     return path, rigid
-
-
-def _final_rest(joints: JointMotion, path: TaskPath) -> int:
-    """The first sample from which the joint motion and the payload's loads repeat the last sample."""
-    same = np.ones(joints.time_s.size, dtype=bool)
-    for a in (joints.q, joints.v, joints.a, path.payload_force_n, path.payload_moment_nm):
-        same &= np.all(a == a[-1], axis=1)
-    moving = np.flatnonzero(~same)
-    return int(moving[-1]) + 1 if moving.size else 0
 
 
 def _structure(
@@ -776,7 +762,7 @@ def _analyze_move(run: _Run) -> Result:
         reduced=MOVE_REDUCED,
     )
     rest_rigid = rigid_motion(run.arm, rest_path(path, study.payload), rest_joint_motion(rigid_joints(rigid)))
-    rest_load = _structure(run, rest_rigid, not structure.planar).F[0]
+    rest_load = _structure(run, rest_rigid, not structure.planar, matrices=False).F[0]
     run.timed("structure", t0)
     t0 = time.perf_counter()
     response = move_response(
@@ -815,8 +801,7 @@ def _between_samples(run: _Run, rigid: RigidMotion, structure: ArmStructure, nod
     if intervals.size > MOVE_CHECKS:
         intervals = intervals[np.linspace(0, intervals.size - 1, MOVE_CHECKS).round().astype(int)]
     fine = joint_motion(run.arm, traj, 2 * n)  # the samples and the middle instants between them
-    k = 2 * intervals + 1
-    joints = JointMotion(fine.time_s[k], fine.q[k], fine.v[k], fine.a[k], np.zeros(k.size, dtype=np.int64))
+    joints = fine.take(2 * intervals + 1)
     middle = rigid_motion(run.arm, joint_task_path(run.arm, traj, run.study.payload, joints), joints)
     at = _structure(run, middle, not structure.planar)
     miss = _stiffness_miss(run, structure, nodes, at, intervals + 0.5)

@@ -1,4 +1,4 @@
-"""Arrays held by frozen dataclasses: read-only copies with checked shapes, and a short cross product."""
+"""Arrays of frozen dataclasses: read-only checked copies, a short cross product, where samples rest."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["readonly", "cross"]
+__all__ = ["readonly", "cross", "repeats_last_from"]
 
 
 def readonly(
@@ -50,3 +50,15 @@ def cross(a: Any, b: Any) -> NDArray[np.float64]:
 
 
 _NEXT, _AFTER = np.array([1, 2, 0]), np.array([2, 0, 1])  # components i + 1 and i + 2 (mod 3)
+
+
+def repeats_last_from(*arrays: NDArray[Any]) -> int:
+    """The first sample from which every array (samples first) repeats its last sample exactly.
+
+    0 when all samples are the same, the last index when the last two differ.
+    """
+    moving = np.zeros(len(arrays[0]), dtype=bool)
+    for a in arrays:
+        moving |= np.any((a != a[-1]).reshape(len(a), -1), axis=1)
+    changed = np.flatnonzero(moving)
+    return int(changed[-1]) + 1 if changed.size else 0

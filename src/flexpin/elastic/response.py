@@ -196,15 +196,8 @@ def elastic_response(
         raise ValueError(f"elastic_response: steps = {fine} is not a multiple of the {samples} samples")
     if method not in ("quasistatic", "periodic", "transient"):  # validated by the study; a guard
         raise ValueError(f"unknown analysis method {method!r}")
-    axial, linear = None, structure
-    if geometric_stiffness:  # K + K_G, factored below (a failure there is diagnosed as buckling)
-        structure, axial = with_geometric(structure)
-    try:  # K u = f: the quasi-static response, the Ritz basis, the equilibrium check
-        u_qs, factors = fem.factor_and_solve(structure.K, structure.F)
-    except SingularStiffness:
-        if axial is not None:
-            check_buckling(structure, structure.K, axial)  # names the most compressed link
-        raise
+    linear = structure
+    structure, axial, u_qs, factors = _statics(structure, geometric_stiffness)
     # the check holds for the linear statics K u = f (geometric stiffness adds second-order forces
     # RNEA does not see): with K_G it solves K u = f again at the checked samples
     u_static = u_qs[::check_every] if axial is None else None
@@ -226,6 +219,26 @@ def elastic_response(
     static_ends = ends if method == "quasistatic" and check_every == 1 and axial is None else None
     residual, at_sample, at_joint = equilibrium_worst(linear, rigid, check_every, u_static, static_ends)
     return _fields(structure, u, ends, fine, freqs, beta, residual, (at_sample, at_joint))
+
+
+def _statics(
+    structure: ArmStructure, geometric_stiffness: bool
+) -> tuple[ArmStructure, FloatArray | None, FloatArray, CholeskyFactors | None]:
+    """The structure solved (with K + K_G when asked), its axial forces, K u = f and K's factors.
+
+    K u = f gives the quasi-static response, the Ritz basis and the equilibrium check; a K + K_G that
+    cannot be factored is diagnosed as buckling (the most compressed link named).
+    """
+    axial = None
+    if geometric_stiffness:
+        structure, axial = with_geometric(structure)
+    try:
+        u_qs, factors = fem.factor_and_solve(structure.K, structure.F)
+    except SingularStiffness:
+        if axial is not None:
+            check_buckling(structure, structure.K, axial)
+        raise
+    return structure, axial, u_qs, factors
 
 
 def _damping_beta(freqs: FloatArray, shapes: FloatArray, F: FloatArray, damping_ratio: float) -> float:
@@ -338,15 +351,8 @@ def move_response(
         The :class:`ElasticResponse` at every output sample; its equilibrium check ran at the built
         nodes (``equilibrium_at`` names an output sample).
     """
-    axial, linear = None, structure
-    if geometric_stiffness:
-        structure, axial = with_geometric(structure)
-    try:
-        u_qs, factors = fem.factor_and_solve(structure.K, structure.F)
-    except SingularStiffness:
-        if axial is not None:
-            check_buckling(structure, structure.K, axial)
-        raise
+    linear = structure
+    structure, axial, u_qs, factors = _statics(structure, geometric_stiffness)
     K0, M0 = structure.K[0], structure.M[0]
     count = min(modes, K0.shape[0])
     freqs, shapes = fem.modes(K0, M0, count) if arm_modes is None else arm_modes
@@ -374,8 +380,9 @@ def _move_u(
     if basis.shape[1] == 0:  # no load acts: nothing moves
         return np.zeros_like(F)
     G = corotational_damping(structure, beta)
-    (Gr,) = fem.project(basis, G)
-    Kr, Mr = fem.project(basis, K, M)
+    # A Phi at the built nodes: projected for the march and interpolated for the recovery
+    M_phi, K_phi, G_phi = (A @ basis for A in (M, K, G))
+    Mr, Kr, Gr = (basis.T @ A for A in (M_phi, K_phi, G_phi))
     pick = nodes.of_built()
     Kd, Cd, Md = (Kr + Gr)[pick], beta * Kr[pick], Mr[pick]
     u0 = np.linalg.solve(Kr[0], rest_load @ basis)  # the reduced system's static equilibrium at rest
@@ -386,9 +393,9 @@ def _move_u(
     W = W.tocsc()
     assert q.v is not None and q.a is not None  # a march gives the rates
     rhs = F.copy()
-    for A, x in ((M, q.a), (K, beta * q.v), (G, q.u)):
-        A_phi: FloatArray = fem.along_time(W, A @ basis)  # (N, nf, r)
-        rhs -= np.einsum("nir,nr->ni", A_phi, np.asarray(x, dtype=float))
+    for A_phi, x in ((M_phi, q.a), (K_phi, beta * q.v), (G_phi, q.u)):
+        at_samples: FloatArray = fem.along_time(W, A_phi)  # (N, nf, r)
+        rhs -= np.einsum("nir,nr->ni", at_samples, np.asarray(x, dtype=float))
     u = np.zeros_like(F)
     for j in range(W.shape[1]):  # each node's K_j^-1 on the samples that lean on it
         rows = W.indices[W.indptr[j] : W.indptr[j + 1]]

@@ -566,20 +566,18 @@ def _assemble(b: _Builder, end_node: int, timoshenko: bool, matrices: bool = Tru
         )
     frame = _frame(b, node_fe[0], element_axes[0], bodies[0], timoshenko)
     F = fem.element_loads_to_global(frame, element_loads, element_axes) + fem.nodal_loads(frame, nodal)
-    K = M = np.zeros((0, F.shape[1], F.shape[1]))
-    if matrices:
-        K, M = fem.assemble_series(frame, element_axes, bodies)
     links = tuple(fem.RigidLink(m, s) for m, s in b.rigid_links)
     T = None
     if b.ties:
         vectors = [_tie_vector(t, v, node_fe) for t, v in b.ties]
         T = fem.constraint_transform(frame, [t for t, _ in b.ties], np.stack(vectors, axis=1))
         F = T.reduce(F)
-        if matrices:
+    K = M = np.zeros((0, F.shape[1], F.shape[1]))
+    if matrices:
+        K, M = fem.assemble_series(frame, element_axes, bodies)
+        if T is not None:
             K, M = T.reduce(K), T.reduce(M)
             K, M = 0.5 * (K + np.swapaxes(K, 1, 2)), 0.5 * (M + np.swapaxes(M, 1, 2))
-        else:
-            K = M = np.zeros((0, F.shape[1], F.shape[1]))
     return ArmStructure(
         frame=frame,
         links=tuple(b.meshes),

@@ -595,7 +595,7 @@ def march_from_rest(
     U, P, Q = _march(H, 0, h, steps, s, p[:, None], q[:, None], np.ones(1))
     U, P, Q = (np.concatenate([x[None], X[..., 0]]) for x, X in ((u, U), (p, P), (q, Q)))
     if rest < n - 1:
-        held = np.concatenate([maps[-1 if still_from is None else still_from], g[-1, :, None]], axis=1)
+        held = np.concatenate([maps[still_from], g[-1, :, None]], axis=1)  # rest < n - 1: still_from set
         tail = _march_still(held, h, s, n - 1 - rest, P[-1], Q[-1])
         U, P, Q = (np.concatenate([X, T]) for X, T in zip((U, P, Q), tail, strict=True))
     u, v, a = _states(cast(Array, U), cast(Array, P), cast(Array, Q), h)

@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from flexpin.base.arrays import cross, readonly
+from flexpin.base.arrays import cross, readonly, repeats_last_from
 from flexpin.motion.freebody import free_body_residual
 from flexpin.motion.ik import JointMotion
 from flexpin.motion.links import LinkKinematics, link_kinematics
@@ -75,12 +75,7 @@ class RigidMotion:
 
     def still_from(self) -> int:
         """The first sample of the final rest: from it on every sample is the last one (its time aside)."""
-        moving = np.zeros(self.time_s.size, dtype=bool)
-        for name in _SHAPES:
-            a = getattr(self, name)
-            moving |= np.any((a != a[-1]).reshape(len(a), -1), axis=1)
-        changed = np.flatnonzero(moving)
-        return int(changed[-1]) + 1 if changed.size else 0
+        return repeats_last_from(*(getattr(self, name) for name in _SHAPES))
 
     def __repr__(self) -> str:
         return (

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -88,6 +88,15 @@ class JointMotion:
             object.__setattr__(
                 self, "conditioning", readonly(self.conditioning, (n,), "JointMotion.conditioning", float)
             )
+
+    def take(self, index: slice | NDArray[np.int64]) -> JointMotion:
+        """The same motion at a subset of its samples."""
+        conditioning = None if self.conditioning is None else self.conditioning[index]
+        return replace(
+            self,
+            **{k: getattr(self, k)[index] for k in ("time_s", "q", "v", "a", "iterations")},
+            conditioning=conditioning,
+        )
 
     def __repr__(self) -> str:
         n, nq, it = self.time_s.size, self.q.shape[1], self.iterations.max()
