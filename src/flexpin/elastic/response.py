@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from flexpin import fem
@@ -329,10 +328,11 @@ def move_response(
     built at every output sample. The march (:func:`flexpin.fem.march_from_rest`) starts at rest in
     static equilibrium under ``rest_load`` and runs on the Ritz basis of the nodes' quasi-static
     deflections, with the step maps interpolated between the nodes. u is recovered at every sample by
-    the mode-acceleration method with the full matrices interpolated between the nodes in the same way:
-    u_k = sum_j w_kj K_j^-1 (f_k - (M Phi)_k a_k - d_k), w the Lagrange weights of sample k
-    (:func:`flexpin.fem.lagrange_weights`). With a node at every sample this is the mode-acceleration
-    recovery of every sample.
+    the mode-acceleration method with the nodes' matrices interpolated in the same way:
+    u_k = sum_j w_kj K_j^-1 (f_k - M_j Phi a_k - G_j Phi q_k) - beta Phi v_k (q, v, a the reduced
+    coordinates and rates, G the co-rotational damping correction, w the Lagrange weights of sample k,
+    :func:`flexpin.fem.lagrange_weights`; the stiffness-proportional damping force beta K Phi v needs no
+    solve). With a node at every sample this is the mode-acceleration recovery of every sample.
 
     Args:
         structure: The arm at the built nodes (matrices and loads).
@@ -344,7 +344,7 @@ def move_response(
         damping_ratio: zeta of the first excited arm mode at the first pose.
         modes: How many arm frequencies to report.
         geometric_stiffness: Add the geometric stiffness of the quasi-static axial forces at each node.
-        substeps: Newmark steps per output interval.
+        substeps: Time steps per output interval (Gauss-Legendre collocation).
         arm_modes: ``fem.modes(K[0], M[0], ...)`` when the caller has them.
 
     Returns:
@@ -380,28 +380,25 @@ def _move_u(
     if basis.shape[1] == 0:  # no load acts: nothing moves
         return np.zeros_like(F)
     G = corotational_damping(structure, beta)
-    # A Phi at the built nodes: projected for the march and interpolated for the recovery
-    M_phi, K_phi, G_phi = (A @ basis for A in (M, K, G))
-    Mr, Kr, Gr = (basis.T @ A for A in (M_phi, K_phi, G_phi))
+    M_phi, G_phi = M @ basis, G @ basis  # at the built nodes
+    Mr, Kr, Gr = (basis.T @ A for A in (M_phi, K @ basis, G_phi))
     pick = nodes.of_built()
     Kd, Cd, Md = (Kr + Gr)[pick], beta * Kr[pick], Mr[pick]
     u0 = np.linalg.solve(Kr[0], rest_load @ basis)  # the reduced system's static equilibrium at rest
     q = fem.march_from_rest(Md, Cd, Kd, F @ basis, step_s, u0, substeps, nodes.nodes, nodes.still_from)
-    # the mode-acceleration recovery: the full matrices times Phi interpolated between the nodes
-    W = fem.lagrange_weights(nodes.nodes, np.arange(len(F)), nodes.still_from)
-    W = W @ sp.csr_matrix((np.ones(len(pick)), (np.arange(len(pick)), pick)), shape=(len(pick), len(K)))
-    W = W.tocsc()
     assert q.v is not None and q.a is not None  # a march gives the rates
-    rhs = F.copy()
-    for A_phi, x in ((M_phi, q.a), (K_phi, beta * q.v), (G_phi, q.u)):
-        at_samples: FloatArray = fem.along_time(W, A_phi)  # (N, nf, r)
-        rhs -= np.einsum("nir,nr->ni", at_samples, np.asarray(x, dtype=float))
-    u = np.zeros_like(F)
-    for j in range(W.shape[1]):  # each node's K_j^-1 on the samples that lean on it
-        rows = W.indices[W.indptr[j] : W.indptr[j + 1]]
-        weights = W.data[W.indptr[j] : W.indptr[j + 1]]
+    # the mode-acceleration recovery, K^-1 (M Phi, G Phi) and K^-1 f at the nodes interpolated between
+    # them (K^-1 K Phi beta v = Phi beta v exactly)
+    W = fem.lagrange_weights(nodes.nodes, np.arange(len(F)), nodes.still_from).tocsc()
+    reduced = np.concatenate([q.a, q.u], axis=1)  # what K^-1 (M Phi, G Phi) act on
+    u = -beta * q.v @ basis.T
+    for node in range(W.shape[1]):  # each node's K^-1 on the samples that lean on it
+        rows = W.indices[W.indptr[node] : W.indptr[node + 1]]
         if rows.size:
-            u[rows] += weights[:, None] * _solve_at(K, factors, j, rhs[rows])
+            j = int(pick[node])
+            solved = _solve_at(K, factors, j, np.concatenate([F[rows], M_phi[j].T, G_phi[j].T]))
+            x = solved[: rows.size] - reduced[rows] @ solved[rows.size :]
+            u[rows] += W.data[W.indptr[node] : W.indptr[node + 1], None] * x
     return u
 
 
