@@ -834,18 +834,26 @@ def _move_structure(run: _Run, rigid: RigidMotion, loads: ArmStructure) -> tuple
     while True:
         built = nodes.nodes[: nodes.built]
         _memory_check(run, run.arm, len(built), spatial=not loads.planar)
-        structure = _structure(run, rigid.take(built), not loads.planar)
+        structure = _matrices_at(run, loads, built)
         spacing = int(nodes.nodes[1] - nodes.nodes[0]) if len(nodes.nodes) > 1 else 1
         checks = check_samples(nodes, MOVE_CHECKS)
         if spacing == 1 or not checks.size:
             return nodes, structure
-        at = _structure(run, rigid.take(checks), not loads.planar)
+        at = _matrices_at(run, loads, checks)
         miss = _stiffness_miss(run, structure, nodes, at, checks)
         if miss <= MOVE_STIFFNESS_MISS:
             return nodes, structure
         # the interpolation error goes with the spacing to the 4th power: aim there, at least halve
         aim = int(spacing * (MOVE_STIFFNESS_MISS / miss) ** 0.25)
         nodes = uniform_nodes(rigid.time_s.size, max(1, min(spacing // 2, aim)), rigid.still_from())
+
+
+def _matrices_at(run: _Run, loads: ArmStructure, samples: NDArray[np.int64]) -> ArmStructure:
+    """The move's structure at some of its samples, its matrices assembled from the loads' build there."""
+    t0 = time.perf_counter()
+    structure = loads.at(samples)
+    run.timed("structure", t0)
+    return structure
 
 
 def _stiffness_miss(

@@ -387,18 +387,16 @@ def _move_u(
     u0 = np.linalg.solve(Kr[0], rest_load @ basis)  # the reduced system's static equilibrium at rest
     q = fem.march_from_rest(Md, Cd, Kd, F @ basis, step_s, u0, substeps, nodes.nodes, nodes.still_from)
     assert q.v is not None and q.a is not None  # a march gives the rates
-    # the mode-acceleration recovery, K^-1 (M Phi, G Phi) and K^-1 f at the nodes interpolated between
-    # them (K^-1 K Phi beta v = Phi beta v exactly)
+    # the mode-acceleration recovery: each node's K^-1 (f - M Phi a - G Phi q) on the samples that lean on
+    # it, weighted (K^-1 K Phi beta v = Phi beta v exactly)
     W = fem.lagrange_weights(nodes.nodes, np.arange(len(F)), nodes.still_from).tocsc()
-    reduced = np.concatenate([q.a, q.u], axis=1)  # what K^-1 (M Phi, G Phi) act on
     u = -beta * q.v @ basis.T
-    for node in range(W.shape[1]):  # each node's K^-1 on the samples that lean on it
+    for node in range(W.shape[1]):
         rows = W.indices[W.indptr[node] : W.indptr[node + 1]]
         if rows.size:
             j = int(pick[node])
-            solved = _solve_at(K, factors, j, np.concatenate([F[rows], M_phi[j].T, G_phi[j].T]))
-            x = solved[: rows.size] - reduced[rows] @ solved[rows.size :]
-            u[rows] += W.data[W.indptr[node] : W.indptr[node + 1], None] * x
+            rhs = F[rows] - q.a[rows] @ M_phi[j].T - q.u[rows] @ G_phi[j].T
+            u[rows] += W.data[W.indptr[node] : W.indptr[node + 1], None] * _solve_at(K, factors, j, rhs)
     return u
 
 

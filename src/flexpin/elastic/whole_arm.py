@@ -22,7 +22,7 @@ attach its root, hang the rigid bodies, then assemble.
 from __future__ import annotations
 
 from collections.abc import Callable, Hashable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, TypeVar
 
 import numpy as np
@@ -155,6 +155,34 @@ class ArmStructure:
     def planar(self) -> bool:
         """Whether the structure is planar (3 dof per node)."""
         return bool(self.frame.planar)
+
+    def at(self, samples: NDArray[np.int64]) -> ArmStructure:
+        """The structure at some of its samples, its K and M assembled there.
+
+        What :func:`build_structure` gives for the rigid motion at those samples (each sample's frames,
+        loads and constraints are its own): a move builds its loads at every sample once
+        (``matrices=False``) and its matrices at its nodes from it.
+        """
+        k = np.asarray(samples, dtype=np.int64)
+        T = None if self.constraint is None else replace(self.constraint, C=self.constraint.C[k])
+        axes, bodies = self.element_axes[k], self.body_masses[k]
+        K, M = _matrices(self.frame, axes, bodies, T)
+        return replace(
+            self,
+            node_positions_m=self.node_positions_m[k],
+            element_axes=axes,
+            element_omega=self.element_omega[k],
+            element_loads=self.element_loads[k],
+            nodal_loads=self.nodal_loads[k],
+            body_masses=bodies,
+            K=K,
+            M=M,
+            F=self.F[k],
+            end_offset_m=self.end_offset_m[k],
+            cut_loads=self.cut_loads[k],
+            constraint=T,
+            spring_axes=self.spring_axes[k],
+        )
 
     def __repr__(self) -> str:
         n, nf = self.F.shape
@@ -574,10 +602,7 @@ def _assemble(b: _Builder, end_node: int, timoshenko: bool, matrices: bool = Tru
         F = T.reduce(F)
     K = M = np.zeros((0, F.shape[1], F.shape[1]))
     if matrices:
-        K, M = fem.assemble_series(frame, element_axes, bodies)
-        if T is not None:
-            K, M = T.reduce(K), T.reduce(M)
-            K, M = 0.5 * (K + np.swapaxes(K, 1, 2)), 0.5 * (M + np.swapaxes(M, 1, 2))
+        K, M = _matrices(frame, element_axes, bodies, T)
     return ArmStructure(
         frame=frame,
         links=tuple(b.meshes),
@@ -602,6 +627,17 @@ def _assemble(b: _Builder, end_node: int, timoshenko: bool, matrices: bool = Tru
         spring_dofs=tuple(int(b.arm.model.joints[j].idx_v) for j in b.spring_joints),
         spring_axes=np.stack(b.spring_axes, axis=1) if b.spring_axes else np.zeros((N, 0, 3)),
     )
+
+
+def _matrices(
+    frame: fem.FrameStructure, element_axes: FloatArray, bodies: FloatArray, T: RigidLinkMap | None
+) -> tuple[FloatArray, FloatArray]:
+    """K and M (N, nf, nf) of the samples' element axes and rigid bodies, on the constrained dofs."""
+    K, M = fem.assemble_series(frame, element_axes, bodies)
+    if T is not None:
+        K, M = T.reduce(K), T.reduce(M)
+        K, M = 0.5 * (K + np.swapaxes(K, 1, 2)), 0.5 * (M + np.swapaxes(M, 1, 2))
+    return K, M
 
 
 def _tie_vector(tie: fem.RigidLink | fem.Hinge, axis: FloatArray | None, node_fe: FloatArray) -> FloatArray:

@@ -88,7 +88,7 @@ def lagrange_weights(nodes: ArrayLike, targets: ArrayLike, still_from: int | Non
     x, t = np.asarray(nodes, dtype=float), np.asarray(targets, dtype=float)
     n, m = len(x), len(t)
     if n == 1:
-        return sp.csr_matrix((np.ones(m), (np.arange(m), np.zeros(m, dtype=int))), shape=(m, 1))
+        return sp.csr_matrix((np.ones(m), np.zeros(m, dtype=np.int64), np.arange(m + 1)), shape=(m, 1))
     i = np.clip(np.searchsorted(x, t, side="right") - 1, 0, n - 2)  # interval of each target
     width = 4 if n >= 4 else 2
     start = np.clip(i - 1, 0, n - 4) if width == 4 else i
@@ -99,12 +99,13 @@ def lagrange_weights(nodes: ArrayLike, targets: ArrayLike, still_from: int | Non
         for k in range(width):
             if k != j:
                 w[:, j] *= (t - xs[:, k]) / (xs[:, j] - xs[:, k])
-    if still_from is not None:
+    keep = np.ones((m, width), dtype=bool)
+    if still_from is not None:  # the rest: the one node's value
         rest = i >= still_from
-        stencil[rest], w[rest] = still_from, 0.0
-        w[rest, 0] = 1.0
-    rows = np.repeat(np.arange(m), width)
-    return sp.csr_matrix((w.ravel(), (rows, stencil.ravel())), shape=(m, n))
+        stencil[rest, 0], w[rest, 0] = still_from, 1.0
+        keep[rest, 1:] = False
+    indptr = np.concatenate([[0], np.cumsum(keep.sum(axis=1))])
+    return sp.csr_matrix((w[keep], stencil[keep], indptr), shape=(m, n))
 
 
 def _interp(A: Array, n: int, s: int) -> Array:
@@ -567,38 +568,62 @@ def march_from_rest(
         )
     s = int(substeps)
     h = step_s / s
-    node_at = (at[:1] if max(len(Ks), len(Ms), len(Cs)) == 1 else at).astype(float)
+    single = max(len(Ks), len(Ms), len(Cs)) == 1
+    node_at = (at[:1] if single else at).astype(float)
+    mck = np.stack([np.broadcast_to(A, (len(node_at), nf, nf)) for A in (Ms, Cs, Ks)], axis=1)
 
-    def at_times(A: Array, t: Array) -> Array:  # the matrices at times t [samples]
-        if len(A) == 1:
-            return np.broadcast_to(A, (len(t), nf, nf))
-        return along_time(lagrange_weights(node_at, t, still_from), A)
+    def at_times(t: Array) -> Array:  # (len(t), 3, nf, nf): M, C, K at times t [samples]
+        if single:
+            return np.broadcast_to(mck, (len(t), 3, nf, nf))
+        return along_time(lagrange_weights(node_at, t, still_from), mck)
 
-    stages = (node_at[:, None] + _GAUSS_C[None, :] / s).ravel()  # the stages of the steps from the nodes
-    maps = _gauss_maps(at_times(Ms, stages), at_times(Cs, stages), at_times(Ks, stages), h)
+    stages = at_times((node_at[:, None] + _GAUSS_C[None, :] / s).ravel())  # of the steps from the nodes
+    maps = _gauss_maps(stages[:, 0], stages[:, 1], stages[:, 2], h)
+    held = 0 if single else still_from  # the node whose maps hold from the final rest on
+    steps = (n - 1) * s
+    moving = 0 if single else steps if still_from is None else int(at[still_from]) * s
     y = np.zeros(2 * nf)  # (u, u')
     if u0 is not None:
         y[:nf] = np.asarray(u0, dtype=float).reshape(nf)
     out = np.empty((n, 2 * nf))
     out[0] = y
-    steps, chunk = (n - 1) * s, max(1, _CHUNK_ENTRIES // (8 * nf * nf))
-    dot = np.dot  # (less call overhead than np.matmul on these small products)
-    for first in range(0, steps, chunk):
-        j = np.arange(first, min(first + chunk, steps))
-        T = maps if len(node_at) == 1 else along_time(lagrange_weights(node_at, j / s, still_from), maps)
+    chunk = max(1, _CHUNK_ENTRIES // (8 * nf * nf))
+    spans = [(first, min(first + chunk, moving)) for first in range(0, moving, chunk)]
+    for first, last in spans + ([(moving, steps)] if moving < steps else []):
+        j = np.arange(first, last)
+        if first < moving:  # the maps interpolated to every step
+            T = along_time(lagrange_weights(node_at, j / s, still_from), maps)
+        else:  # the final rest: one map
+            assert held is not None
+            T = maps[held][None]
         stage_loads = _linear(f, ((j[:, None] + _GAUSS_C[None, :]) / s).ravel()).reshape(len(j), 2 * nf)
-        g = np.einsum("nij,nj->ni", np.broadcast_to(T[..., 2 * nf :], (len(j), 2 * nf, 2 * nf)), stage_loads)
-        state = np.ascontiguousarray(T[..., : 2 * nf])
-        for i, step in enumerate(j):
-            y = dot(state[0 if len(state) == 1 else i], y) + g[i]
-            if (step + 1) % s == 0:
-                out[(step + 1) // s] = y
+        g = np.einsum("nij,nj->ni", np.broadcast_to(T[:, :, 2 * nf :], (len(j), 2 * nf, 2 * nf)), stage_loads)
+        y = _march_steps(np.ascontiguousarray(T[:, :, : 2 * nf]), g, y, j, s, out)
     u, v = out[:, :nf], out[:, nf:]
-    samples = np.arange(n, dtype=float)
-    rhs = f - np.einsum("nij,nj->ni", at_times(Cs, samples), v)
-    rhs -= np.einsum("nij,nj->ni", at_times(Ks, samples), u)
-    a = np.linalg.solve(at_times(Ms, samples), rhs[..., None])[..., 0]
-    return SeriesResult(step_s * samples, u, v, a)
+    a = np.empty((n, nf))  # from the equation at the samples
+    split = n if moving == steps else moving // s
+    if split:
+        at_samples = at_times(np.arange(split, dtype=float))
+        rhs = f[:split] - np.einsum("nij,nj->ni", at_samples[:, 1], v[:split])
+        rhs -= np.einsum("nij,nj->ni", at_samples[:, 2], u[:split])
+        a[:split] = np.linalg.solve(at_samples[:, 0], rhs[..., None])[..., 0]
+    if split < n:
+        assert held is not None
+        M_, C_, K_ = mck[held]
+        a[split:] = np.linalg.solve(M_, (f[split:] - v[split:] @ C_.T - u[split:] @ K_.T).T).T
+    return SeriesResult(step_s * np.arange(n, dtype=np.float64), u, v, a)
+
+
+def _march_steps(state: Array, g: Array, y: Array, steps: NDArray[np.int64], s: int, out: Array) -> Array:
+    """y <- state_i y + g_i for the steps (one state map, or one a step); the states at the samples into
+    ``out`` (row (step + 1) / s after every s-th step). Returns the last y."""
+    dot = np.dot  # (less call overhead than np.matmul on these small products)
+    one = len(state) == 1
+    for i, step in enumerate(steps):
+        y = dot(state[0 if one else i], y) + g[i]
+        if (step + 1) % s == 0:
+            out[(step + 1) // s] = y
+    return y
 
 
 def _linear(f: Array, t: Array) -> Array:
@@ -622,22 +647,17 @@ def _gauss_maps(M: Array, C: Array, K: Array, h: float) -> Array:
     """
     nf = M.shape[-1]
     count = len(M) // 2
-    Ms, Cs, Ks = (A.reshape(count, 2, nf, nf) for A in (M, C, K))
-    S = np.empty((count, 2 * nf, 2 * nf))
-    R = np.zeros((count, 2 * nf, 4 * nf))  # the right-hand side from (u, u', f_1, f_2)
-    for i in range(2):
-        rows = slice(i * nf, (i + 1) * nf)
-        for k in range(2):
-            block = h * _GAUSS_A[i, k] * Cs[:, i] + h * h * _GAUSS_A2[i, k] * Ks[:, i]
-            S[:, rows, k * nf : (k + 1) * nf] = block + Ms[:, i] if i == k else block
-        R[:, rows, :nf] = -Ks[:, i]
-        R[:, rows, nf : 2 * nf] = -(Cs[:, i] + _GAUSS_C[i] * h * Ks[:, i])
-        R[:, rows, (2 + i) * nf : (3 + i) * nf] = np.eye(nf)
-    w = np.linalg.solve(S, R)  # the stage accelerations
-    T = np.concatenate(
-        [h * h * (_GAUSS_BA[0] * w[:, :nf] + _GAUSS_BA[1] * w[:, nf:]), 0.5 * h * (w[:, :nf] + w[:, nf:])],
-        axis=1,
-    )
+    Ms, Cs, Ks = (A.reshape(count, 2, 1, nf, nf) for A in (M, C, K))
+    # S[(i, :), (k, :)] = delta_ik M_i + h A_ik C_i + h^2 (A^2)_ik K_i
+    S = np.eye(2)[:, :, None, None] * Ms + (h * _GAUSS_A)[:, :, None, None] * Cs
+    S += (h * h * _GAUSS_A2)[:, :, None, None] * Ks
+    S_inv = np.linalg.inv(S.transpose(0, 1, 3, 2, 4).reshape(count, 2 * nf, 2 * nf))
+    R = np.empty((count, 2, nf, 2, nf))  # the right-hand side's part on (u, u')
+    R[:, :, :, 0] = -Ks[:, :, 0]
+    R[:, :, :, 1] = -(Cs[:, :, 0] + (_GAUSS_C * h)[:, None, None] * Ks[:, :, 0])
+    w = np.concatenate([S_inv @ R.reshape(count, 2 * nf, 2 * nf), S_inv], axis=2)  # on the stage loads: S^-1
+    update = np.array([h * h * _GAUSS_BA, [0.5 * h, 0.5 * h]])  # (u+, u'+) from the stage accelerations
+    T = np.einsum("rk,nkij->nrij", update, w.reshape(count, 2, nf, 4 * nf)).reshape(count, 2 * nf, 4 * nf)
     eye = np.eye(nf)
     T[:, :nf, :nf] += eye
     T[:, :nf, nf : 2 * nf] += h * eye
