@@ -153,6 +153,32 @@ def test_a_move_with_rigid_links_and_a_hinged_spring_keeps_its_static_end(monkey
     _agree(r, _every_sample(study, monkeypatch), 1e-4)
 
 
+def test_the_structure_at_some_samples_is_the_arm_built_there():
+    """A move builds the arm once, its loads at every sample; its nodes' matrices are assembled from that
+    build (``ArmStructure.at``). With a rigid link (a master-slave tie) and a hinged spring (per-sample
+    constraints) it equals the arm built at those samples, to rounding."""
+    over = {
+        "trajectory.output_step_s": 0.01,
+        "links.flexible": ["upper_arm_link", "wrist_2_link"],
+        "joints.stiffness_nm_rad": {"wrist_1_joint": 1.2e5},
+    }
+    study = load_study(EXAMPLES / "ur5_move.toml", over)
+    r = flexpin.analyze(study)
+    loads = r.structure
+    assert loads.K.shape[0] == 0 and loads.constraint is not None  # a loads-only build, constrained
+    samples = np.array([0, 7, 31, 60, len(r.time_s) - 1])
+    at = loads.at(samples)
+    built = build_structure(
+        r.arm, r.rigid.take(samples), dict(study.joint_stiffness_nm_rad), spatial=r.model == "spatial"
+    )
+    for name in ("K", "M"):
+        a, b = getattr(at, name), getattr(built, name)
+        assert a.shape == b.shape and np.abs(a - b).max() <= 1e-12 * np.abs(b).max()
+    for name in ("F", "element_axes", "body_masses", "end_offset_m", "cut_loads", "spring_axes"):
+        np.testing.assert_allclose(getattr(at, name), getattr(built, name), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(at.constraint.C, built.constraint.C, rtol=0, atol=1e-12)
+
+
 UR3_FAST = f"""[robot]
 urdf = "example-robot-data:ur3"
 end_frame = "tool0"

@@ -615,8 +615,10 @@ def march_from_rest(
 
 
 def _march_steps(state: Array, g: Array, y: Array, steps: NDArray[np.int64], s: int, out: Array) -> Array:
-    """y <- state_i y + g_i for the steps (one state map, or one a step); the states at the samples into
-    ``out`` (row (step + 1) / s after every s-th step). Returns the last y."""
+    """March y <- state_i y + g_i over ``steps`` (one state map for all, or one a step).
+
+    The state after every s-th step goes to row (step + 1) / s of ``out``; returns the last y.
+    """
     dot = np.dot  # (less call overhead than np.matmul on these small products)
     one = len(state) == 1
     for i, step in enumerate(steps):

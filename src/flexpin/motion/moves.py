@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import BPoly, CubicHermiteSpline, CubicSpline
 
-from flexpin.base.arrays import cross, readonly
+from flexpin.base.arrays import cross, readonly, repeats_last_from
 from flexpin.errors import StudyError, UsageError
 from flexpin.motion.ik import JointMotion
 from flexpin.motion.limits import LIMIT_TOLERANCE_RAD, limited_joints
@@ -357,11 +357,13 @@ def joint_task_path(
     model, data, fid = arm.model, arm.model.createData(), arm.end_frame_id
     n = joints.time_s.size
     p, v, a = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
-    for k in range(n):
+    rest = repeats_last_from(joints.q, joints.v, joints.a)  # a final rest: its first sample, repeated
+    for k in range(min(rest + 1, n)):
         pin.forwardKinematics(model, data, joints.q[k], joints.v[k], joints.a[k])
         p[k] = pin.updateFramePlacement(model, data, fid).translation
         v[k] = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
         a[k] = pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
+    p[rest:], v[rest:], a[rest:] = p[rest], v[rest], a[rest]
     normal = np.array([0.0, 0.0, 1.0]) if arm.plane_normal is None else np.asarray(arm.plane_normal)
     direction = _normal_direction(v, normal)
     speed = float(np.max(np.linalg.norm(v, axis=1)))
