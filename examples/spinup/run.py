@@ -6,8 +6,8 @@ acceleration columns), runs the four studies (two beams, W = 4 and 6 rad/s) with
 tip lag) and the figure ``spinup.png``. The tip lag is the tip's elastic displacement in the hub frame,
 perpendicular to the beam (negative: behind the beam's rigid position). Run from this folder::
 
-    python run.py                # 10 ms output steps, eight runs: under half a minute
-    python run.py --reference    # 1 ms output and time steps: about a minute
+    python run.py                # 10 ms output steps, eight runs: about a minute
+    python run.py --reference    # 1 ms output and Newmark steps: several minutes, 1.5 GB
 """
 
 from __future__ import annotations
@@ -24,8 +24,8 @@ HERE = Path(__file__).resolve().parent
 T_S = 15.0  # spin-up time
 END_S = 20.0  # the files run to here (spinning at W after T)
 FILE_STEP_S = 0.01  # rows of the hub-angle files (quintic Hermite between them: exact enough)
-STEP_S = 0.01  # output step of the runs (the time step: 6 per period of the third mode, or less)
-REFERENCE_STEP_S = 0.001  # ``--reference``: output and time step 1 ms
+STEP_S = 0.01  # output step of the runs (the Newmark step: 96 per period of the third mode)
+REFERENCE_STEP_S = 0.001  # ``--reference``: output and Newmark step 1 ms, no interpolation between
 
 
 def hub_angle(t: np.ndarray, w: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -5,8 +5,8 @@ I = 8.2189e-9 m^4) clamped to a hub whose speed rises smoothly to W = 6 rad/s ov
 stays. Its first bending frequency at rest is 2.91 rad/s, below W: without the centrifugal stiffening
 the linear model's in-plane bending in the rotating frame goes unstable (omega^2 = omega_0^2 - Omega^2
 < 0) and the tip lag grows without bound; with it the tip lags during the spin-up and oscillates about
-zero after T. At 1 ms output and time steps (``python examples/spinup/run.py --reference``) the lag's
-minimum is -0.7536 m at t = 6.547 s with the stiffening, its largest size after T 7.9e-3 m; without it,
+zero after T. At 1 ms output and Newmark steps (``python examples/spinup/run.py --reference``) the lag's
+minimum is -0.7536 m at t = 6.547 s with the stiffening, its largest size after T 8.0e-3 m; without it,
 the lag reaches -1.8e25 m at 20 s.
 """
 
@@ -23,7 +23,7 @@ from tests.helpers import EXAMPLES
 
 SPINUP = EXAMPLES / "spinup" / "beam8_w6.toml"
 T_S, W = 15.0, 6.0
-#: A coarse version: 20 ms output, 5 elements, 5 ms time steps (about 1 s of analysis).
+#: A coarse version: 20 ms output, 5 elements, 5 ms Newmark steps (about 1 s of analysis).
 FAST = {"trajectory.output_step_s": 0.02, "links.elements": 5, "analysis.time_step_s": 0.005}
 
 
@@ -108,9 +108,9 @@ def test_geometric_stiffness_follows_southwell(stiffened):
 
 @pytest.mark.slow
 def test_spinup_at_the_examples_step_matches_the_reference():
-    """At the example's 10 ms output (10 elements, one time step a sample, the step maps cubic between the
-    samples) the minimum is within 1 % and 0.05 s of the 1 ms reference (-0.7536 m, 6.547 s); measured
-    -0.7498 m at 6.51 s."""
+    """At the example's 10 ms output (10 elements, 96 Newmark steps per third-mode period, the step maps cubic
+    between the samples) the minimum is within 1 % and 0.05 s of the 1 ms reference (-0.7536 m, 6.547 s);
+    measured -0.7519 m at 6.53 s."""
     t, lag = _lag(flexpin.analyze(flexpin.load_study(SPINUP, {"analysis.geometric_stiffness": True})))
     k = int(np.argmin(lag))
     assert lag[k] == pytest.approx(-0.7536, rel=0.01)

@@ -60,50 +60,19 @@ def _varying_system(n: int):
     return M, 0.002 * K, K, F
 
 
-def test_march_of_a_fixed_system_is_the_closed_form_to_fourth_order():
-    """Two undamped dofs under a load applied at t = 0: u(t) = sum_i phi_i (phi_i^T f / w_i^2)(1 - cos w_i t).
-    One step per 10 ms sample (w h up to 0.25) misses it by 3.3e-5 of its size; halving the step divides
-    that by about 16 (order 4)."""
-    n, dt = 101, 0.01
-    M, K = np.array([[1.0, 0.2], [0.2, 2.0]]), np.array([[400.0, -150.0], [-150.0, 900.0]])
-    f = np.array([1.0, -0.5])
-    lam, phi = _generalized(K, M)
-    t = np.arange(n) * dt
-    exact = ((phi * (phi.T @ f) / lam) @ (1.0 - np.cos(np.sqrt(lam)[:, None] * t[None, :]))).T
-    exact_v = ((phi * (phi.T @ f) / np.sqrt(lam)) @ np.sin(np.sqrt(lam)[:, None] * t[None, :])).T
-    miss, miss_v = [], []
-    for s in (1, 2):
-        r = march_from_rest(M, None, K, np.tile(f, (n, 1)), dt, substeps=s)
-        miss.append(np.abs(r.u - exact).max() / np.abs(exact).max())
-        miss_v.append(np.abs(r.v - exact_v).max() / np.abs(exact_v).max())
-        assert np.allclose(M @ r.a.T + K @ r.u.T, f[:, None], atol=1e-9)  # a from the equation
-    assert miss[0] < 1e-4 and 12.0 < miss[0] / miss[1] < 20.0
-    assert miss_v[0] < 1e-4 and 12.0 < miss_v[0] / miss_v[1] < 20.0
-
-
-def _generalized(K, M):
-    """Eigenvalues w^2 and M-orthonormal modes of K phi = w^2 M phi."""
-    L = np.linalg.cholesky(M)
-    Li = np.linalg.inv(L)
-    lam, V = np.linalg.eigh(Li @ K @ Li.T)
-    return lam, Li.T @ V
-
-
-def test_march_keeps_the_energy_of_an_undamped_free_vibration():
-    """Released from a static deflection with no load, no damping: Gauss-Legendre collocation is
-    symmetric and A-stable, so the energy neither grows nor decays (to 1e-10 over 300 samples, with a
-    stiff mode at w h = 30 far beyond the step's resolution)."""
-    n = 301
-    M, K = np.diag([1.0, 1.0]), np.diag([100.0, 9.0e6])
-    r = march_from_rest(M, None, K, np.zeros((n, 2)), 0.01, u0=[1e-2, 1e-6])
-    energy = 0.5 * (np.einsum("ni,ij,nj->n", r.v, M, r.v) + np.einsum("ni,ij,nj->n", r.u, K, r.u))
-    assert np.ptp(energy) <= 1e-10 * energy[0]
-    assert np.ptp(r.u[:, 0]) > 1.9e-2  # it swings
+def test_march_of_a_fixed_system_is_the_transient_one():
+    """Constant matrices: the march from rest is the linear transient's single cycle."""
+    n = 6
+    M, K = np.eye(2), np.array([[2.0, -1.0], [-1.0, 2.0]])
+    F = np.outer(np.sin(np.arange(n)), [1.0, 0.5])
+    a = transient_series(M, 0.01 * K, K, F, 1.0, 1, substeps=3)
+    b = march_from_rest(M, 0.01 * K, K, F, 1.0 / n, substeps=3)
+    assert np.allclose(a.u, b.u, atol=1e-12) and np.allclose(a.a, b.a, atol=1e-10)
 
 
 def test_march_between_nodes_follows_the_march_at_every_sample_to_fourth_order():
     """Matrices at every 4th / 2nd sample: the spring turns by up to 0.16 / 0.08 rad between nodes, and the
-    response misses every sample's by 1.0e-4 / 7.6e-6 of its size (the error of the cubic: order 4)."""
+    response misses every sample's by 9e-5 / 6e-6 of its size (the error of the cubic: order 4)."""
     n = 41
     M, C, K, F = _varying_system(n)
     every = march_from_rest(M, C, K, F, 0.01, substeps=4)
@@ -118,19 +87,19 @@ def test_march_between_nodes_follows_the_march_at_every_sample_to_fourth_order()
     assert miss[0] / miss[1] > 8.0
 
 
-def test_a_rest_from_the_first_node_is_one_set_of_matrices():
-    """Constant matrices given as two equal nodes held from the first (a rest from t = 0) march exactly as
-    one set of matrices: the rest's interpolation weights are constant, states and rates alike."""
-    n, s = 41, 3
+def test_the_rest_is_marched_a_sample_at_a_time_exactly():
+    """A system at rest from the start (constant matrices and load, suddenly applied): the grouped march
+    of the rest equals stepping through it (the linear transient), states and rates alike."""
+    n, s = 41, 5
     M = np.array([[1.0, 0.1], [0.1, 2.0]])
     K = np.array([[300.0, -40.0], [-40.0, 900.0]])
     F = np.tile([1.0, -0.5], (n, 1))
-    single = march_from_rest(M, 0.002 * K, K, F, 0.01, substeps=s)
+    stepped = transient_series(M, 0.002 * K, K, F, n * 0.01, 1, substeps=s)
     two = [np.stack([A, A]) for A in (M, 0.002 * K, K)]  # the two nodes, 0 and n - 1: the same
-    held = march_from_rest(*two, F, 0.01, substeps=s, nodes=[0, n - 1], still_from=0)
-    assert np.ptp(single.u[:, 0]) > 1e-3  # it rings
-    for x, y in ((single.u, held.u), (single.v, held.v), (single.a, held.a)):
-        assert np.abs(x - y).max() <= 1e-12 * np.abs(x).max()
+    grouped = march_from_rest(*two, F, 0.01, substeps=s, nodes=[0, n - 1], still_from=0)
+    assert np.ptp(stepped.u[:, 0]) > 1e-3  # it rings
+    for x, y in ((stepped.u, grouped.u), (stepped.v, grouped.v), (stepped.a, grouped.a)):
+        assert np.abs(x - y).max() <= 1e-9 * np.abs(x).max()
 
 
 def test_march_errors_are_clear():

@@ -687,13 +687,9 @@ def _analyze(
     return _result(run, path, rigid, structure, response, stride, n_int, arm_modes)
 
 
-#: Time steps (Gauss-Legendre collocation, :func:`flexpin.fem.march_from_rest`) per period of the third
-#: arm mode of a move, the highest of the few modes that carry its response: omega h <= pi / 3 there, a
-#: period error (omega h)^4 / 720 <= 1.7e-3, and (f_1 / f_3)^4 of that for the first mode (Newmark's
-#: average acceleration would need 40 steps a period for it). The seed arm's fast move at its one step
-#: per 1 ms sample keeps every sample's deflection to 1.0e-4 of the largest and its residual vibration to
-#: 4e-4 of a Newmark march 56 steps a sample.
-MOVE_STEPS_PER_MODE = 6
+#: Newmark steps per period of the third arm mode of a move (the highest of the few modes that carry its
+#: response; halving the step then changes the residual vibration by < 0.5 % on the seed arm).
+MOVE_STEPS_PER_MODE = 96
 
 
 #: The largest relative change of the quasi-static deflection that the stiffness interpolated between a
@@ -707,8 +703,8 @@ MOVE_CHECKS = 24
 #: With a node at every sample: the largest change of the quasi-static deflection that the stiffness
 #: interpolated between two output samples may make before a move warns (the output step is too coarse
 #: for how fast the links turn). The measure is conservative: the spin-up beam at 6 rad/s and 10 ms
-#: output misses by 1.4e-2 while its tip lag's minimum holds to 0.5 % of the 1 ms reference (its
-#: ringing after the spin-up, a few mm, to 35 %).
+#: output misses by 1.4e-2 while its tip lag's minimum holds to 0.3 % of the 1 ms reference (its
+#: ringing after the spin-up, a few mm, to 30 %).
 MOVE_BETWEEN_MISS = 1e-2
 
 
@@ -718,7 +714,7 @@ MOVE_REDUCED = 64
 
 
 def _move_substeps(study: Study, frequencies_hz: NDArray[np.float64]) -> int:
-    """Time steps per output step of a move: ``analysis.time_step_s``, else 6 per third-mode period."""
+    """Newmark steps per output step of a move: ``analysis.time_step_s``, else 96 per third-mode period."""
     step = study.trajectory.period_s / study.trajectory.samples
     given = study.analysis.time_step_s
     if given is not None:
@@ -758,7 +754,7 @@ def _analyze_move(run: _Run) -> Result:
         spatial=not structure.planar,
         steps=n * substeps,
         steps_cause=(
-            f"{substeps} time steps per output step resolve the third arm mode "
+            f"{substeps} Newmark steps per output step resolve the third arm mode "
             f"({freqs[min(2, len(freqs) - 1)]:.4g} Hz): raise analysis.time_step_s or "
             "trajectory.output_step_s, or shorten the motion"
         ),
@@ -791,7 +787,7 @@ def _analyze_move(run: _Run) -> Result:
 def _between_samples(run: _Run, rigid: RigidMotion, structure: ArmStructure, nodes: MoveNodes) -> str:
     """A warning when the stiffness the solver interpolates between two output samples does not hold.
 
-    With a node at every sample the time steps between two samples see step maps interpolated from
+    With a node at every sample the Newmark steps between two samples see step maps interpolated from
     the samples'. For a motion given in joint space the arm is built at the middle instants of up to
     :data:`MOVE_CHECKS` sample intervals, and K interpolated there is checked as the nodes' spacing is
     (:func:`stiffness_miss`); beyond :data:`MOVE_BETWEEN_MISS` the output step is too coarse for how

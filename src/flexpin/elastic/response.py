@@ -344,7 +344,7 @@ def move_response(
         damping_ratio: zeta of the first excited arm mode at the first pose.
         modes: How many arm frequencies to report.
         geometric_stiffness: Add the geometric stiffness of the quasi-static axial forces at each node.
-        substeps: Time steps per output interval (Gauss-Legendre collocation).
+        substeps: Newmark steps per output interval.
         arm_modes: ``fem.modes(K[0], M[0], ...)`` when the caller has them.
 
     Returns:

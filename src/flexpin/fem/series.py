@@ -204,6 +204,41 @@ def _march(
     return kept[:, 0], kept[:, 1], kept[:, 2]
 
 
+def _march_still(H: Array, h: float, s: int, samples: int, p: Array, q: Array) -> tuple[Array, Array, Array]:
+    """The Newmark march of one constant step map H (nf, 2 nf + 1) over ``samples`` sample intervals.
+
+    The state y = (p, q) obeys y' = A y + b each step; s steps are one affine map (A^s, the sum of
+    A^i b), so the rest of a move costs a product a sample rather than s. Exactly the steps of
+    :func:`_march` (to rounding).
+
+    Returns:
+        u, p, q (samples, nf) at the ends of the sample intervals.
+    """
+    nf = p.size
+    c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
+    Hy, hb = H[:, : 2 * nf], H[:, -1]
+    eye = np.eye(nf)
+    A = np.block(
+        [
+            [4.0 * c0 * Hy[:, :nf] - eye, 4.0 * c0 * Hy[:, nf:] - c1 * eye],
+            [2.0 * c2 * Hy[:, :nf], 2.0 * c2 * Hy[:, nf:] - eye],
+        ]
+    )
+    b = np.concatenate([4.0 * c0 * hb, 2.0 * c2 * hb])
+    A_pre, b_pre = np.eye(2 * nf), np.zeros(2 * nf)  # s - 1 steps: to the step before a sample
+    for _ in range(s - 1):
+        A_pre, b_pre = A @ A_pre, A @ b_pre + b
+    A_all, b_all = A @ A_pre, A @ b_pre + b  # s steps
+    z = A_pre @ np.concatenate([p, q]) + b_pre  # the state one step before the first sample
+    out = np.empty((samples, 2 * nf))
+    for k in range(samples):
+        out[k] = z
+        z = A_all @ z + b_all
+    u = out @ Hy.T + hb
+    y = out @ A.T + b
+    return u, y[:, :nf], y[:, nf:]
+
+
 @dataclass(frozen=True)
 class CholeskyFactors:
     """Lower Cholesky factors of an (N, nf, nf) stiffness stack, kept for more solves with it.
@@ -229,25 +264,10 @@ class CholeskyFactors:
         return out
 
     def solve_many(self, f: Array, sample: int) -> Array:
-        """K_sample^-1 f for every row of f (m, nf): one LAPACK call with m right-hand sides.
-
-        A band factor is unpacked to a full triangle for it: ``dpbtrs`` solves one right-hand side after
-        the other (3.7 us each at nf = 96, kd = 11), ``dpotrs`` all at once (1 us each).
-        """
+        """K_sample^-1 f for every row of f (m, nf): one LAPACK call with m right-hand sides."""
+        trs = lapack.dpbtrs if self.banded else lapack.dpotrs
         factor = self.factors[0 if len(self.factors) == 1 else sample]
-        if self.banded:
-            factor = _unpack_band(factor)
-        return np.asarray(lapack.dpotrs(factor, np.ascontiguousarray(f.T), lower=1)[0]).T
-
-
-def _unpack_band(ab: Array) -> Array:
-    """The full lower triangle L[j + d, j] = ab[d, j] of LAPACK's lower band storage (kd + 1, nf)."""
-    nf = ab.shape[1]
-    full = np.zeros((nf, nf))
-    flat = full.reshape(-1)
-    for d in range(ab.shape[0]):
-        flat[d * nf :: nf + 1] = ab[d, : nf - d]
-    return full
+        return np.asarray(trs(factor, np.ascontiguousarray(f.T), lower=1)[0]).T
 
 
 #: Samples per chunk when the band of a stack is found (bounds the temporary boolean array).
@@ -502,18 +522,6 @@ def periodic_series(
     return SeriesResult(np.arange(n) * period_s / n, *_states(u, p, q, h))
 
 
-#: Two-stage Gauss-Legendre collocation: the stage times c, the Butcher coefficients A, A^2 and the
-#: weights b A of the displacement update (b = (1/2, 1/2)). Order 4, A-stable and symmetric: no numerical
-#: damping, as Newmark's average acceleration, which is its one-stage member (order 2).
-_GAUSS_C = np.array([0.5 - np.sqrt(3.0) / 6.0, 0.5 + np.sqrt(3.0) / 6.0])
-_GAUSS_A = np.array([[0.25, 0.25 - np.sqrt(3.0) / 6.0], [0.25 + np.sqrt(3.0) / 6.0, 0.25]])
-_GAUSS_A2 = _GAUSS_A @ _GAUSS_A
-_GAUSS_BA = np.array([0.25 + np.sqrt(3.0) / 12.0, 0.25 - np.sqrt(3.0) / 12.0])
-
-#: Numbers per chunk of the per-step maps of a march from rest (steps x 2 nf x 4 nf; 32 MB).
-_CHUNK_ENTRIES = 2**22
-
-
 def march_from_rest(
     M: ArrayLike,
     C: ArrayLike | None,
@@ -525,18 +533,14 @@ def march_from_rest(
     nodes: ArrayLike | None = None,
     still_from: int | None = None,
 ) -> SeriesResult:
-    """March a motion that is not periodic (a move) once from rest, by Gauss-Legendre collocation.
+    """Newmark average acceleration once over the samples of a motion that is not periodic (a move).
 
-    M(t) u'' + C(t) u' + K(t) u = f(t), the matrices given at node samples and the loads at every sample
-    t_k = k ``step_s``, linear in time between the samples (a kink of the loads at a sample stays a
-    kink). Each of the ``substeps`` steps of a sample interval collocates the equation at its two Gauss
-    points: order 4, A-stable, no numerical damping, a period error of (omega h)^4 / 720 (Newmark's
-    average acceleration: (omega h)^2 / 12). A step is an affine map of (u, u'); that map and its
-    operator on the two stage loads are smooth functions of the matrices at the stages, so they are
-    formed for the steps that start at the nodes (one solve a node, the stage matrices interpolated
-    there) and interpolated to every step by 4-point Lagrange interpolation (:func:`lagrange_weights`):
-    the matrices turn with the links, and linear interpolation would leak a fast-turning slender link's
-    axial stiffness into its bending. The accelerations at the samples satisfy the equation there.
+    The matrices are given at node samples, the loads at every sample t_k = k ``step_s``. Each step's
+    map [G M | G C] (G = (K + c2 C + c0 M)^-1) is formed at the nodes, one inversion a node, and
+    interpolated to the step ends by 4-point Lagrange interpolation (:func:`lagrange_weights`): the
+    matrices turn with the links, and linear interpolation would leak a fast-turning slender link's
+    axial stiffness into its bending. The load term G f is formed at the samples (G interpolated there)
+    and is linear in time between them, so a kink of the loads at a sample stays a kink.
 
     Args:
         M: (n_nodes, nf, nf) mass at the nodes, or one (nf, nf) matrix.
@@ -544,8 +548,8 @@ def march_from_rest(
         K: Stiffness, same shapes.
         F: (N, nf) loads at the samples.
         step_s: The sample interval [s].
-        u0: (nf,) displacement at t = 0 (default 0), at rest.
-        substeps: Steps per sample interval.
+        u0: (nf,) displacement at t = 0 (default 0), at rest; a_0 from equilibrium.
+        substeps: Newmark steps per sample interval.
         nodes: (n_nodes,) increasing sample indices of the matrices, 0 first and N - 1 last (default
             every sample).
         still_from: The index (into ``nodes``) of a node from which the matrices stay those of a rest;
@@ -559,109 +563,41 @@ def march_from_rest(
         raise ModelError(f"march_from_rest: loads F must be (N >= 2, nf), got {f.shape}")
     n, nf = f.shape
     at = np.arange(n) if nodes is None else np.asarray(nodes)
+    count = len(at)
     if at.ndim != 1 or at[0] != 0 or at[-1] != n - 1 or np.any(np.diff(at) <= 0):
         raise ModelError(f"march_from_rest: nodes must increase from sample 0 to sample {n - 1}")
-    Ks, Ms, Cs = (_stack(A, len(at), nf, f"march_from_rest: {k}") for A, k in ((K, "K"), (M, "M"), (C, "C")))
+    Ks, Ms, Cs = (_stack(A, count, nf, f"march_from_rest: {k}") for A, k in ((K, "K"), (M, "M"), (C, "C")))
     if not step_s > 0.0 or int(substeps) < 1:
         raise ModelError(
             f"march_from_rest: step_s > 0 and substeps >= 1 needed, got {step_s!r}, {substeps!r}"
         )
     s = int(substeps)
     h = step_s / s
-    single = max(len(Ks), len(Ms), len(Cs)) == 1
-    node_at = (at[:1] if single else at).astype(float)
-    mck = np.stack([np.broadcast_to(A, (len(node_at), nf, nf)) for A in (Ms, Cs, Ks)], axis=1)
-
-    def at_times(t: Array) -> Array:  # (len(t), 3, nf, nf): M, C, K at times t [samples]
-        if single:
-            return np.broadcast_to(mck, (len(t), 3, nf, nf))
-        return along_time(lagrange_weights(node_at, t, still_from), mck)
-
-    stages = at_times((node_at[:, None] + _GAUSS_C[None, :] / s).ravel())  # of the steps from the nodes
-    maps = _gauss_maps(stages[:, 0], stages[:, 1], stages[:, 2], h)
-    held = 0 if single else still_from  # the node whose maps hold from the final rest on
-    steps = (n - 1) * s
-    moving = 0 if single else steps if still_from is None else int(at[still_from]) * s
-    y = np.zeros(2 * nf)  # (u, u')
-    if u0 is not None:
-        y[:nf] = np.asarray(u0, dtype=float).reshape(nf)
-    out = np.empty((n, 2 * nf))
-    out[0] = y
-    chunk = max(1, _CHUNK_ENTRIES // (8 * nf * nf))
-    spans = [(first, min(first + chunk, moving)) for first in range(0, moving, chunk)]
-    for first, last in spans + ([(moving, steps)] if moving < steps else []):
-        j = np.arange(first, last)
-        if first < moving:  # the maps interpolated to every step
-            T = along_time(lagrange_weights(node_at, j / s, still_from), maps)
-        else:  # the final rest: one map
-            assert held is not None
-            T = maps[held][None]
-        stage_loads = _linear(f, ((j[:, None] + _GAUSS_C[None, :]) / s).ravel()).reshape(len(j), 2 * nf)
-        g = np.einsum("nij,nj->ni", np.broadcast_to(T[:, :, 2 * nf :], (len(j), 2 * nf, 2 * nf)), stage_loads)
-        y = _march_steps(np.ascontiguousarray(T[:, :, : 2 * nf]), g, y, j, s, out)
-    u, v = out[:, :nf], out[:, nf:]
-    a = np.empty((n, nf))  # from the equation at the samples
-    split = n if moving == steps else moving // s
-    if split:
-        at_samples = at_times(np.arange(split, dtype=float))
-        rhs = f[:split] - np.einsum("nij,nj->ni", at_samples[:, 1], v[:split])
-        rhs -= np.einsum("nij,nj->ni", at_samples[:, 2], u[:split])
-        a[:split] = np.linalg.solve(at_samples[:, 0], rhs[..., None])[..., 0]
-    if split < n:
-        assert held is not None
-        M_, C_, K_ = mck[held]
-        a[split:] = np.linalg.solve(M_, (f[split:] - v[split:] @ C_.T - u[split:] @ K_.T).T).T
+    c0, c1, c2 = 4.0 / h**2, 4.0 / h, 2.0 / h
+    u = np.zeros(nf) if u0 is None else np.asarray(u0, dtype=float).reshape(nf)
+    v = np.zeros(nf)
+    a = _initial_acc(Ms, Cs, Ks, f[0], u, v)
+    G = cast(Array, np.linalg.inv(Ks + c2 * Cs + c0 * Ms))
+    maps = np.concatenate(np.broadcast_arrays(G @ Ms, G @ Cs), axis=2)
+    node_at = at if len(maps) > 1 else at[:1]
+    G_samples = along_time(lagrange_weights(node_at, np.arange(n), still_from), G)
+    g = np.einsum("nij,nj->ni", G_samples, f)
+    # the final rest (matrices and loads constant from sample `rest` on) is marched a sample at a time
+    rest = n - 1
+    if still_from is not None and len(maps) > 1 and np.all(f[at[still_from] :] == f[-1]):
+        rest = int(at[still_from])
+    steps = rest * s
+    ends = np.arange(1, steps + 1) / s  # step ends, in samples
+    H = np.empty((steps, nf, 2 * nf + 1))
+    H[..., : 2 * nf] = along_time(lagrange_weights(node_at, ends, still_from), maps)
+    theta = (np.arange(1, s + 1) / s)[None, :, None]
+    H[..., -1] = ((1.0 - theta) * g[:rest, None] + theta * g[1 : rest + 1, None]).reshape(steps, nf)
+    p, q = c0 * u + c1 * v + a, c2 * u + v
+    U, P, Q = _march(H, 0, h, steps, s, p[:, None], q[:, None], np.ones(1))
+    U, P, Q = (np.concatenate([x[None], X[..., 0]]) for x, X in ((u, U), (p, P), (q, Q)))
+    if rest < n - 1:
+        held = np.concatenate([maps[still_from], g[-1, :, None]], axis=1)  # rest < n - 1: still_from set
+        tail = _march_still(held, h, s, n - 1 - rest, P[-1], Q[-1])
+        U, P, Q = (np.concatenate([X, T]) for X, T in zip((U, P, Q), tail, strict=True))
+    u, v, a = _states(cast(Array, U), cast(Array, P), cast(Array, Q), h)
     return SeriesResult(step_s * np.arange(n, dtype=np.float64), u, v, a)
-
-
-def _march_steps(state: Array, g: Array, y: Array, steps: NDArray[np.int64], s: int, out: Array) -> Array:
-    """March y <- state_i y + g_i over ``steps`` (one state map for all, or one a step).
-
-    The state after every s-th step goes to row (step + 1) / s of ``out``; returns the last y.
-    """
-    dot = np.dot  # (less call overhead than np.matmul on these small products)
-    one = len(state) == 1
-    for i, step in enumerate(steps):
-        y = dot(state[0 if one else i], y) + g[i]
-        if (step + 1) % s == 0:
-            out[(step + 1) // s] = y
-    return y
-
-
-def _linear(f: Array, t: Array) -> Array:
-    """The loads at times t [samples], linear between the samples of f (N, nf)."""
-    k = np.clip(np.floor(t).astype(np.int64), 0, len(f) - 2)
-    theta = (t - k)[:, None]
-    return (1.0 - theta) * f[k] + theta * f[k + 1]
-
-
-def _gauss_maps(M: Array, C: Array, K: Array, h: float) -> Array:
-    """The affine maps of Gauss steps of length h: (u, u', f_1, f_2) -> (u, u') at the step's end.
-
-    M, C, K (2 count, nf, nf) at the two stages of each step (f_1, f_2 the loads there). The stage
-    accelerations w solve sum_k [delta_ik M_i + h A_ik C_i + h^2 (A^2)_ik K_i] w_k
-    = f_i - K_i u - (C_i + c_i h K_i) u' (the stage rates u' + h sum A w and displacements
-    u + c h u' + h^2 sum A^2 w in the equation at the stages); then u+ = u + h u' + h^2 sum (b A)_k w_k
-    and u'+ = u' + h sum b_k w_k.
-
-    Returns:
-        (count, 2 nf, 4 nf): the map of (u, u') in the first 2 nf columns, of (f_1, f_2) in the last.
-    """
-    nf = M.shape[-1]
-    count = len(M) // 2
-    Ms, Cs, Ks = (A.reshape(count, 2, 1, nf, nf) for A in (M, C, K))
-    # S[(i, :), (k, :)] = delta_ik M_i + h A_ik C_i + h^2 (A^2)_ik K_i
-    S = np.eye(2)[:, :, None, None] * Ms + (h * _GAUSS_A)[:, :, None, None] * Cs
-    S += (h * h * _GAUSS_A2)[:, :, None, None] * Ks
-    S_inv = np.linalg.inv(S.transpose(0, 1, 3, 2, 4).reshape(count, 2 * nf, 2 * nf))
-    R = np.empty((count, 2, nf, 2, nf))  # the right-hand side's part on (u, u')
-    R[:, :, :, 0] = -Ks[:, :, 0]
-    R[:, :, :, 1] = -(Cs[:, :, 0] + (_GAUSS_C * h)[:, None, None] * Ks[:, :, 0])
-    w = np.concatenate([S_inv @ R.reshape(count, 2 * nf, 2 * nf), S_inv], axis=2)  # on the stage loads: S^-1
-    update = np.array([h * h * _GAUSS_BA, [0.5 * h, 0.5 * h]])  # (u+, u'+) from the stage accelerations
-    T = np.einsum("rk,nkij->nrij", update, w.reshape(count, 2, nf, 4 * nf)).reshape(count, 2 * nf, 4 * nf)
-    eye = np.eye(nf)
-    T[:, :nf, :nf] += eye
-    T[:, :nf, nf : 2 * nf] += h * eye
-    T[:, nf:, nf : 2 * nf] += eye
-    return T

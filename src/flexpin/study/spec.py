@@ -263,7 +263,7 @@ class AnalysisOptions:
     in_plane_only: bool = False
     #: A move has settled once its end-point vibration stays below this [m].
     settle_tolerance_m: float = 5e-5
-    #: The time step of a move's march [s] (``None``: automatic, from the output step and the third mode).
+    #: The Newmark step of a move [s] (``None``: automatic, from the output step and the first mode).
     time_step_s: float | None = None
 
 
