@@ -157,11 +157,18 @@ URDFS: dict[str, tuple[str, str, str, str]] = {
         "section",
         r"joint 'j3' mimics joint 'j2' and lies on the chain",
     ),
-    "unknown joint type (urdfdom)": (
+    "unknown joint type": (
         'type="revolute"',
         'type="hinge"',
         "section",
-        r"^flexpin: error: .*arm.urdf",
+        r"^flexpin: error: malformed URDF .*arm.urdf': joint 'j2' has the type 'hinge'; a joint's type "
+        r"is one of revolute, continuous",
+    ),
+    "joint without a type": (
+        '<joint name="j2" type="revolute">',
+        '<joint name="j2">',
+        "section",
+        r"^flexpin: error: malformed URDF .*arm.urdf': joint 'j2' has no type",
     ),
     "no <robot> root": ('<robot name="two_link">', '<foo name="x">', "section", r"has no <robot> element"),
 }

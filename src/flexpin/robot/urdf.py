@@ -111,8 +111,24 @@ def load_urdf(data: bytes, where: Path) -> Any:
         log.setLevel(level)
     if urdf.robot is None or not urdf.robot.links:
         raise RobotError(f"malformed URDF {str(where)!r}: no links")
+    _check_joint_types(urdf, str(where))
     check_numbers(urdf, str(where))
     return urdf
+
+
+#: The joint types of the URDF specification.
+JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+
+
+def _check_joint_types(urdf: Any, where: str) -> None:
+    """Refuse a joint without a known type (the parser lets a missing or unknown one through)."""
+    for joint in urdf.robot.joints:
+        if joint.type not in JOINT_TYPES:
+            found = "no type" if joint.type is None else f"the type {short_text(str(joint.type))}"
+            raise RobotError(
+                f"malformed URDF {where!r}: joint {joint.name!r} has {found}; a joint's type is one of "
+                f"{', '.join(JOINT_TYPES)}"
+            )
 
 
 def _finite(values: Any) -> bool:
