@@ -132,15 +132,19 @@ def test_a_move_ending_in_motion_has_nodes_to_its_last_sample():
     assert nodes.nodes[-1] == n - 1 and list(nodes.nodes[:3]) == [0, 7, 14]
 
 
+#: The UR5 with a rigid link between its flexible links (a master-slave tie) and a spring whose axis the
+#: joints before it turn (a hinge): constraints that change from sample to sample.
+TIES = {
+    "links.flexible": ["upper_arm_link", "wrist_2_link"],
+    "joints.stiffness_nm_rad": {"wrist_1_joint": 1.2e5},
+}
+
+
 def test_a_move_with_rigid_links_and_a_hinged_spring_keeps_its_static_end(monkeypatch):
     """A rigid link between flexible ones (a master-slave tie) and a spring whose axis turns (a hinge):
     the move's static end deflection is the quasi-static deflection of its last pose, and the nodes'
     answer is every sample's."""
-    over = {
-        "trajectory.output_step_s": 0.005,
-        "links.flexible": ["upper_arm_link", "wrist_2_link"],
-        "joints.stiffness_nm_rad": {"wrist_1_joint": 1.2e5},
-    }
+    over = {**TIES, "trajectory.output_step_s": 0.005}
     study = load_study(EXAMPLES / "ur5_move.toml", over)
     r = flexpin.analyze(study)
     assert r.structure.rigid_links and r.structure.frame.springs
@@ -157,12 +161,7 @@ def test_the_structure_at_some_samples_is_the_arm_built_there():
     """A move builds the arm once, its loads at every sample; its nodes' matrices are assembled from that
     build (``ArmStructure.at``). With a rigid link (a master-slave tie) and a hinged spring (per-sample
     constraints) it equals the arm built at those samples, to rounding."""
-    over = {
-        "trajectory.output_step_s": 0.01,
-        "links.flexible": ["upper_arm_link", "wrist_2_link"],
-        "joints.stiffness_nm_rad": {"wrist_1_joint": 1.2e5},
-    }
-    study = load_study(EXAMPLES / "ur5_move.toml", over)
+    study = load_study(EXAMPLES / "ur5_move.toml", {**TIES, "trajectory.output_step_s": 0.01})
     r = flexpin.analyze(study)
     loads = r.structure
     assert loads.K.shape[0] == 0 and loads.constraint is not None  # a loads-only build, constrained
