@@ -170,8 +170,54 @@ URDFS: dict[str, tuple[str, str, str, str]] = {
         "section",
         r"^flexpin: error: malformed URDF .*arm.urdf': joint 'j2' has no type",
     ),
+    "joint without a parent": (
+        '    <parent link="base"/>\n',
+        "",
+        "section",
+        r"malformed URDF .*arm.urdf': joint 'j2' has 0 <parent> elements, not one$",
+    ),
+    "child without a link": (
+        '<child link="link2"/>',
+        "<child/>",
+        "section",
+        r"malformed URDF .*arm.urdf': joint 'j2': its <child> names no link$",
+    ),
+    "two links of one name": (
+        '<link name="link2">',
+        '<link name="base">',
+        "section",
+        r"malformed URDF .*arm.urdf': two links are named 'base'$",
+    ),
+    "joint with an empty name": (
+        '<joint name="j2" type="revolute">',
+        '<joint name="" type="revolute">',
+        "section",
+        r"malformed URDF .*arm.urdf': joint number 1 has no name$",
+    ),
+    "origin of two numbers": (
+        '<origin xyz="0.3 0 0" rpy="0 0 0"/>',
+        '<origin xyz="0.3 0" rpy="0 0 0"/>',
+        "section",
+        r"malformed URDF .*arm.urdf': joint 'j3': <origin xyz> is '0.3 0': expected 3 numbers, not 2$",
+    ),
+    "limit that is no number": (
+        '<limit lower="-6.2832" upper="6.2832" effort="1000" velocity="100"/>',
+        '<limit lower="-6.2832" upper="6.2832" effort="lots" velocity="100"/>',
+        "section",
+        r"malformed URDF .*arm.urdf': joint 'j2': <limit effort> is 'lots': expected a number$",
+    ),
     "no <robot> root": ('<robot name="two_link">', '<foo name="x">', "section", r"has no <robot> element"),
+    "robot without a name": ('<robot name="two_link">', "<robot>", "section", r"element has no name$"),
 }
+
+
+def test_a_urdf_without_links_is_refused(tmp_path, capfd):
+    """A robot element with nothing in it (as a xacro file's output can be) names what is missing."""
+    study = _urdf(tmp_path, "two_link", "two_link")
+    (tmp_path / "arm.urdf").write_text('<?xml version="1.0"?>\n<robot name="empty">\n</robot>\n')
+    code = main(["run", str(study), *FAST])
+    err = capfd.readouterr().err.strip()
+    assert code == 2 and re.fullmatch(r"flexpin: error: malformed URDF '.*arm.urdf': no links", err), err
 
 
 @pytest.mark.parametrize("case", list(URDFS))

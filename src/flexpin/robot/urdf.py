@@ -28,7 +28,9 @@ from flexpin.errors import RobotError, StudyError, short_text
 
 __all__ = [
     "load_urdf",
+    "check_elements",
     "check_numbers",
+    "JOINT_TYPES",
     "check_inertias",
     "check_chain",
     "build_model",
@@ -92,6 +94,7 @@ def load_urdf(data: bytes, where: Path) -> Any:
             raise RobotError(
                 f"{where}: the description has {count} {tag}s; flexpin reads at most {MAX_LINKS}"
             )
+    check_elements(root, str(where))
     log = logging.getLogger("yourdfpy")
     level = log.level
     log.setLevel(logging.CRITICAL)  # its parse errors become our one-line RobotError, not log noise
@@ -111,7 +114,6 @@ def load_urdf(data: bytes, where: Path) -> Any:
         log.setLevel(level)
     if urdf.robot is None or not urdf.robot.links:
         raise RobotError(f"malformed URDF {str(where)!r}: no links")
-    _check_joint_types(urdf, str(where))
     check_numbers(urdf, str(where))
     return urdf
 
@@ -119,16 +121,81 @@ def load_urdf(data: bytes, where: Path) -> Any:
 #: The joint types of the URDF specification.
 JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 
+#: Attributes of a link's or joint's elements that hold three numbers, and those that hold one.
+VECTOR_ATTRIBUTES = {"origin": ("xyz", "rpy"), "axis": ("xyz",), "box": ("size",)}
+NUMBER_ATTRIBUTES = {
+    "mass": ("value",),
+    "inertia": ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"),
+    "limit": ("lower", "upper", "effort", "velocity"),
+    "dynamics": ("damping", "friction"),
+    "mimic": ("multiplier", "offset"),
+    "cylinder": ("radius", "length"),
+    "sphere": ("radius",),
+}
 
-def _check_joint_types(urdf: Any, where: str) -> None:
-    """Refuse a joint without a known type (the parser lets a missing or unknown one through)."""
-    for joint in urdf.robot.joints:
-        if joint.type not in JOINT_TYPES:
-            found = "no type" if joint.type is None else f"the type {short_text(str(joint.type))}"
-            raise RobotError(
-                f"malformed URDF {where!r}: joint {joint.name!r} has {found}; a joint's type is one of "
-                f"{', '.join(JOINT_TYPES)}"
-            )
+
+def check_elements(root: ET.Element, where: str) -> None:
+    """Refuse what the URDF parser would let through or fail on without naming it.
+
+    The robot has a name and links; every link and joint has a name of its own; every joint has a type
+    of the specification and one parent and one child link; the number attributes of their elements
+    (origins, axes, limits, masses, inertias, shapes) are numbers (a non-finite one is refused later,
+    by :func:`check_numbers`).
+
+    Raises:
+        RobotError: Naming the file, the link or joint, the element and the attribute.
+    """
+    bad = f"malformed URDF {where!r}"
+    if not root.get("name"):
+        raise RobotError(f"{bad}: its <robot> element has no name")
+    if root.find("link") is None:
+        raise RobotError(f"{bad}: no links")
+    for tag in ("link", "joint"):
+        seen: set[str] = set()
+        for i, element in enumerate(root.findall(tag)):
+            name = element.get("name")
+            if not name:
+                raise RobotError(f"{bad}: {tag} number {i + 1} has no name")
+            if name in seen:
+                raise RobotError(f"{bad}: two {tag}s are named {short_text(name)}")
+            seen.add(name)
+    for joint in root.findall("joint"):
+        name = short_text(str(joint.get("name")))
+        kind = joint.get("type")
+        if kind not in JOINT_TYPES:
+            found = "no type" if kind is None else f"the type {short_text(kind)}"
+            types = ", ".join(JOINT_TYPES)
+            raise RobotError(f"{bad}: joint {name} has {found}; a joint's type is one of {types}")
+        for role in ("parent", "child"):
+            found_links = [e.get("link") for e in joint.findall(role)]
+            if len(found_links) != 1:
+                raise RobotError(f"{bad}: joint {name} has {len(found_links)} <{role}> elements, not one")
+            if not found_links[0]:
+                raise RobotError(f"{bad}: joint {name}: its <{role}> names no link")
+    for owner in (*root.findall("link"), *root.findall("joint")):
+        what = f"{owner.tag} {short_text(str(owner.get('name')))}"
+        for element in owner.iter():
+            for attribute in VECTOR_ATTRIBUTES.get(element.tag, ()):
+                _check_number_text(element.get(attribute), 3, f"{bad}: {what}: <{element.tag} {attribute}>")
+            for attribute in NUMBER_ATTRIBUTES.get(element.tag, ()):
+                _check_number_text(element.get(attribute), 1, f"{bad}: {what}: <{element.tag} {attribute}>")
+
+
+def _check_number_text(text: str | None, count: int, what: str) -> None:
+    """An attribute's text is ``count`` numbers (absent: the parser's default)."""
+    if text is None:
+        return
+    words = text.split()
+    try:
+        [float(w) for w in words]
+    except ValueError:
+        raise RobotError(f"{what} is {short_text(text)}: expected {_numbers(count)}") from None
+    if len(words) != count:
+        raise RobotError(f"{what} is {short_text(text)}: expected {_numbers(count)}, not {len(words)}")
+
+
+def _numbers(count: int) -> str:
+    return "a number" if count == 1 else f"{count} numbers"
 
 
 def _finite(values: Any) -> bool:
