@@ -13,7 +13,7 @@ import pytest
 
 import flexpin
 import flexpin.analysis.pipeline as pipeline
-from flexpin.analysis.moves import check_samples, move_nodes, stiffness_miss, uniform_nodes
+from flexpin.analysis.moves import check_samples, move_nodes, rigid_joints, stiffness_miss, uniform_nodes
 from flexpin.elastic.whole_arm import build_structure
 from flexpin.motion.dynamics import rigid_motion
 from flexpin.study import load_study
@@ -112,8 +112,6 @@ def test_the_final_rest_is_computed_once_and_is_the_same_motion():
     r = flexpin.analyze(study)
     still = r.rigid.still_from()
     assert r.time_s[still] == pytest.approx(0.25, abs=0.002) and still < r.time_s.size - 10
-    from flexpin.analysis.moves import rigid_joints
-
     direct = rigid_motion(r.arm, r.path, rigid_joints(r.rigid))
     for name in ("q", "v", "a", "tau", "wrench_in_joint", "omega_world", "acceleration_origin_world"):
         np.testing.assert_array_equal(getattr(r.rigid, name), getattr(direct, name), err_msg=name)
@@ -127,6 +125,8 @@ def test_a_move_ending_in_motion_has_nodes_to_its_last_sample():
         load_study(EXAMPLES / "seed_move.toml", {"trajectory.hold_s": 0.0, "trajectory.output_step_s": 0.005})
     ).rigid
     assert rigid.still_from() >= rigid.time_s.size - 1
+    own = move_nodes(rigid)
+    assert own.still_from is None and own.built == len(own.nodes) and own.nodes[-1] == rigid.time_s.size - 1
     nodes = uniform_nodes(n, 7, n - 1)
     assert nodes.still_from is None and nodes.built == len(nodes.nodes)
     assert nodes.nodes[-1] == n - 1 and list(nodes.nodes[:3]) == [0, 7, 14]

@@ -85,7 +85,7 @@ def rest_path(path: TaskPath, payload: Any) -> TaskPath:
 NODE_TURN_RAD = 0.02
 
 
-def move_nodes(rigid: Any, turn_rad: float | None = None) -> MoveNodes:
+def move_nodes(rigid: Any, turn_rad: float | None = None, still: int | None = None) -> MoveNodes:
     """A first guess of the samples at which a move's matrices are built: every m-th, few at rest.
 
     m is the largest count of sample intervals over which no link turns by more than ``turn_rad``
@@ -96,13 +96,14 @@ def move_nodes(rigid: Any, turn_rad: float | None = None) -> MoveNodes:
     Args:
         rigid: The :class:`~flexpin.motion.dynamics.RigidMotion` at the output samples (equally spaced).
         turn_rad: The largest turn between two nodes [rad].
+        still: ``rigid.still_from()`` when the caller has it.
     """
     n = rigid.time_s.size
     turn = NODE_TURN_RAD if turn_rad is None else float(turn_rad)
     rate = float(np.linalg.norm(rigid.omega_world, axis=-1).max(initial=0.0))
     dt = float(rigid.time_s[1] - rigid.time_s[0]) if n > 1 else 1.0
     m = n - 1 if rate * dt * (n - 1) <= turn else int(turn / (rate * dt))
-    return uniform_nodes(n, max(1, m), rigid.still_from())
+    return uniform_nodes(n, max(1, m), rigid.still_from() if still is None else still)
 
 
 def uniform_nodes(n: int, m: int, still: int) -> MoveNodes:

@@ -735,8 +735,9 @@ def _analyze_move(run: _Run) -> Result:
         return _quasistatic_move(run)
     path, rigid = _rigid_stage(run, n)
     loads = _choose_structure(run, rigid, matrices=False, stack_samples=1)  # matrices: checked below
-    nodes, structure = _move_structure(run, rigid, loads)
-    between = _between_samples(run, rigid, structure, nodes)
+    still = rigid.still_from()
+    nodes, structure, stiffened = _move_structure(run, rigid, loads, still)
+    between = _between_samples(run, rigid, structure if stiffened is None else stiffened[0], nodes, still)
     rigid_nodes = rigid.take(nodes.nodes[: nodes.built])
     t0 = time.perf_counter()
     arm_modes = _arm_modes(study, structure)
@@ -777,6 +778,7 @@ def _analyze_move(run: _Run) -> Result:
         a.geometric_stiffness,
         substeps,
         arm_modes,
+        stiffened,
     )
     run.timed("solve", t0)
     result = _result(run, path, rigid, loads, response, 1, n * substeps, arm_modes, matrices=structure)
@@ -784,8 +786,13 @@ def _analyze_move(run: _Run) -> Result:
     return replace(result, warnings=(*result.warnings, *more)) if more else result
 
 
-def _between_samples(run: _Run, rigid: RigidMotion, structure: ArmStructure, nodes: MoveNodes) -> str:
+def _between_samples(
+    run: _Run, rigid: RigidMotion, solved: ArmStructure, nodes: MoveNodes, still: int
+) -> str:
     """A warning when the stiffness the solver interpolates between two output samples does not hold.
+
+    ``solved``: the nodes' structure with the stiffness the solver uses (K + K_G with
+    ``analysis.geometric_stiffness``); ``still``: the first sample of the final rest.
 
     With a node at every sample the Newmark steps between two samples see step maps interpolated from
     the samples'. For a motion given in joint space the arm is built at the middle instants of up to
@@ -796,15 +803,15 @@ def _between_samples(run: _Run, rigid: RigidMotion, structure: ArmStructure, nod
     traj = run.study.trajectory
     if len(nodes.nodes) < 2 or nodes.nodes[1] != 1 or not traj.in_joint_space:  # spaced nodes are checked
         return ""
-    n, still = rigid.time_s.size, rigid.still_from()
+    n = rigid.time_s.size
     intervals = np.arange(max(1, min(still, n - 1)))
     if intervals.size > MOVE_CHECKS:
         intervals = intervals[np.linspace(0, intervals.size - 1, MOVE_CHECKS).round().astype(int)]
     fine = joint_motion(run.arm, traj, 2 * n)  # the samples and the middle instants between them
     joints = fine.take(2 * intervals + 1)
     middle = rigid_motion(run.arm, joint_task_path(run.arm, traj, run.study.payload, joints), joints)
-    at = _structure(run, middle, not structure.planar)
-    miss = _stiffness_miss(run, structure, nodes, at, intervals + 0.5)
+    at = _structure(run, middle, not solved.planar)
+    miss = _stiffness_miss(run, solved, nodes, at, intervals + 0.5)
     if miss <= MOVE_BETWEEN_MISS:
         return ""
     dt = float(rigid.time_s[1] - rigid.time_s[0])
@@ -817,7 +824,9 @@ def _between_samples(run: _Run, rigid: RigidMotion, structure: ArmStructure, nod
     )
 
 
-def _move_structure(run: _Run, rigid: RigidMotion, loads: ArmStructure) -> tuple[MoveNodes, ArmStructure]:
+def _move_structure(
+    run: _Run, rigid: RigidMotion, loads: ArmStructure, still: int
+) -> tuple[MoveNodes, ArmStructure, tuple[ArmStructure, NDArray[np.float64]] | None]:
     """A move's nodes and its structure there, the spacing narrowed until the stiffness between them holds.
 
     :func:`move_nodes` gives the first spacing (a small turn of the fastest link); the stiffness is then
@@ -825,23 +834,27 @@ def _move_structure(run: _Run, rigid: RigidMotion, loads: ArmStructure) -> tuple
     (:func:`stiffness_miss`): while the interpolated K changes the quasi-static deflection there by
     more than :data:`MOVE_STIFFNESS_MISS`, the spacing shrinks (at least by half, to where the miss,
     which goes with its 4th power, would hold).
+
+    Returns the nodes, the structure at the built ones and, with ``analysis.geometric_stiffness``,
+    :func:`with_geometric` of it (formed once: the checks and the solver use it).
     """
-    nodes = move_nodes(rigid)
+    nodes = move_nodes(rigid, still=still)
     while True:
         built = nodes.nodes[: nodes.built]
         _memory_check(run, run.arm, len(built), spatial=not loads.planar)
         structure = _matrices_at(run, loads, built)
+        stiffened = with_geometric(structure) if run.study.analysis.geometric_stiffness else None
         spacing = int(nodes.nodes[1] - nodes.nodes[0]) if len(nodes.nodes) > 1 else 1
         checks = check_samples(nodes, MOVE_CHECKS)
         if spacing == 1 or not checks.size:
-            return nodes, structure
+            return nodes, structure, stiffened
         at = _matrices_at(run, loads, checks)
-        miss = _stiffness_miss(run, structure, nodes, at, checks)
+        miss = _stiffness_miss(run, structure if stiffened is None else stiffened[0], nodes, at, checks)
         if miss <= MOVE_STIFFNESS_MISS:
-            return nodes, structure
+            return nodes, structure, stiffened
         # the interpolation error goes with the spacing to the 4th power: aim there, at least halve
         aim = int(spacing * (MOVE_STIFFNESS_MISS / miss) ** 0.25)
-        nodes = uniform_nodes(rigid.time_s.size, max(1, min(spacing // 2, aim)), rigid.still_from())
+        nodes = uniform_nodes(rigid.time_s.size, max(1, min(spacing // 2, aim)), still)
 
 
 def _matrices_at(run: _Run, loads: ArmStructure, samples: NDArray[np.int64]) -> ArmStructure:
@@ -853,17 +866,18 @@ def _matrices_at(run: _Run, loads: ArmStructure, samples: NDArray[np.int64]) -> 
 
 
 def _stiffness_miss(
-    run: _Run, structure: ArmStructure, nodes: MoveNodes, at: ArmStructure, instants: NDArray[Any]
+    run: _Run, solved: ArmStructure, nodes: MoveNodes, at: ArmStructure, instants: NDArray[Any]
 ) -> float:
     """:func:`stiffness_miss` of the stiffness the solver uses.
 
-    With ``analysis.geometric_stiffness`` that is K + K_G (0 when K + K_G is singular at a checked
-    instant: the analysis then names the buckling).
+    With ``analysis.geometric_stiffness`` that is K + K_G: ``solved`` holds it at the nodes, and it is
+    formed at ``at`` here (0 when K + K_G is singular at a checked instant: the analysis then names the
+    buckling).
     """
     if run.study.analysis.geometric_stiffness:
-        structure, at = with_geometric(structure)[0], with_geometric(at)[0]
+        at = with_geometric(at)[0]
     try:
-        return stiffness_miss(structure, nodes, at, instants)
+        return stiffness_miss(solved, nodes, at, instants)
     except (SingularStiffness, np.linalg.LinAlgError):
         return 0.0
 

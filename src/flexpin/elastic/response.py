@@ -221,16 +221,19 @@ def elastic_response(
 
 
 def _statics(
-    structure: ArmStructure, geometric_stiffness: bool
+    structure: ArmStructure,
+    geometric_stiffness: bool,
+    stiffened: tuple[ArmStructure, FloatArray] | None = None,
 ) -> tuple[ArmStructure, FloatArray | None, FloatArray, CholeskyFactors | None]:
     """The structure solved (with K + K_G when asked), its axial forces, K u = f and K's factors.
 
     K u = f gives the quasi-static response, the Ritz basis and the equilibrium check; a K + K_G that
-    cannot be factored is diagnosed as buckling (the most compressed link named).
+    cannot be factored is diagnosed as buckling (the most compressed link named). ``stiffened``:
+    :func:`with_geometric` of ``structure`` when the caller has it.
     """
     axial = None
     if geometric_stiffness:
-        structure, axial = with_geometric(structure)
+        structure, axial = with_geometric(structure) if stiffened is None else stiffened
     try:
         u_qs, factors = fem.factor_and_solve(structure.K, structure.F)
     except SingularStiffness:
@@ -320,6 +323,7 @@ def move_response(
     geometric_stiffness: bool = False,
     substeps: int = 1,
     arm_modes: tuple[FloatArray, FloatArray] | None = None,
+    stiffened: tuple[ArmStructure, FloatArray] | None = None,
 ) -> ElasticResponse:
     """The arm's response to a move from rest, at every output sample.
 
@@ -346,13 +350,14 @@ def move_response(
         geometric_stiffness: Add the geometric stiffness of the quasi-static axial forces at each node.
         substeps: Newmark steps per output interval.
         arm_modes: ``fem.modes(K[0], M[0], ...)`` when the caller has them.
+        stiffened: ``with_geometric(structure)`` when the caller has it (with ``geometric_stiffness``).
 
     Returns:
         The :class:`ElasticResponse` at every output sample; its equilibrium check ran at the built
         nodes (``equilibrium_at`` names an output sample).
     """
     linear = structure
-    structure, axial, u_qs, factors = _statics(structure, geometric_stiffness)
+    structure, axial, u_qs, factors = _statics(structure, geometric_stiffness, stiffened)
     K0, M0 = structure.K[0], structure.M[0]
     count = min(modes, K0.shape[0])
     freqs, shapes = fem.modes(K0, M0, count) if arm_modes is None else arm_modes

@@ -358,7 +358,7 @@ def joint_task_path(
     n = joints.time_s.size
     p, v, a = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
     rest = repeats_last_from(joints.q, joints.v, joints.a)  # a final rest: its first sample, repeated
-    for k in range(min(rest + 1, n)):
+    for k in range(rest + 1):
         pin.forwardKinematics(model, data, joints.q[k], joints.v[k], joints.a[k])
         p[k] = pin.updateFramePlacement(model, data, fid).translation
         v[k] = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
