@@ -153,3 +153,31 @@ def test_a_near_singular_path_is_warned_naming_sample_point_and_ratio():
 def test_a_well_conditioned_path_has_no_conditioning_warning():
     res = analyze(load_study(EXAMPLES / "seed_circle.toml"))
     assert not [w for w in res.warnings if "near-singular" in w]
+
+
+def test_a_move_from_an_exactly_singular_start_is_refused_as_singular(tmp_path):
+    """The double pendulum's link2 frame lies on joint2's axis: its Jacobian has an exact zero column, and
+    at the reached start point the damped step's system (damped by the task residual, zero there) is
+    singular. The refusal names the sample, as a periodic path's does, instead of failing inside numpy."""
+    from flexpin.analysis import analyze as analyze_full
+    from flexpin.errors import Singular
+
+    study = tmp_path / "pendulum.toml"
+    study.write_text(
+        """
+[robot]
+urdf = "example-robot-data:double_pendulum"
+end_frame = "link2"
+initial_q_rad = [0.3, 0.5]
+[links]
+flexible = ["link1"]
+[trajectory]
+kind = "move"
+start_m = [0.0290872, -0.029552020666133955, 0.1305336489125606]
+end_m = [0.0290872, -0.056273539816368096, 0.10302014249251987]
+move_s = 0.2
+hold_s = 0.05
+"""
+    )
+    with pytest.raises(Singular, match=r"sample 0: point .* m is at .*singular configuration"):
+        analyze_full(load_study(study))

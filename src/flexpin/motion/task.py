@@ -247,11 +247,17 @@ class NewtonRows:
         return M
 
     def step(self, q: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The damped least-squares step ``(A^T A + |r|^2 I)^-1 A^T r`` [rad] at ``q`` towards ``x`` [m]."""
+        """The damped least-squares step ``(A^T A + |r|^2 I)^-1 A^T r`` [rad] at ``q`` towards ``x`` [m].
+
+        NaN where that system is singular (a singular A at a point already reached: no damping).
+        """
         M = self.at(q, x)
         G = M.T @ M
         nv = self.nv
-        return np.asarray(np.linalg.solve(G[:nv, :nv] + G[nv, nv] * np.eye(nv), G[:nv, nv]))
+        try:
+            return np.asarray(np.linalg.solve(G[:nv, :nv] + G[nv, nv] * np.eye(nv), G[:nv, nv]))
+        except np.linalg.LinAlgError:
+            return np.full(nv, np.nan)
 
     def stacked(
         self, Q: NDArray[np.float64], X: NDArray[np.float64]
