@@ -199,6 +199,24 @@ def test_periodic_joint_file_runs_the_periodic_solver(tmp_path):
     np.testing.assert_allclose(rf.tau_nm, rc.tau_nm, rtol=0, atol=1e-6 * np.abs(rc.tau_nm).max())
 
 
+def test_trapezoid_move_converges_at_second_order_in_the_output_step(seed_move):
+    """The trapezoid's acceleration steps (at 50, 200 and 250 ms, on every grid here) take the mean of
+    both sides: the deflection at the common instants converges at second order in the output step
+    (the difference shrinks 3.8 times a halving; with one side's value, 2.1 times, first order)."""
+    base = {"trajectory.law": "trapezoid", "trajectory.blend_fraction": 0.2, "links.elements": 4}
+    runs = {
+        k: flexpin.analyze(
+            with_overrides(
+                seed_move, {**base, "trajectory.output_step_s": 0.002 / k, "trajectory.hold_s": 0.1}
+            )
+        ).deflection_m[::k]
+        for k in (1, 2, 4)
+    }
+    n = min(len(d) for d in runs.values())
+    coarse, fine = (float(np.abs(runs[k][:n] - runs[2 * k][:n]).max()) for k in (1, 2))
+    assert coarse / fine > 3.2, (coarse, fine)
+
+
 @pytest.mark.slow
 def test_fast_move_converges_in_elements_and_time_step(seed_move):
     """The seed arm's fast moves: < 0.5 % change when the elements double and when the step halves."""

@@ -40,6 +40,33 @@ def test_law_goes_rest_to_rest(name):
         np.testing.assert_allclose(ds_mid, [1 / 0.75, 1 / 0.75])
 
 
+@pytest.mark.parametrize("b", [0.25, 0.1, 0.5])
+def test_trapezoid_acceleration_at_its_steps_is_the_mean_of_both_sides(b):
+    """At u = b and 1 - b (and within rounding of them) s'' is the mean of its two sides; elsewhere exact."""
+    V = 1 / (1 - b)
+    u = np.array([b, 1 - b, b * (1 + 1e-12), b - 1e-3, b + 1e-3, 1 - b + 1e-3])
+    _, ds, dds = law("trapezoid", u, b)
+    if b == 0.5:  # one step, from V / b to -V / b
+        np.testing.assert_allclose(dds[:3], [0.0, 0.0, 0.0], atol=1e-12)
+    else:
+        np.testing.assert_allclose(dds[:3], [V / (2 * b), -V / (2 * b), V / (2 * b)], rtol=1e-15)
+        np.testing.assert_allclose(dds[3:], [V / b, 0.0, -V / b], rtol=1e-15)
+    np.testing.assert_allclose(ds[:2], [V, V], rtol=1e-12)  # the rate is continuous there
+
+
+def test_a_segment_end_of_a_waypoint_move_has_the_mean_acceleration():
+    """Where a trapezoid segment ends and the next (or the hold) begins, a is the mean of both sides."""
+    from flexpin.motion.moves import _law_angles
+    from flexpin.study.spec import MoveSpec
+
+    move = MoveSpec("trapezoid", 0.25, (0.5, 1.0), 0.5, 1e-3, poses_rad=np.array([[0.0], [1.0], [3.0]]))
+    t = np.array([0.5, 0.5 + 1e-17, 1.5 - 1e-16, 1.5, 0.25 + 1e-3])
+    _, v, a = _law_angles(move, t)
+    A1, A2 = (1 / 0.75) / 0.25 * 1.0 / 0.5**2, (1 / 0.75) / 0.25 * 2.0 / 1.0**2  # V / b * step / d^2
+    np.testing.assert_allclose(a[:, 0], [(A2 - A1) / 2, (A2 - A1) / 2, -A2 / 2, -A2 / 2, 0.0], atol=1e-12)
+    np.testing.assert_allclose(v[[0, 3], 0], [0.0, 0.0], atol=1e-12)
+
+
 def _smooth(t):
     w = 2 * np.pi * 1.3
     q = np.stack([0.4 * np.sin(w * t) + 0.1 * t**2, 0.2 * np.cos(0.5 * w * t)], axis=1)

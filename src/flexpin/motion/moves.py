@@ -6,7 +6,8 @@ Laws of a rest-to-rest segment, ``q = q0 + (q1 - q0) s(u)``, ``u = t / move_s``:
 - trapezoid (trapezoidal velocity, blend fraction ``b``, ``V = 1 / (1 - b)``): ``s = V u^2 / (2 b)`` for
   ``u < b``, ``V (u - b / 2)`` up to ``1 - b``, then ``1 - V (1 - u)^2 / (2 b)``.
 
-Rates and accelerations are the laws' exact derivatives. A joint table (a file or
+Rates and accelerations are the laws' exact derivatives (where the acceleration steps, the mean of its
+two sides: :func:`law`). A joint table (a file or
 :class:`JointTrajectory`) is interpolated: with rate and acceleration columns by quintic Hermite
 polynomials (``scipy.interpolate.BPoly.from_derivatives``: q, v and a exact at the rows), with rates only
 by cubic Hermite ones, otherwise by a C2 cubic spline (``CubicSpline``; periodic for a periodic table,
@@ -45,9 +46,18 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
+#: Normalised times within this of a step of a law's acceleration are at the step (sample instants
+#: k * output_step_s carry rounding).
+STEP_TOLERANCE = 1e-9
+
 
 def law(name: str, u: FloatArray, blend_fraction: float = 0.25) -> tuple[FloatArray, FloatArray, FloatArray]:
     """s(u), s'(u), s''(u) of a rest-to-rest law at ``u`` in [0, 1] (clipped outside).
+
+    Where s'' steps (the trapezoid at u = b and 1 - b) it is the mean of its two sides: a load sampled
+    there and interpolated linearly between the samples then steps at the right instant on average
+    (with the value of one side the step would shift by half a sample interval, and the ringing it
+    starts would converge only to first order in the output step).
 
     Args:
         name: ``"quintic"`` or ``"trapezoid"``.
@@ -65,11 +75,14 @@ def law(name: str, u: FloatArray, blend_fraction: float = 0.25) -> tuple[FloatAr
         raise ValueError(f"unknown move law {name!r}")
     b = float(blend_fraction)
     V = 1.0 / (1.0 - b)
+    for step in (b, 1.0 - b):  # an instant at a step of s'' within rounding is at the step
+        u = np.where(np.abs(u - step) <= STEP_TOLERANCE, step, u)
     rise, fall = u < b, u > 1.0 - b
     s = np.where(rise, V * u**2 / (2 * b), np.where(fall, 1 - V * (1 - u) ** 2 / (2 * b), V * (u - b / 2)))
     ds = np.where(rise, V * u / b, np.where(fall, V * (1 - u) / b, V))
-    dds = np.where(rise, V / b, np.where(fall, -V / b, 0.0))
-    return s, ds, dds
+    below = np.where(u <= b, V / b, np.where(fall, -V / b, 0.0))  # s'' as u is approached from below
+    above = np.where(rise, V / b, np.where(u >= 1.0 - b, -V / b, 0.0))  # and from above
+    return s, ds, (below + above) / 2
 
 
 def move_times(trajectory: TrajectorySpec, samples: int | None = None) -> FloatArray:
@@ -83,15 +96,22 @@ def _law_angles(move: MoveSpec, t: FloatArray) -> tuple[FloatArray, FloatArray, 
     poses = np.asarray(move.poses_rad)
     q = np.repeat(poses[-1:], t.size, axis=0)
     v, a = np.zeros_like(q), np.zeros_like(q)
-    start = 0.0
-    for i, d in enumerate(move.move_s):
-        inside = (t >= start) & (t < start + d)
+    durations = np.asarray(move.move_s, dtype=float)
+    ends = np.cumsum(durations)
+    for end, d in zip(ends, durations, strict=True):  # an instant at a segment's end within rounding is there
+        t = np.where(np.abs(t - end) <= STEP_TOLERANCE * d, end, t)
+    last = np.zeros_like(a)  # at a segment's end: the acceleration it ends with
+    for i, (start, end, d) in enumerate(zip(ends - durations, ends, durations, strict=True)):
+        inside = (t >= start) & (t < end)
         s, ds, dds = law(move.law, (t[inside] - start) / d, move.blend_fraction)
         step = poses[i + 1] - poses[i]
         q[inside] = poses[i] + s[:, None] * step
         v[inside] = ds[:, None] * step / d
         a[inside] = dds[:, None] * step / d**2
-        start += d
+        last[t == end] = law(move.law, np.ones(1), move.blend_fraction)[2] * step / d**2
+    # a segment's end holds the next segment's (or the hold's) first acceleration: the mean of both sides
+    at_end = np.isin(t, ends)
+    a[at_end] = (a[at_end] + last[at_end]) / 2
     return q, v, a
 
 
@@ -380,7 +400,10 @@ def move_task_path(trajectory: TrajectorySpec, payload: PayloadSpec, samples: in
     start, end = np.asarray(move.points_m)
     d = move.move_s[0]
     s, ds, dds = law(move.law, t / d, move.blend_fraction)
-    s, ds, dds = np.where(t >= d, 1.0, s), np.where(t >= d, 0.0, ds), np.where(t >= d, 0.0, dds)
+    held = t >= d
+    s, ds, dds = np.where(held, 1.0, s), np.where(held, 0.0, ds), np.where(held, 0.0, dds)
+    at_end = np.abs(t - d) <= STEP_TOLERANCE * d  # the move's end: the mean of its last a and the hold's 0
+    dds[at_end] = law(move.law, np.ones(1), move.blend_fraction)[2] / 2
     step = end - start
     p = start + s[:, None] * step
     v = ds[:, None] * step / d
