@@ -72,3 +72,32 @@ def test_bad_environment_limit(monkeypatch):
     monkeypatch.setenv(limits.ENV_LIMIT, "lots")
     with pytest.raises(Exception, match=limits.ENV_LIMIT):
         limits.memory_limit_bytes()
+
+
+def test_a_move_counts_its_fields_at_every_output_sample(arm, monkeypatch):
+    est = limits.estimate(85, 54, series=50_001)
+    assert est.series_bytes == 8 * limits.SERIES * 50_001 * 54 and est.largest == "series"
+    monkeypatch.setenv(limits.ENV_LIMIT, str(2**28))
+    with pytest.raises(ResourceError, match=r"raise trajectory.output_step_s, or shorten") as info:
+        limits.check_memory(arm, 1, "trajectory.output_step_s", series=1_000_000)
+    assert info.value.key == "trajectory.output_step_s"
+
+
+def test_a_move_too_large_is_refused_before_its_rigid_stage(monkeypatch):
+    """A 0.5 s move at 1 us output (500001 samples) against a 256 MiB limit: refused before any work,
+    naming the output step, by the transient and the quasi-static methods alike."""
+    import flexpin
+    from flexpin.analysis import pipeline
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("the rigid stage ran before the memory check")
+
+    monkeypatch.setattr(pipeline, "_rigid_stage", no_work)
+    monkeypatch.setenv(limits.ENV_LIMIT, str(2**28))
+    for method in ("transient", "quasistatic"):
+        study = load_study(
+            EXAMPLES / "seed_move.toml", {"trajectory.output_step_s": 1e-6, "analysis.method": method}
+        )
+        with pytest.raises(ResourceError, match=r"raise trajectory.output_step_s") as info:
+            flexpin.analyze(study)
+        assert info.value.key == "trajectory.output_step_s"

@@ -153,6 +153,14 @@ def test_move_errors_are_clear(seed_move):
         with_overrides(seed_move, {"trajectory.move_s": [0.1, 0.2]})
     with pytest.raises(StudyError, match="blend_fraction"):
         with_overrides(seed_move, {"trajectory.law": "trapezoid", "trajectory.blend_fraction": 0.6})
+    with pytest.raises(
+        StudyError, match=r"the move of 0.0001 s \(trajectory.move_s\) spans 0.1 output steps"
+    ):
+        with_overrides(seed_move, {"trajectory.move_s": 1e-4})  # within one output step: nothing loads it
+    with pytest.raises(StudyError, match=r"the move of 0.25 s .* spans 2.5 output steps; .* at least 8"):
+        with_overrides(seed_move, {"trajectory.output_step_s": 0.1})
+    with pytest.raises(StudyError, match=r"accelerates for 0.00025 s, 0.25 output steps of 0.001 s"):
+        with_overrides(seed_move, {"trajectory.law": "trapezoid", "trajectory.blend_fraction": 1e-3})
     with pytest.raises(StudyError, match="3 joint values, the arm has 2"):
         flexpin.analyze(
             with_overrides(
@@ -161,6 +169,36 @@ def test_move_errors_are_clear(seed_move):
         )
     with pytest.raises(StudyError, match="settle_tolerance_m applies to a move"):
         load_study(EXAMPLES / "seed_circle.toml", {"analysis.settle_tolerance_m": 1e-4})
+
+
+def test_an_output_step_too_coarse_for_the_move_is_refused_or_warned(seed_move):
+    """The seed arm's move three times as far: the stiffness interpolated between samples 30 ms apart
+    is off by more than the quasi-static deflection itself: refused (such moves grew to 1e44 mm with
+    exit 0). The seed move at 16 ms (0.067) and 5 ms runs, warned; a task-space move is checked alike,
+    by IK at the middle instants."""
+    coarse = {"links.elements": 4, "trajectory.hold_s": 0.1}
+    far = {**coarse, "trajectory.q_end_rad": [3.447, 2.91], "trajectory.output_step_s": 0.03}
+    with pytest.raises(StudyError, match=r"output_step_s = 0.03 s is too coarse .* turn by up to 0.538 rad"):
+        flexpin.analyze(with_overrides(seed_move, far))
+    warned = flexpin.analyze(with_overrides(seed_move, {**coarse, "trajectory.output_step_s": 0.016}))
+    assert any(
+        "between two output samples" in w and "by up to 0.067 of its size" in w for w in warned.warnings
+    )
+    assert any("rings with a period of 1.48 output steps" in w and "entirely" in w for w in warned.warnings)
+    sampled = flexpin.analyze(with_overrides(seed_move, {**coarse, "trajectory.output_step_s": 0.005}))
+    assert [w for w in sampled.warnings if "rings with a period of 4.74 output steps" in w and "21%" in w]
+    task = {
+        **coarse,
+        "trajectory.kind": "move",
+        "trajectory.start_m": [0.496, 0.059, 0.0],
+        "trajectory.end_m": [0.396, 0.159, 0.0],
+        "trajectory.move_s": 0.1,
+        "robot.initial_q_rad": [1.047, 4.703],
+    }
+    fast = flexpin.analyze(with_overrides(seed_move, {**task, "trajectory.output_step_s": 0.01}))
+    assert any("turn by up to 0.0849 rad between two output samples" in w for w in fast.warnings)
+    fine = flexpin.analyze(with_overrides(seed_move, {**task, "trajectory.output_step_s": 0.002}))
+    assert not fine.warnings
 
 
 def test_joint_file_columns_and_limits_are_checked(seed_move, tmp_path):
@@ -254,11 +292,11 @@ def test_held_pose_with_a_payload_body_under_gravity_is_the_static_deflection(se
 def test_a_link_spinning_at_a_constant_rate_keeps_its_balance_and_is_told_it_starts_moving():
     """Joints that carry forces but no moments: the residuals are measured against force x size."""
     study = load_study(
-        EXAMPLES / "spinup" / "beam8_w6.toml", {"trajectory.output_step_s": 0.02, "links.elements": 4}
+        EXAMPLES / "spinup" / "beam8_w6.toml", {"trajectory.output_step_s": 0.01, "links.elements": 4}
     )
-    t = np.linspace(0.0, 0.5, 26)
+    t = np.linspace(0.0, 0.5, 51)  # (at 20 ms the stiffness between the samples would not hold: refused)
     motion = flexpin.JointTrajectory(
-        t, (6.0 * t)[:, None], np.full((26, 1), 6.0), np.zeros((26, 1)), hold_s=0.0, output_step_s=0.02
+        t, (6.0 * t)[:, None], np.full((51, 1), 6.0), np.zeros((51, 1)), hold_s=0.0, output_step_s=0.01
     )
     r = flexpin.analyze(study, motion=motion)
     assert r.equilibrium_residual < 1e-8

@@ -110,3 +110,18 @@ def test_march_errors_are_clear():
         march_from_rest(M, C, K, F, 0.0)
     with pytest.raises(ModelError, match="interpolation"):
         transient_series(M, None, K, F, 1.0, 1, substeps=3, interpolation="cubic")
+
+
+def test_the_march_in_chunks_of_steps_is_the_march_in_one(monkeypatch):
+    """The step maps are formed a chunk of steps at a time (the memory does not grow with the steps):
+    chunks of 7 steps, which split sample intervals' groups unevenly, give the march of one chunk."""
+    from flexpin.fem import series
+
+    n = 41
+    M, C, K, F = _varying_system(n)
+    nodes = np.arange(0, n, 2)
+    whole = march_from_rest(M[nodes], C[nodes], K[nodes], F, 0.01, substeps=3, nodes=nodes)
+    monkeypatch.setattr(series, "MARCH_CHUNK_STEPS", 7)
+    chunked = march_from_rest(M[nodes], C[nodes], K[nodes], F, 0.01, substeps=3, nodes=nodes)
+    for a, b in ((whole.u, chunked.u), (whole.v, chunked.v), (whole.a, chunked.a)):
+        np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * np.abs(a).max())

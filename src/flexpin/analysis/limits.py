@@ -7,6 +7,8 @@ The estimate counts what grows with the study (float64, 8 bytes each):
     steps     = n * (r (2 r + 1) + 4 nf)    the reduced step maps and the resampled fields at every one of
                                             the n solver steps per period
     transient = 8 * cycles * N * r          the transient's states at every sample of every period
+    series    = SERIES * S * nf             a move's loads, responses and element fields at every one of
+                                            its S output samples (its matrices are at N nodes)
 
 (nf = dpn * sum_links (elements + 1), dpn = 3 for a planar arm, 6 for a spatial one, slightly more than
 the free dofs; r <= min(nf, 2 N) the reduced basis; N the output samples when they resolve the motion,
@@ -29,6 +31,7 @@ from flexpin.errors import ResourceError, StudyError
 
 __all__ = [
     "STACKS",
+    "SERIES",
     "LIMIT_FRACTION",
     "ENV_LIMIT",
     "Estimate",
@@ -44,6 +47,9 @@ __all__ = [
 #: Dense (N, nf, nf) float64 stacks alive at the same time (K, M, G and the solvers' temporaries;
 #: measured: 3.4 to 4.4 at 25 to 100 elements a link).
 STACKS = 5
+#: Values a free dof a move keeps at each output sample: loads, displacements, rates, element frames,
+#: end forces and the result's fields (measured on the seed arm: 16 KB a sample at 96 dofs, 21).
+SERIES = 24
 #: Share of the available memory an analysis may plan to use (the interpreter, the libraries and the
 #: smaller arrays take the rest).
 LIMIT_FRACTION = 0.8
@@ -228,7 +234,8 @@ class Estimate:
         n_free: nf, the structure's degrees of freedom (an upper estimate).
         cycles: Periods of a transient (0: not a transient).
         reduced: r, the reduced basis (an upper estimate).
-        stacks_bytes, steps_bytes, transient_bytes: The three terms.
+        series: S, a move's output samples (0: not a move).
+        stacks_bytes, steps_bytes, transient_bytes, series_bytes: The terms.
     """
 
     samples: int
@@ -239,21 +246,33 @@ class Estimate:
     stacks_bytes: int
     steps_bytes: int
     transient_bytes: int
+    series: int = 0
+    series_bytes: int = 0
 
     @property
     def total_bytes(self) -> int:
         """The sum of the terms."""
-        return self.stacks_bytes + self.steps_bytes + self.transient_bytes
+        return self.stacks_bytes + self.steps_bytes + self.transient_bytes + self.series_bytes
 
     @property
     def largest(self) -> str:
-        """Which term is largest: ``"stacks"``, ``"steps"`` or ``"transient"``."""
-        terms = {"stacks": self.stacks_bytes, "steps": self.steps_bytes, "transient": self.transient_bytes}
+        """Which term is largest: ``"stacks"``, ``"steps"``, ``"transient"`` or ``"series"``."""
+        terms = {
+            "stacks": self.stacks_bytes,
+            "steps": self.steps_bytes,
+            "transient": self.transient_bytes,
+            "series": self.series_bytes,
+        }
         return max(terms, key=lambda k: terms[k])
 
 
 def estimate(
-    samples: int, n_free: int, steps: int | None = None, cycles: int = 0, reduced: int | None = None
+    samples: int,
+    n_free: int,
+    steps: int | None = None,
+    cycles: int = 0,
+    reduced: int | None = None,
+    series: int = 0,
 ) -> Estimate:
     """The memory of an analysis of ``samples`` structure samples, ``n_free`` dofs, ``steps`` solver steps.
 
@@ -263,6 +282,7 @@ def estimate(
         steps: Solver steps per period (default N).
         cycles: Periods of a transient from rest (0: a periodic or quasi-static analysis).
         reduced: The reduced model's size, when known better than ``min(nf, 2 N)``.
+        series: A move's output samples (its fields at each).
     """
     N, nf = int(samples), int(n_free)
     n = N if steps is None else int(steps)
@@ -276,6 +296,8 @@ def estimate(
         stacks_bytes=8 * STACKS * N * nf * nf,
         steps_bytes=8 * n * (r * (2 * r + 1) + 4 * nf) if n > N else 0,
         transient_bytes=8 * 8 * int(cycles) * N * r,
+        series=int(series),
+        series_bytes=8 * SERIES * int(series) * nf,
     )
 
 
@@ -295,6 +317,7 @@ def check_memory(
     steps_cause: str | None = None,
     steps_key: str = "analysis.steps_per_period",
     reduced: int | None = None,
+    series: int = 0,
     limit: tuple[int | None, str] | None = None,
 ) -> int:
     """Refuse an analysis whose arrays would not fit in the memory available.
@@ -311,6 +334,7 @@ def check_memory(
             ``analysis.steps_per_period``).
         steps_key: The study key that drives ``steps`` (the error's ``key`` when the steps dominate).
         reduced: The reduced model's size, when known better than the default (:func:`estimate`).
+        series: A move's output samples (``what`` is then ``trajectory.output_step_s``).
         limit: :func:`planning_limit`, when the caller read it already (one analysis checks often).
 
     Returns:
@@ -320,7 +344,7 @@ def check_memory(
         ResourceError: The estimate exceeds the limit; the message names the keys that drive it.
     """
     nf = free_dofs(arm, spatial)
-    est = estimate(samples, nf, steps, cycles, reduced)
+    est = estimate(samples, nf, steps, cycles, reduced, series)
     limit_bytes, limit_what = _limit() if limit is None else limit
     if limit_bytes is None or est.total_bytes <= limit_bytes:
         return est.total_bytes
@@ -330,6 +354,10 @@ def check_memory(
     if largest == "transient":
         detail = f"states of {est.cycles} periods of {est.samples} samples"
         key, advice = "analysis.cycles", f"reduce analysis.cycles ({est.cycles})"
+    elif largest == "series":
+        detail = f"{SERIES} values a dof at each of {est.series} output samples"
+        key = "trajectory.output_step_s"
+        advice = "raise trajectory.output_step_s, or shorten trajectory.move_s or trajectory.hold_s"
     elif largest == "steps":
         detail = f"step maps at {est.steps} solver steps per period"
         key, advice = steps_key, steps_text
@@ -340,6 +368,11 @@ def check_memory(
         key = "links.elements" if grew_dofs else what
         if what == "trajectory.samples":
             advice = f"reduce trajectory.samples ({est.samples}) or links.elements ({elements})"
+        elif what == "trajectory.output_step_s":
+            advice = (
+                f"raise trajectory.output_step_s ({est.samples} samples), shorten trajectory.move_s or "
+                f"trajectory.hold_s, or reduce links.elements ({elements})"
+            )
         else:
             advice = f"reduce links.elements ({elements}), or {steps_text}"
     raise ResourceError(

@@ -707,10 +707,11 @@ MOVE_CHECKS = 24
 #: ringing after the spin-up, a few mm, to 30 %).
 MOVE_BETWEEN_MISS = 1e-2
 
-
-#: The reduced (Ritz) model size assumed by a move's memory estimate: its bases hold 10 to 30 vectors on
-#: the arms tried (the load patterns of a few joints' accelerations, two blocks each).
-MOVE_REDUCED = 64
+#: Beyond this change the output step is refused: the interpolated stiffness is then off by the
+#: deflection's own size. The seed arm's fast move missed by 14 and 58 at 63 and 83 ms output, where its
+#: march grew without bound (610 mm and 1e44 mm); the spin-up beam at 20 ms output misses by 0.22 and
+#: its tip lag's minimum still holds to 0.2 % (warned).
+MOVE_BETWEEN_REFUSED = 1.0
 
 
 def _move_substeps(study: Study, frequencies_hz: NDArray[np.float64]) -> int:
@@ -733,6 +734,7 @@ def _analyze_move(run: _Run) -> Result:
     a, n = study.analysis, study.trajectory.samples
     if a.method != "transient":
         return _quasistatic_move(run)
+    _memory_check(run, run.arm, 1, "trajectory.output_step_s", spatial=True, series=n)  # before the work
     path, rigid = _rigid_stage(run, n)
     loads = _choose_structure(run, rigid, matrices=False, stack_samples=1)  # matrices: checked below
     still = rigid.still_from()
@@ -748,20 +750,6 @@ def _analyze_move(run: _Run) -> Result:
             f"the arm's first natural frequency is {first_hz:g} Hz: a dynamic analysis needs a positive one"
         )
     substeps = _move_substeps(study, freqs)
-    _memory_check(
-        run,
-        run.arm,
-        nodes.built,
-        spatial=not structure.planar,
-        steps=n * substeps,
-        steps_cause=(
-            f"{substeps} Newmark steps per output step resolve the third arm mode "
-            f"({freqs[min(2, len(freqs) - 1)]:.4g} Hz): raise analysis.time_step_s or "
-            "trajectory.output_step_s, or shorten the motion"
-        ),
-        steps_key="analysis.time_step_s",
-        reduced=MOVE_REDUCED,
-    )
     rest_rigid = rigid_motion(run.arm, rest_path(path, study.payload), rest_joint_motion(rigid_joints(rigid)))
     rest_load = _structure(run, rest_rigid, not structure.planar, matrices=False).F[0]
     run.timed("structure", t0)
@@ -782,7 +770,8 @@ def _analyze_move(run: _Run) -> Result:
     )
     run.timed("solve", t0)
     result = _result(run, path, rigid, loads, response, 1, n * substeps, arm_modes, matrices=structure)
-    more = tuple(w for w in (between, _moving_at_start(run, rigid)) if w)
+    sampled = _ringing_sampled(first_hz, path.period_s / n)
+    more = tuple(w for w in (between, sampled, _moving_at_start(run, rigid)) if w)
     return replace(result, warnings=(*result.warnings, *more)) if more else result
 
 
@@ -795,33 +784,50 @@ def _between_samples(
     ``analysis.geometric_stiffness``); ``still``: the first sample of the final rest.
 
     With a node at every sample the Newmark steps between two samples see step maps interpolated from
-    the samples'. For a motion given in joint space the arm is built at the middle instants of up to
-    :data:`MOVE_CHECKS` sample intervals, and K interpolated there is checked as the nodes' spacing is
-    (:func:`stiffness_miss`); beyond :data:`MOVE_BETWEEN_MISS` the output step is too coarse for how
-    fast the links turn (a task-space move is not checked: its joint motion is known at the samples).
+    the samples'. The arm is built at the middle instants of up to :data:`MOVE_CHECKS` sample intervals
+    (a task-space move's joint motion there by IK from the neighbours' mean), and K interpolated there
+    is checked as the nodes' spacing is (:func:`stiffness_miss`): beyond :data:`MOVE_BETWEEN_MISS` the
+    output step is too coarse for how fast the links turn.
+
+    Raises:
+        StudyError: Beyond :data:`MOVE_BETWEEN_REFUSED` (the march then does not hold: on the seed arm
+            it grows without bound), naming ``trajectory.output_step_s``.
     """
-    traj = run.study.trajectory
-    if len(nodes.nodes) < 2 or nodes.nodes[1] != 1 or not traj.in_joint_space:  # spaced nodes are checked
+    if len(nodes.nodes) < 2 or nodes.nodes[1] != 1:  # spaced nodes are checked
         return ""
+    study, traj, arm = run.study, run.study.trajectory, run.arm
     n = rigid.time_s.size
     intervals = np.arange(max(1, min(still, n - 1)))
     if intervals.size > MOVE_CHECKS:
         intervals = intervals[np.linspace(0, intervals.size - 1, MOVE_CHECKS).round().astype(int)]
-    fine = joint_motion(run.arm, traj, 2 * n)  # the samples and the middle instants between them
-    joints = fine.take(2 * intervals + 1)
-    middle = rigid_motion(run.arm, joint_task_path(run.arm, traj, run.study.payload, joints), joints)
-    at = _structure(run, middle, not solved.planar)
+    middle = 2 * intervals + 1  # among the samples and the middle instants between them
+    if traj.in_joint_space:
+        joints = joint_motion(arm, traj, 2 * n).take(middle)
+        path = joint_task_path(arm, traj, study.payload, joints)
+    else:
+        import pinocchio as pin
+
+        path = move_task_path(traj, study.payload, 2 * n).take(middle)
+        guesses = np.array([pin.interpolate(arm.model, rigid.q[k], rigid.q[k + 1], 0.5) for k in intervals])
+        joints = solve_ik(arm, path, study.ik, study.initial_q_rad, guesses=guesses)
+    at = _structure(run, rigid_motion(arm, path, joints), not solved.planar)
     miss = _stiffness_miss(run, solved, nodes, at, intervals + 0.5)
     if miss <= MOVE_BETWEEN_MISS:
         return ""
     dt = float(rigid.time_s[1] - rigid.time_s[0])
     turn = float(np.linalg.norm(rigid.omega_world, axis=-1).max()) * dt
-    return (
+    text = (
         f"the links turn by up to {turn:.3g} rad between two output samples: the stiffness interpolated "
         f"between them (which the time steps between the samples see) changes the quasi-static "
-        f"deflection by up to {miss:.2g} of its size; a smaller trajectory.output_step_s (now {dt:g} s) "
-        "resolves it"
+        f"deflection by up to {miss:.2g} of its size"
     )
+    if miss > MOVE_BETWEEN_REFUSED:
+        raise StudyError(
+            f"trajectory.output_step_s = {dt:g} s is too coarse for this move: {text}, and the march does "
+            f"not hold beyond {MOVE_BETWEEN_REFUSED:g}; give a smaller output step",
+            key="trajectory.output_step_s",
+        )
+    return f"{text}; a smaller trajectory.output_step_s (now {dt:g} s) resolves it"
 
 
 def _move_structure(
@@ -841,7 +847,14 @@ def _move_structure(
     nodes = move_nodes(rigid, still=still)
     while True:
         built = nodes.nodes[: nodes.built]
-        _memory_check(run, run.arm, len(built), spatial=not loads.planar)
+        _memory_check(
+            run,
+            run.arm,
+            len(built),
+            "trajectory.output_step_s",
+            spatial=not loads.planar,
+            series=len(rigid.time_s),
+        )
         structure = _matrices_at(run, loads, built)
         stiffened = with_geometric(structure) if run.study.analysis.geometric_stiffness else None
         spacing = int(nodes.nodes[1] - nodes.nodes[0]) if len(nodes.nodes) > 1 else 1
@@ -886,10 +899,10 @@ def _quasistatic_move(run: _Run) -> Result:
     """A move by the quasi-static method: K u = f at every output sample."""
     study = run.study
     n = study.trajectory.samples
-    _memory_check(run, run.arm, n, spatial=study.analysis.spatial)
+    _memory_check(run, run.arm, n, "trajectory.output_step_s", spatial=study.analysis.spatial, series=n)
     path, rigid = _rigid_stage(run, n)
     structure = _choose_structure(run, rigid)
-    _memory_check(run, run.arm, n, spatial=not structure.planar)
+    _memory_check(run, run.arm, n, "trajectory.output_step_s", spatial=not structure.planar, series=n)
     t0 = time.perf_counter()
     arm_modes = _arm_modes(study, structure)
     a = study.analysis
@@ -905,6 +918,26 @@ def _quasistatic_move(run: _Run) -> Result:
     )
     run.timed("solve", t0)
     return _result(run, path, rigid, structure, response, 1, n, arm_modes)
+
+
+#: A move's first arm mode spans at least this many output steps, else it warns: the metrics are taken
+#: at the samples, and the peak of a sine sampled m times a period can fall 1 - cos(pi / m) below
+#: them (8: 7.6 %).
+MOVE_STEPS_PER_PERIOD = 8
+
+
+def _ringing_sampled(first_hz: float, step_s: float) -> str:
+    """A warning when the output samples are too sparse for the first arm mode's ringing."""
+    m = 1.0 / (first_hz * step_s)
+    if m >= MOVE_STEPS_PER_PERIOD:
+        return ""
+    miss = f"by up to {1.0 - np.cos(np.pi / m):.0%}" if m >= 2.0 else "entirely"
+    return (
+        f"the first arm mode ({first_hz:.4g} Hz) rings with a period of {m:.3g} output steps: the largest "
+        f"deflection and the residual vibration are taken at the samples and can miss its peaks {miss}; "
+        f"a trajectory.output_step_s of at most {1.0 / (MOVE_STEPS_PER_PERIOD * first_hz):.2g} s "
+        f"(now {step_s:g} s) samples it"
+    )
 
 
 def _moving_at_start(run: _Run, rigid: RigidMotion) -> str:

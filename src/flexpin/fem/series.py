@@ -522,6 +522,11 @@ def periodic_series(
     return SeriesResult(np.arange(n) * period_s / n, *_states(u, p, q, h))
 
 
+#: A move's march forms the step maps of this many steps at a time (about 2 MB for a reduced model of
+#: 12 coordinates), whatever the number of steps.
+MARCH_CHUNK_STEPS = 4096
+
+
 def march_from_rest(
     M: ArrayLike,
     C: ArrayLike | None,
@@ -586,15 +591,23 @@ def march_from_rest(
     rest = n - 1
     if still_from is not None and len(maps) > 1 and np.all(f[at[still_from] :] == f[-1]):
         rest = int(at[still_from])
-    steps = rest * s
-    ends = np.arange(1, steps + 1) / s  # step ends, in samples
-    H = np.empty((steps, nf, 2 * nf + 1))
-    H[..., : 2 * nf] = along_time(lagrange_weights(node_at, ends, still_from), maps)
     theta = (np.arange(1, s + 1) / s)[None, :, None]
-    H[..., -1] = ((1.0 - theta) * g[:rest, None] + theta * g[1 : rest + 1, None]).reshape(steps, nf)
     p, q = c0 * u + c1 * v + a, c2 * u + v
-    U, P, Q = _march(H, 0, h, steps, s, p[:, None], q[:, None], np.ones(1))
-    U, P, Q = (np.concatenate([x[None], X[..., 0]]) for x, X in ((u, U), (p, P), (q, Q)))
+    U, P, Q = [u[None]], [p[None]], [q[None]]
+    # the step maps of a chunk of sample intervals at a time: the memory does not grow with the steps
+    chunk = max(1, MARCH_CHUNK_STEPS // s)
+    for first in range(0, rest, chunk):
+        last = min(rest, first + chunk)
+        ends = np.arange(first * s + 1, last * s + 1) / s  # step ends, in samples
+        H = np.empty((len(ends), nf, 2 * nf + 1))
+        H[..., : 2 * nf] = along_time(lagrange_weights(node_at, ends, still_from), maps)
+        H[..., -1] = ((1.0 - theta) * g[first:last, None] + theta * g[first + 1 : last + 1, None]).reshape(
+            -1, nf
+        )
+        kept = _march(H, 0, h, len(ends), s, P[-1][-1][:, None], Q[-1][-1][:, None], np.ones(1))
+        for out, X in zip((U, P, Q), kept, strict=True):
+            out.append(X[..., 0])
+    U, P, Q = (np.concatenate(X) for X in (U, P, Q))
     if rest < n - 1:
         held = np.concatenate([maps[still_from], g[-1, :, None]], axis=1)  # rest < n - 1: still_from set
         tail = _march_still(held, h, s, n - 1 - rest, P[-1], Q[-1])

@@ -82,6 +82,34 @@ def _hold_and_step(t: dict[str, Any]) -> tuple[float, float]:
     return hold, step
 
 
+#: A move's segment spans at least this many output steps: its loads are sampled at them (and linear
+#: between them), and fewer leave its accelerations unseen (a segment within one step loads nothing).
+MIN_SEGMENT_STEPS = 8
+
+#: A trapezoid's blend (its constant acceleration) spans at least this many output steps.
+MIN_BLEND_STEPS = 2
+
+
+def _check_resolution(law: str, blend_fraction: float, moves: tuple[float, ...], step: float) -> None:
+    """Refuse an output step too coarse to sample the move's segments or a trapezoid's blends."""
+    shortest = min(moves)
+    if shortest < MIN_SEGMENT_STEPS * step * (1.0 - 1e-9):
+        raise StudyError(
+            f"trajectory.output_step_s = {step:g} s: the move of {shortest:g} s (trajectory.move_s) spans "
+            f"{shortest / step:.3g} output steps; its loads are sampled at them and need at least "
+            f"{MIN_SEGMENT_STEPS} (an output step of at most {shortest / MIN_SEGMENT_STEPS:g} s)",
+            key="trajectory.output_step_s",
+        )
+    blend = blend_fraction * shortest
+    if law == "trapezoid" and blend < MIN_BLEND_STEPS * step * (1.0 - 1e-9):
+        raise StudyError(
+            f"trajectory.blend_fraction = {blend_fraction:g}: the trapezoid accelerates for "
+            f"{blend:g} s, {blend / step:.3g} output steps of {step:g} s; at least {MIN_BLEND_STEPS} sample "
+            "it (a larger blend_fraction or a smaller trajectory.output_step_s)",
+            key="trajectory.blend_fraction",
+        )
+
+
 def _poses(t: dict[str, Any]) -> np.ndarray:
     if "waypoints_rad" in t:
         if "q_start_rad" in t or "q_end_rad" in t:
@@ -154,6 +182,7 @@ def _joint(t: dict[str, Any]) -> tuple[TrajectorySpec, dict[str, Any]]:
     raw.update(timing, hold_s=hold, output_step_s=step)
     if timing["law"] != "trapezoid":
         raw.pop("blend_fraction")
+    _check_resolution(timing["law"], timing["blend_fraction"], moves, step)
     move = MoveSpec(timing["law"], timing["blend_fraction"], moves, hold, step, poses_rad=readonly(poses))
     samples = _check_samples(move_samples(move.duration_s, step), move.duration_s, step)
     return _spec("joint", samples, step, move), raw
@@ -188,6 +217,7 @@ def _task_move(t: dict[str, Any]) -> tuple[TrajectorySpec, dict[str, Any]]:
     raw.update(timing, hold_s=hold, output_step_s=step)
     if timing["law"] != "trapezoid":
         raw.pop("blend_fraction")
+    _check_resolution(timing["law"], timing["blend_fraction"], moves, step)
     move = MoveSpec(
         timing["law"], timing["blend_fraction"], moves, hold, step, points_m=readonly(np.array([a, b]))
     )
