@@ -210,6 +210,14 @@ def test_joint_file_columns_and_limits_are_checked(seed_move, tmp_path):
     with pytest.raises(StudyError, match=r"no column for joint 'j3'"):
         flexpin.analyze(with_overrides(seed_move, base))
     (tmp_path / "m.csv").write_text("t_s,j2,j3\n0,1,2\n0.1,1.1,2.1\n0.2,1.2,2.2\n")
+    (tmp_path / "p.csv").write_text("t_s,j2,j3\n" + "".join(f"{k / 10},{1 + k / 10},2\n" for k in range(6)))
+    periodic = {
+        "trajectory.kind": "joint_file",
+        "trajectory.file": str(tmp_path / "p.csv"),
+        "trajectory.periodic": True,
+    }
+    with pytest.raises(StudyError, match=r"p.csv: a periodic joint file, but column 'j2' steps by 0.5 from"):
+        load_study(EXAMPLES / "seed_circle.toml", periodic)  # a ramp: not one period of a cycle
     limited = {**base, "robot.joint_limits_rad": {"j3": [0.0, 2.15]}}
     with pytest.raises(StudyError, match=r"m.csv, line 4, column 'j3': 2.2 is beyond the joint's limit"):
         flexpin.analyze(with_overrides(seed_move, limited))

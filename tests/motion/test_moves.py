@@ -125,6 +125,13 @@ def test_joint_file_parses_names_rates_and_lines():
         (_csv([[0, 1]], header="time,j2"), ["'t_s'"]),
         (_csv([[0, 1, 2, 0]], header="t_s,j2,j3,j2_v"), ["every joint or none"]),
         (b"\xff\xfe", ["UTF-8"]),
+        # numbers float() takes but a CSV does not write; values beyond what a study accepts
+        (_csv([[0, 1, 2], [0.1, "1_0", 2]]), ["line 3", "'j2'", "'1_0' is not a plain decimal number"]),
+        (_csv([[0, 1, 2], [0.1, "\uff11.5", 2]]), ["line 3", "not a plain decimal number"]),
+        (_csv([[0, 1, 2], [0.1, 1e300, 2]]), ["line 3", "'j2': 1e+300 is outside [-1000, 1000] rad"]),
+        (_csv([[0, 1, 2, 0, 0], [0.1, 1, 2, 0, 2e6]], header="t_s,j2,j3,j2_v,j3_v"), ["'j3_v'", "[-1e+06"]),
+        (_csv([[0, 1, 2], [1e-300, 1, 2]]), ["line 3", "'t_s'", "1e-07 s apart"]),
+        (_csv([[0, 1, 2], [2e5, 1, 2]]), ["line 3", "'t_s': 200000 is outside [0, 100000] s"]),
     ],
 )
 def test_bad_joint_files_name_file_line_and_column(data, words):
@@ -145,8 +152,45 @@ def test_bad_joint_files_name_file_line_and_column(data, words):
         ({"time_s": [0, 1], "q": [0, 0]}, "(n=2"),
         ({"time_s": [0, 1], "q": [[0, 0], [0, 0]], "a": [[0, 0], [0, 0]]}, "needs v"),
         ({"time_s": [0, 1], "q": [[0, 0], [0, 0]], "hold_s": -1.0}, "hold_s"),
+        ({"time_s": None, "q": None}, "time_s must be an array of numbers, got None"),
+        ({"time_s": [0, 1], "q": [[1j, 0], [0, 0]]}, "q must be an array of real numbers"),
     ],
 )
 def test_joint_trajectory_refuses_bad_arrays(kwargs, words):
     with pytest.raises(UsageError, match=words.replace("(", r"\(")):
         JointTrajectory(**kwargs)
+
+
+def test_joint_trajectory_columns_must_be_the_arms_joints():
+    """The seed arm has 2 moving joints: one column, three, or rates of the wrong width are refused
+    (too few raised IndexError, too many were silently dropped)."""
+    from flexpin.robot import build_arm
+    from flexpin.study import load_study
+    from tests.helpers import EXAMPLES
+
+    arm = build_arm(load_study(EXAMPLES / "seed_move.toml"))
+    t = np.linspace(0.0, 0.1, 11)
+    q = np.column_stack([1.0 + t, 4.7 - t])
+    JointTrajectory(t, q).table(arm)  # the arm's joints: accepted
+    for bad, words in [
+        (JointTrajectory(t, q[:, :1]), "q has 1 columns for the 2 moving joints (j2, j3)"),
+        (JointTrajectory(t, np.column_stack([q, t])), "q has 3 columns for the 2 moving joints"),
+        (JointTrajectory(t, q, v=np.ones((11, 3))), "v has 3 columns for the 2 joints of q"),
+        (JointTrajectory(t, q, names=("j2",)), "q has 2 columns for the 1 names"),
+    ]:
+        with pytest.raises(UsageError, match=words.replace("(", r"\(").replace(")", r"\)")):
+            bad.table(arm)
+
+
+def test_a_periodic_table_must_wrap_from_its_last_row_to_its_first():
+    from flexpin.study.joint_file import wrap_problem
+
+    t = np.arange(64) / 64
+    cycle = np.column_stack([np.sin(2 * np.pi * t), 0.3 * np.cos(2 * np.pi * t)])
+    assert wrap_problem(cycle, ("a", "b")) == ""
+    move = np.column_stack([t, 0.5 * t])  # a ramp: 1/64 a row, back by 63/64 at the wrap
+    assert "column 'a' steps by 0.9844 from the last row back to the first" in wrap_problem(move, ("a", "b"))
+    closed = np.vstack([cycle, cycle[:1]])  # the first row repeated at the end: a halt at the wrap
+    assert "last row repeats its first" in wrap_problem(closed, ("a", "b"))
+    still = np.vstack([np.zeros((3, 2)), cycle, np.zeros((3, 2))])  # at rest about the wrap: a cycle
+    assert wrap_problem(still, ("a", "b")) == ""

@@ -31,6 +31,7 @@ from flexpin.motion.limits import LIMIT_TOLERANCE_RAD, limited_joints
 from flexpin.motion.path import TaskPath, payload_force, rpy_matrix
 from flexpin.robot.joints import angles_from_q, q_from_angles
 from flexpin.robot.model import ArmModel
+from flexpin.study.joint_file import wrap_problem
 from flexpin.study.moves import move_samples
 from flexpin.study.spec import JointTable, MoveSpec, PayloadSpec, TrajectorySpec
 
@@ -148,9 +149,13 @@ class JointTrajectory:
     def __post_init__(self) -> None:
         def arr(x: Any, name: str) -> FloatArray:
             try:
+                if np.iscomplexobj(x):
+                    raise TypeError
                 out = np.array(x, dtype=float)
             except (TypeError, ValueError):
-                raise UsageError(f"JointTrajectory.{name} must be an array of numbers") from None
+                raise UsageError(f"JointTrajectory.{name} must be an array of real numbers") from None
+            if out.ndim == 0:
+                raise UsageError(f"JointTrajectory.{name} must be an array of numbers, got {x!r:.40}")
             if not np.all(np.isfinite(out)):
                 k = np.argwhere(~np.isfinite(out))[0]
                 raise UsageError(f"JointTrajectory.{name}: a non-finite value at {tuple(int(i) for i in k)}")
@@ -187,9 +192,24 @@ class JointTrajectory:
         """The arrays as a joint table of angles on ``arm`` (Pinocchio configurations converted)."""
         model = arm.model
         q = self.q
-        if q.shape[1] == model.nq and model.nq != model.nv:
+        names = tuple(self.names) if self.names is not None else tuple(arm.joint_names)
+        if q.shape[1] == model.nq and model.nq != model.nv and self.names is None:
             q = angles_from_q(model, q)
-        names = self.names if self.names is not None else arm.joint_names
+        if q.shape[1] != len(names):
+            given = "names" if self.names is not None else f"moving joints ({', '.join(names)})"
+            nq = (
+                f", or {model.nq} configuration values" if model.nq != model.nv and self.names is None else ""
+            )
+            raise UsageError(
+                f"JointTrajectory.q has {q.shape[1]} columns for the {len(names)} {given}: give one "
+                f"column per joint{nq}"
+            )
+        for rate in ("v", "a"):
+            x = getattr(self, rate)
+            if x is not None and x.shape[1] != len(names):
+                raise UsageError(
+                    f"JointTrajectory.{rate} has {x.shape[1]} columns for the {len(names)} joints of q"
+                )
         return JointTable(
             "JointTrajectory", tuple(names), self.time_s, q, self.v, self.a, tuple(range(len(q)))
         )
@@ -207,6 +227,9 @@ def trajectory_spec(motion: JointTrajectory, arm: ArmModel, samples: int | None 
         steps = np.diff(t)
         if np.ptp(steps) > 1e-6 * float(np.mean(steps)):
             raise UsageError("JointTrajectory: a periodic trajectory must be uniformly spaced in time")
+        wrap = wrap_problem(table.q, table.names)
+        if wrap:
+            raise UsageError(f"JointTrajectory: periodic, but {wrap}")
         period = float(np.mean(steps)) * len(t)
         n = len(t) if samples is None else samples
         move = MoveSpec("file", 0.25, (), 0.0, period / n, table=table, periodic=True)

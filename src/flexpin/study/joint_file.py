@@ -11,17 +11,30 @@ from __future__ import annotations
 import csv
 import io
 import math
+import re
 
 import numpy as np
 
 from flexpin.base.arrays import readonly
 from flexpin.errors import StudyError
+from flexpin.study import ranges as rg
 from flexpin.study.spec import JointTable
 
-__all__ = ["parse_joint_file", "MAX_ROWS"]
+__all__ = ["parse_joint_file", "wrap_problem", "MAX_ROWS", "WRAP_STEPS"]
 
 #: The most data rows a joint file may hold.
 MAX_ROWS = 1_000_000
+
+#: A number as a CSV cell writes it: ASCII digits, an optional point and exponent (Python's float()
+#: also takes ``1_0`` and other scripts' digits).
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+
+#: The values a column may hold: times, angles (as the study's poses), rates and accelerations.
+TIME_S = rg.Range(0.0, rg.HOLD_S.high, "s")
+RATE = rg.Range(0.0, 1e6, "rad/s (m/s)", symmetric=True)
+ACCELERATION = rg.Range(0.0, 1e12, "rad/s^2 (m/s^2)", symmetric=True)
+#: The smallest time step between two rows [s] (the spline's rates go with its inverse).
+MIN_STEP_S = rg.TIME_STEP_S.low
 
 
 def _fail(source: str, line: int | None, text: str) -> StudyError:
@@ -55,6 +68,15 @@ def _header(source: str, line: int, cells: list[str]) -> tuple[list[str], dict[s
     if accs and not rates:
         raise _fail(source, line, "'<joint>_a' columns need '<joint>_v' columns too")
     return joints, rates, accs
+
+
+def _column_range(name: str, joints: list[str]) -> rg.Range:
+    """The values a column may hold: its time, a joint's angle, rate or acceleration."""
+    if name == "t_s":
+        return TIME_S
+    if name.endswith(("_v", "_a")) and name[:-2] in joints:
+        return RATE if name.endswith("_v") else ACCELERATION
+    return rg.JOINT_Q
 
 
 def parse_joint_file(data: bytes, source: str) -> JointTable:
@@ -100,6 +122,12 @@ def parse_joint_file(data: bytes, source: str) -> JointTable:
                 ) from None
             if not math.isfinite(x):
                 raise _fail(source, line, f"column {name.strip()!r}: {cell.strip()!r} is not a finite number")
+            if not _NUMBER.fullmatch(cell.strip()):
+                raise _fail(
+                    source,
+                    line,
+                    f"column {name.strip()!r}: {cell.strip()[:40]!r} is not a plain decimal number",
+                )
             row.append(x)
         rows.append(row)
         lines.append(line)
@@ -120,7 +148,24 @@ def parse_joint_file(data: bytes, source: str) -> JointTable:
             lines[k],
             f"column 't_s': {t[k]:g} {what} the previous time {t[k - 1]:g} (times must strictly increase)",
         )
+    small = np.flatnonzero(np.diff(t) < MIN_STEP_S)
+    if small.size:
+        k = int(small[0]) + 1
+        raise _fail(
+            source,
+            lines[k],
+            f"column 't_s': {t[k]:.17g} is {t[k] - t[k - 1]:.3g} s after the previous time; rows at least "
+            f"{MIN_STEP_S:g} s apart are accepted",
+        )
     names = [c.strip() for c in header]
+    for c, name in enumerate(names):
+        rng, col = _column_range(name, joints), table[:, c]
+        outside = np.flatnonzero(
+            np.abs(col) > rng.high if rng.symmetric else (col < rng.low) | (col > rng.high)
+        )
+        if outside.size:
+            k = int(outside[0])
+            raise _fail(source, lines[k], f"column {name!r}: {table[k, c]:g} is outside {rng.text()}")
     q = table[:, [names.index(j) for j in joints]]
     v = table[:, [rates[j] for j in joints]] if rates else None
     a = table[:, [accs[j] for j in joints]] if accs else None
@@ -133,3 +178,34 @@ def parse_joint_file(data: bytes, source: str) -> JointTable:
         a=None if a is None else readonly(a),
         lines=tuple(lines),
     )
+
+
+#: A periodic table's last row wraps to its first: that step may be at most this many times the
+#: column's largest step between rows.
+WRAP_STEPS = 3.0
+
+
+def wrap_problem(q: np.ndarray, names: tuple[str, ...]) -> str:
+    """Why the rows q (n, joints) are not one period of a cycle (``""``: their last row wraps to the first).
+
+    Either a column jumps from the last row to the first by more than :data:`WRAP_STEPS` times its
+    largest step between rows (a move, not a cycle), or the last row repeats the first while the motion
+    goes on there (a period's rows do not repeat the first at the end: the repeat would be a halt).
+    """
+    q = np.asarray(q, dtype=float)
+    steps = np.abs(np.diff(q, axis=0)).max(axis=0)
+    wrap = np.abs(q[0] - q[-1])
+    if not wrap.any() and (np.any(q[1] != q[0]) or np.any(q[-2] != q[-1])):
+        return (
+            "its last row repeats its first (one period's rows end one step before the first: drop the "
+            "last row)"
+        )
+    over = wrap - WRAP_STEPS * steps - 1e-12 * max(1.0, float(np.abs(q).max()))
+    if np.any(over > 0):
+        c = int(np.argmax(over))
+        return (
+            f"column {names[c]!r} steps by {wrap[c]:.4g} from the last row back to the first, against at "
+            f"most {steps[c]:.4g} between rows: the rows are not one period of a cycle (periodic = false "
+            "for a move)"
+        )
+    return ""

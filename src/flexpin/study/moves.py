@@ -22,7 +22,7 @@ from flexpin.base.arrays import readonly
 from flexpin.errors import StudyError
 from flexpin.study import checks as ck
 from flexpin.study import ranges as rg
-from flexpin.study.joint_file import parse_joint_file
+from flexpin.study.joint_file import parse_joint_file, wrap_problem
 from flexpin.study.spec import MoveSpec, TrajectorySpec
 
 __all__ = ["MOVE_KINDS", "MOVE_KEYS", "resolve_move", "move_samples", "orientation_keys", "LAWS"]
@@ -262,6 +262,11 @@ def _joint_file(t: dict[str, Any], base: Path, read: Any) -> tuple[TrajectorySpe
             raise StudyError(
                 f"trajectory.file {name}: a periodic joint file starts at t_s = 0, got {time[0]:g}",
                 key="trajectory.file",
+            )
+        wrap = wrap_problem(table.q, table.names)
+        if wrap:
+            raise StudyError(
+                f"trajectory.file {name}: a periodic joint file, but {wrap}", key="trajectory.file"
             )
         period = float(np.mean(steps)) * len(time)
         samples = ck.integer(t.get("samples", len(time)), "trajectory.samples", rg.SAMPLES)
