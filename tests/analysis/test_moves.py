@@ -78,6 +78,22 @@ def test_joint_file_of_a_move_gives_the_move(seed_move, tmp_path):
     np.testing.assert_allclose(rf.deflection_m, r.deflection_m, rtol=0, atol=1e-6 * r.max_abs_deflection_m)
 
 
+def test_a_table_warns_when_it_does_not_start_or_end_at_rest(seed_move):
+    """The seed move's angles every 2 ms: the spline's rates at its ends are about 1e-6 of the peak, not
+    motion (they warned before); cut at mid-move, the table ends moving and the arm stops suddenly."""
+    r = flexpin.analyze(with_overrides(seed_move, QUICK))
+    during = r.time_s <= r.move_end_s + 1e-12
+    half = r.time_s <= r.move_end_s / 2 + 1e-12
+    warnings = {}
+    for name, rows in (("whole", during), ("half", half)):
+        motion = flexpin.JointTrajectory(r.time_s[rows], r.q_rad[rows], hold_s=0.05, output_step_s=0.002)
+        warnings[name] = flexpin.analyze(with_overrides(seed_move, QUICK), motion=motion).warnings
+    assert not [w for w in warnings["whole"] if "at rest" in w]
+    (ends,) = [w for w in warnings["half"] if "does not end at rest" in w]
+    assert "at its last row, t = 0.124 s" in ends
+    assert not [w for w in warnings["half"] if "does not start at rest" in w]
+
+
 def test_joint_trajectory_api_gives_the_joint_file(seed_move):
     move = with_overrides(seed_move, QUICK)
     r = flexpin.analyze(move)

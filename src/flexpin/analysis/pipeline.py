@@ -771,7 +771,7 @@ def _analyze_move(run: _Run) -> Result:
     run.timed("solve", t0)
     result = _result(run, path, rigid, loads, response, 1, n * substeps, arm_modes, matrices=structure)
     sampled = _ringing_sampled(first_hz, path.period_s / n)
-    more = tuple(w for w in (between, sampled, _moving_at_start(run, rigid)) if w)
+    more = tuple(w for w in (between, sampled, *_moving_at_ends(run, rigid)) if w)
     return replace(result, warnings=(*result.warnings, *more)) if more else result
 
 
@@ -940,17 +940,45 @@ def _ringing_sampled(first_hz: float, step_s: float) -> str:
     )
 
 
-def _moving_at_start(run: _Run, rigid: RigidMotion) -> str:
-    """A warning when a move's first sample is not at rest (its analysis starts it from rest there)."""
-    v0, peak = np.abs(rigid.v[0]), float(np.abs(rigid.v).max())
-    if not peak or float(v0.max()) <= 1e-6 * peak:
-        return ""
-    j = int(np.argmax(v0))
-    return (
-        f"the motion does not start at rest (joint {run.arm.joint_names[j]!r} at {rigid.v[0, j]:.4g} rad/s "
-        "at t = 0): a move is analysed from rest, undeformed at its first pose, so it starts suddenly there "
-        "and rings; begin the motion at rest, or give one period of a cycle (trajectory.periodic = true)"
-    )
+#: A move's joint rate at its start (or a table's end) above this share of its peak rate is motion: the
+#: analysis starts (or holds) it suddenly there. (A spline through a motion at rest at its ends, sampled
+#: every 1 ms, has rates of about 2e-6 of the peak there: not motion.)
+MOVING_RATE = 1e-3
+
+
+def _moving_at_ends(run: _Run, rigid: RigidMotion) -> tuple[str, ...]:
+    """Warnings when a move does not start at rest, or a joint table does not end at rest.
+
+    A move is analysed from rest, undeformed at its first pose, and after the last row of a table the
+    arm holds the last pose: motion at either end starts or stops suddenly there, and rings.
+    """
+    peak = float(np.abs(rigid.v).max())
+
+    def moving(k: int) -> str:  # the joint moving at sample k and its rate, or ""
+        v = np.abs(rigid.v[k])
+        if not peak or float(v.max()) <= MOVING_RATE * peak:
+            return ""
+        j = int(np.argmax(v))
+        return f"joint {run.arm.joint_names[j]!r} at {rigid.v[k, j]:.4g} rad/s"
+
+    out = []
+    start = moving(0)
+    if start:
+        out.append(
+            f"the motion does not start at rest ({start} at t = 0): a move is analysed from rest, undeformed "
+            "at its first pose, so it starts suddenly there and rings; begin the motion at rest, or give one "
+            "period of a cycle (trajectory.periodic = true)"
+        )
+    move = run.study.trajectory.move
+    if move is not None and move.table is not None:  # a table's motion ends at its last row
+        k = int(np.searchsorted(rigid.time_s, move.table.time_s[-1] * (1 + 1e-12), side="right")) - 1
+        end = moving(k)
+        if end:
+            out.append(
+                f"the motion does not end at rest ({end} at its last row, t = {rigid.time_s[k]:g} s): the "
+                "arm holds its last pose from there, so it stops suddenly and rings; end the motion at rest"
+            )
+    return tuple(out)
 
 
 def _result(
