@@ -108,10 +108,12 @@ def _move_lines(study: Any, result: Any) -> list[str]:
         else f"not within the hold (band {tol * 1e3:.3g} mm)"
     )
     freqs_end = ", ".join(f"{f:.4g}" for f in result.arm_frequencies_end_hz[:3])
+    residual = result.residual_vibration_m
     return [
         f"  during the move (0 to {result.move_end_s:g} s): largest deflection "
         f"{result.max_deflection_during_move_m * 1e3:.4g} mm",
-        f"  residual vibration after it: {result.residual_vibration_m * 1e3:.4g} mm",
+        "  residual vibration after it: "
+        + ("none (no sample after the move: hold_s = 0)" if residual is None else f"{residual * 1e3:.4g} mm"),
         f"  settled: {settle}",
         f"  arm frequencies at the last pose: {freqs_end} Hz",
     ]

@@ -51,6 +51,15 @@ def test_move_result_keeps_the_contract_and_its_metrics_hold(seed_move):
     assert r.arm_frequencies_end_hz[0] != pytest.approx(r.arm_frequencies_hz[0], rel=1e-3)
 
 
+def test_a_move_without_a_hold_has_no_residual_vibration(seed_move):
+    """No sample after the move: the residual vibration is unknown (null), not 0, like the settling time."""
+    r = flexpin.analyze(with_overrides(seed_move, {**QUICK, "trajectory.hold_s": 0.0}))
+    assert r.time_s[-1] == pytest.approx(r.move_end_s)
+    assert r.residual_vibration_m is None and r.settling_time_s is None
+    data = json.loads(json_text(r.to_json_dict()))
+    assert data["residual_vibration_m"] is None and not contract_errors(data)
+
+
 def test_joint_file_of_a_move_gives_the_move(seed_move, tmp_path):
     move = with_overrides(seed_move, {**QUICK, "trajectory.law": "trapezoid"})
     r = flexpin.analyze(move)
@@ -177,6 +186,16 @@ def test_move_errors_are_clear(seed_move):
         with_overrides(seed_move, {"trajectory.output_step_s": 0.1})
     with pytest.raises(StudyError, match=r"accelerates for 0.00025 s, 0.25 output steps of 0.001 s"):
         with_overrides(seed_move, {"trajectory.law": "trapezoid", "trajectory.blend_fraction": 1e-3})
+    with pytest.raises(StudyError, match=r"q_start_rad has 3 joint values and trajectory.q_end_rad 2"):
+        with_overrides(seed_move, {"trajectory.q_start_rad": [0, 0, 0]})
+    with pytest.raises(StudyError, match=r"trajectory.q_start_rad holds no joint values"):
+        with_overrides(seed_move, {"trajectory.q_start_rad": [], "trajectory.q_end_rad": []})
+    with pytest.raises(StudyError, match=r"waypoints_rad pose 0 has 2 joint values and .* pose 2 1"):
+        load_study(
+            EXAMPLES / "seed_move.toml",
+            {"trajectory.waypoints_rad": [[0, 0], [1, 1], [2]]},
+            unset=("trajectory.q_start_rad", "trajectory.q_end_rad"),
+        )
     with pytest.raises(StudyError, match="3 joint values, the arm has 2"):
         flexpin.analyze(
             with_overrides(

@@ -155,7 +155,7 @@ class MoveMetrics:
         move_end_s: When the last move ends [s].
         max_deflection_during_move_m: Largest |deflection| for t <= move end [m].
         residual_vibration_m: Largest distance of the deflection from the final static one after the
-            move end [m] (0 without samples after it).
+            move end [m]; ``None`` without samples after it (``hold_s = 0``).
         settling_time_s: Time after the move end until that distance stays below the tolerance [s];
             ``None`` when it does not settle within the hold.
         static_end_deflection_m: (3,) the final pose's static deflection [m].
@@ -163,7 +163,7 @@ class MoveMetrics:
 
     move_end_s: float
     max_deflection_during_move_m: float
-    residual_vibration_m: float
+    residual_vibration_m: float | None
     settling_time_s: float | None
     static_end_deflection_m: FloatArray
 
@@ -199,7 +199,7 @@ def move_metrics(
     return MoveMetrics(
         move_end_s=float(move_end_s),
         max_deflection_during_move_m=float(size[during].max()),
-        residual_vibration_m=float(ring.max()) if ring.size else 0.0,
+        residual_vibration_m=float(ring.max()) if ring.size else None,
         settling_time_s=settle,
         static_end_deflection_m=np.asarray(static_end_m, dtype=float),
     )

@@ -29,6 +29,8 @@ __all__ = ["FlexibleParts", "Result", "SCHEMA", "resolved_study"]
 SCHEMA = "flexpin.result/1"
 #: Fields kept on the Result for later stages but not written to the result file.
 _INTERNAL = ("arm", "path", "rigid", "structure", "elastic", "stride", "steps")
+#: A move's metrics that are written as null when unknown (no sample after the move, or no settling).
+_MOVE_NULLABLE = ("settling_time_s", "residual_vibration_m")
 
 
 @dataclass(frozen=True)
@@ -134,13 +136,16 @@ class Result:
         return seed_table(self.arm, self.rigid, self.stride)
 
     def to_json_dict(self) -> dict[str, Any]:
-        """The result file's object: contract keys in a stable order, ``None`` fields left out."""
+        """The result file's object: contract keys in a stable order, ``None`` fields left out.
+
+        A move's settling time and residual vibration are written as null when unknown.
+        """
         out: dict[str, Any] = {"schema": self.schema}
         for f in fields(self):
             if f.name in _INTERNAL or f.name == "schema":
                 continue
             value = getattr(self, f.name)
-            if value is not None or (f.name == "settling_time_s" and self.motion == "move"):
+            if value is not None or (f.name in _MOVE_NULLABLE and self.motion == "move"):
                 out[f.name] = list(value) if isinstance(value, tuple) else value
         return out
 

@@ -135,9 +135,20 @@ def _poses(t: dict[str, Any]) -> np.ndarray:
             ck.vector(t[k], f"trajectory.{k}", None, rng=rg.JOINT_Q) for k in ("q_start_rad", "q_end_rad")
         ]
         key = "trajectory.q_end_rad"
-    if len({len(p) for p in poses}) != 1 or not poses[0]:
+    names = (
+        [f"{key} pose {i}" for i in range(len(poses))]
+        if key == "trajectory.waypoints_rad"
+        else ["trajectory.q_start_rad", "trajectory.q_end_rad"]
+    )
+    for name, pose in zip(names, poses, strict=True):
+        if not pose:
+            raise StudyError(f"{name} holds no joint values (one per joint)", key=name.split(" ")[0])
+    odd = next((i for i, p in enumerate(poses) if len(p) != len(poses[0])), None)
+    if odd is not None:
         raise StudyError(
-            f"{key}: every pose must have the same number of joint values (one per joint)", key=key
+            f"{names[0]} has {len(poses[0])} joint values and {names[odd]} {len(poses[odd])}: every pose "
+            "has one per joint",
+            key=key,
         )
     return np.asarray(poses, dtype=float)
 
