@@ -106,3 +106,17 @@ def test_no_import_circle():
     for m in sorted(graph):
         if m not in state:
             visit(m, [m])
+
+
+def test_the_installed_command_is_the_one_pyproject_declares():
+    """An editable install made before the entry point moved keeps the old one: the `flexpin` command
+    then imports numpy before its signal handlers are in place (a traceback on an early Ctrl-C)."""
+    import tomllib
+    from importlib import metadata
+
+    declared = tomllib.loads((SRC.parents[1] / "pyproject.toml").read_text())["project"]["scripts"]["flexpin"]
+    try:
+        installed = metadata.entry_points(group="console_scripts")["flexpin"].value
+    except KeyError:
+        pytest.skip("flexpin is not installed (run from a source tree)")
+    assert installed == declared, f"reinstall: pip install -e . (installed {installed}, declared {declared})"
