@@ -181,3 +181,18 @@ hold_s = 0.05
     )
     with pytest.raises(Singular, match=r"sample 0: point .* m is at .*singular configuration"):
         analyze_full(load_study(study))
+
+
+def test_newton_that_more_steps_do_not_help_is_not_told_to_take_more(monkeypatch):
+    """When the steps past a failure do not reach the point either, the message says so and gives the
+    conditioning there, not "raise ik.max_iterations" (which then does not help)."""
+    from flexpin.errors import IKNotConverged
+    from flexpin.motion import ik
+
+    monkeypatch.setattr(ik, "DIAGNOSIS_STEPS", 0)  # the steps past the failure reach nothing
+    study = load_study(EXAMPLES / "seed_line.toml", {"ik.max_iterations": 1, "ik.min_iterations": 0})
+    with pytest.raises(IKNotConverged) as err:
+        analyze(study)
+    text = str(err.value)
+    assert "nor in 0 more (the arm's conditioning there, sigma_min / sigma_max = " in text
+    assert "raise ik.max_iterations" not in text

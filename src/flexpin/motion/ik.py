@@ -324,10 +324,12 @@ def _check_solutions(
                 f"(sigma_min / sigma_max = {ratio[k]:.2g}); move the path away from it",
                 k,
             )
-        if unconverged[k]:
+        if unconverged[k]:  # nor in DIAGNOSIS_STEPS more (:func:`_diagnose`): not a matter of iterations
             raise IKNotConverged(
-                f"sample {k}: Newton did not reach point ({pt}) m in {iters[k]} iterations "
-                f"(residual {res_task[k]:.3g}); raise ik.max_iterations or improve robot.initial_q_rad",
+                f"sample {k}: Newton did not reach point ({pt}) m in {iters[k]} iterations (residual "
+                f"{res_task[k]:.3g} m), nor in {DIAGNOSIS_STEPS} more (the arm's conditioning there, "
+                f"sigma_min / sigma_max = {ratio[k]:.2g}): improve robot.initial_q_rad, or move the path "
+                "away from a singular configuration",
                 k,
             )
         check_limits(arm.model, Q[k], k, x)
