@@ -101,6 +101,9 @@ def test_a_table_warns_when_it_does_not_start_or_end_at_rest(seed_move):
     (ends,) = [w for w in warnings["half"] if "does not end at rest" in w]
     assert "at its last row, t = 0.124 s" in ends
     assert not [w for w in warnings["half"] if "does not start at rest" in w]
+    motion = flexpin.JointTrajectory(r.time_s[half], r.q_rad[half], hold_s=0.0, output_step_s=0.002)
+    unheld = flexpin.analyze(with_overrides(seed_move, QUICK), motion=motion).warnings
+    assert not [w for w in unheld if "at rest" in w]  # no hold: the analysis ends moving, nothing stops
 
 
 def test_joint_trajectory_api_gives_the_joint_file(seed_move):

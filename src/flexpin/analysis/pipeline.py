@@ -972,7 +972,7 @@ def _moving_at_ends(run: _Run, rigid: RigidMotion) -> tuple[str, ...]:
     move = run.study.trajectory.move
     if move is not None and move.table is not None:  # a table's motion ends at its last row
         k = int(np.searchsorted(rigid.time_s, move.table.time_s[-1] * (1 + 1e-12), side="right")) - 1
-        end = moving(k)
+        end = moving(k) if k < rigid.time_s.size - 1 else ""  # held after it (no hold: no stop)
         if end:
             out.append(
                 f"the motion does not end at rest ({end} at its last row, t = {rigid.time_s[k]:g} s): the "
