@@ -271,7 +271,6 @@ def estimate(
     n_free: int,
     steps: int | None = None,
     cycles: int = 0,
-    reduced: int | None = None,
     series: int = 0,
 ) -> Estimate:
     """The memory of an analysis of ``samples`` structure samples, ``n_free`` dofs, ``steps`` solver steps.
@@ -281,12 +280,11 @@ def estimate(
         n_free: nf.
         steps: Solver steps per period (default N).
         cycles: Periods of a transient from rest (0: a periodic or quasi-static analysis).
-        reduced: The reduced model's size, when known better than ``min(nf, 2 N)``.
         series: A move's output samples (its fields at each).
     """
     N, nf = int(samples), int(n_free)
     n = N if steps is None else int(steps)
-    r = min(nf, 2 * N) if reduced is None else min(nf, int(reduced))
+    r = min(nf, 2 * N)
     return Estimate(
         samples=N,
         steps=n,
@@ -316,7 +314,6 @@ def check_memory(
     cycles: int = 0,
     steps_cause: str | None = None,
     steps_key: str = "analysis.steps_per_period",
-    reduced: int | None = None,
     series: int = 0,
     limit: tuple[int | None, str] | None = None,
 ) -> int:
@@ -333,7 +330,6 @@ def check_memory(
         steps_cause: Where ``steps`` comes from and what to change, for the message (default: the key
             ``analysis.steps_per_period``).
         steps_key: The study key that drives ``steps`` (the error's ``key`` when the steps dominate).
-        reduced: The reduced model's size, when known better than the default (:func:`estimate`).
         series: A move's output samples (``what`` is then ``trajectory.output_step_s``).
         limit: :func:`planning_limit`, when the caller read it already (one analysis checks often).
 
@@ -344,7 +340,7 @@ def check_memory(
         ResourceError: The estimate exceeds the limit; the message names the keys that drive it.
     """
     nf = free_dofs(arm, spatial)
-    est = estimate(samples, nf, steps, cycles, reduced, series)
+    est = estimate(samples, nf, steps, cycles, series)
     limit_bytes, limit_what = _limit() if limit is None else limit
     if limit_bytes is None or est.total_bytes <= limit_bytes:
         return est.total_bytes
