@@ -244,6 +244,9 @@ def test_joint_file_columns_and_limits_are_checked(seed_move, tmp_path):
     (tmp_path / "m.csv").write_text("t_s,j2,jX\n0,1,2\n0.1,1.1,2.1\n")
     with pytest.raises(StudyError, match=r"column 'jX' names no moving joint"):
         flexpin.analyze(with_overrides(seed_move, base))
+    (tmp_path / "m.csv").write_text("t_s,J2,j3\n0,1,2\n0.1,1.1,2.1\n")
+    with pytest.raises(StudyError, match=r"column 'J2' names no moving joint .*; did you mean 'j2'\?"):
+        flexpin.analyze(with_overrides(seed_move, base))
     (tmp_path / "m.csv").write_text("t_s,j2\n0,1\n0.1,1.1\n")
     with pytest.raises(StudyError, match=r"no column for joint 'j3'"):
         flexpin.analyze(with_overrides(seed_move, base))

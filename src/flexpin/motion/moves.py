@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from scipy.interpolate import BPoly, CubicHermiteSpline, CubicSpline
 
 from flexpin.base.arrays import cross, readonly, repeats_last_from
-from flexpin.errors import StudyError, UsageError
+from flexpin.errors import StudyError, UsageError, nearest
 from flexpin.motion.ik import JointMotion
 from flexpin.motion.limits import LIMIT_TOLERANCE_RAD, limited_joints
 from flexpin.motion.path import TaskPath, payload_force, rpy_matrix
@@ -256,8 +256,11 @@ def _columns(table: JointTable, arm: ArmModel) -> NDArray[np.int64]:
         f"trajectory.file {table.source}" if table.source != "JointTrajectory" else "JointTrajectory.names"
     )
     if unknown:
+        hint = next((n for n in names if n.lower() == unknown[0].lower()), None) or nearest(unknown[0], names)
+        tip = f"; did you mean {hint!r}?" if hint else ""
         raise StudyError(
-            f"{where}: column {unknown[0]!r} names no moving joint of the arm (joints: {', '.join(names)})",
+            f"{where}: column {unknown[0]!r} names no moving joint of the arm (joints: {', '.join(names)}"
+            f"{tip})",
             key="trajectory.file",
         )
     missing = [n for n in names if n not in table.names]
