@@ -239,6 +239,35 @@ def test_an_output_step_too_coarse_for_the_move_is_refused_or_warned(seed_move):
     assert not fine.warnings
 
 
+def test_a_task_space_move_whose_ik_fails_between_samples_says_where(seed_move, monkeypatch):
+    """IK at the middle instants that fails (near a singularity between two samples) names the samples
+    it lies between, not an index of the middle instants, and leaves the result standing (warned)."""
+    from flexpin.analysis import pipeline
+    from flexpin.errors import Singular
+
+    solve = pipeline.solve_ik
+
+    def failing_between(arm, path, options, initial_q, guesses=None):
+        if guesses is None:
+            return solve(arm, path, options, initial_q)
+        raise Singular("sample 2: point (0, 0, 0) m is at (or too near) a singular configuration", 2)
+
+    monkeypatch.setattr(pipeline, "solve_ik", failing_between)
+    task = {
+        "links.elements": 4,
+        "trajectory.hold_s": 0.1,
+        "trajectory.kind": "move",
+        "trajectory.start_m": [0.496, 0.059, 0.0],
+        "trajectory.end_m": [0.396, 0.159, 0.0],
+        "trajectory.move_s": 0.1,
+        "robot.initial_q_rad": [1.047, 4.703],
+        "trajectory.output_step_s": 0.01,
+    }
+    r = flexpin.analyze(with_overrides(seed_move, task))
+    (text,) = [w for w in r.warnings if "was not checked" in w]
+    assert "between samples 2 and 3 (t = 0.025 s) the IK does not hold (sample 2:" in text
+
+
 def test_joint_file_columns_and_limits_are_checked(seed_move, tmp_path):
     base = {"trajectory.kind": "joint_file", "trajectory.file": str(tmp_path / "m.csv"), **QUICK}
     (tmp_path / "m.csv").write_text("t_s,j2,jX\n0,1,2\n0.1,1.1,2.1\n")

@@ -59,7 +59,16 @@ from flexpin.elastic.response import (
     world_fields,
 )
 from flexpin.elastic.whole_arm import ArmStructure, build_structure
-from flexpin.errors import ModelError, ResourceError, SingularStiffness, StudyError, UsageError
+from flexpin.errors import (
+    IKNotConverged,
+    ModelError,
+    ResourceError,
+    Singular,
+    SingularStiffness,
+    StudyError,
+    Unreachable,
+    UsageError,
+)
 from flexpin.fem.reduction import excited_modes
 from flexpin.motion.dynamics import RigidMotion, rigid_motion
 from flexpin.motion.ik import JointMotion, conditioning_warning, solve_ik
@@ -809,7 +818,15 @@ def _between_samples(
 
         path = move_task_path(traj, study.payload, 2 * n).take(middle)
         guesses = np.array([pin.interpolate(arm.model, rigid.q[k], rigid.q[k + 1], 0.5) for k in intervals])
-        joints = solve_ik(arm, path, study.ik, study.initial_q_rad, guesses=guesses)
+        try:
+            joints = solve_ik(arm, path, study.ik, study.initial_q_rad, guesses=guesses)
+        except (Singular, Unreachable, IKNotConverged) as exc:  # its sample: an index into `intervals`
+            k = int(intervals[exc.sample])
+            return (
+                f"the stiffness between output samples was not checked: between samples {k} and {k + 1} "
+                f"(t = {float(path.time_s[exc.sample]):g} s) the IK does not hold ({exc}); the path passes "
+                "near a singular configuration or the edge of the reach there"
+            )
     at = _structure(run, rigid_motion(arm, path, joints), not solved.planar)
     miss = _stiffness_miss(run, solved, nodes, at, intervals + 0.5)
     if miss <= MOVE_BETWEEN_MISS:
