@@ -67,6 +67,27 @@ def test_a_segment_end_of_a_waypoint_move_has_the_mean_acceleration():
     np.testing.assert_allclose(v[[0, 3], 0], [0.0, 0.0], atol=1e-12)
 
 
+@pytest.mark.parametrize("name", ["quintic", "trapezoid"])
+def test_a_waypoint_move_passes_its_poses_at_the_sample_instants(name):
+    """Segments of 0.1 and 0.2 s sampled every 1 ms: the sample at 0.1 s (k * 0.001, rounded) is the
+    middle pose, with the mean of both segments' accelerations; the path has no jump anywhere.
+    (Segment starts taken as end - duration rounded past the sample: it fell in no segment and took the
+    last pose, a 0.11 m jump of the end point.)"""
+    from flexpin.motion.moves import _law_angles
+    from flexpin.study.spec import MoveSpec
+
+    poses = np.array([[1.0, 4.7], [1.8, 4.1], [1.4, 4.4]])
+    move = MoveSpec(name, 0.25, (0.1, 0.2), 0.1, 1e-3, poses_rad=poses)
+    t = np.arange(401) * 1e-3
+    q, _, a = _law_angles(move, t)
+    np.testing.assert_allclose(q[100], poses[1], atol=1e-12)
+    assert np.abs(np.diff(q, axis=0)).max() < 0.02
+    if name == "trapezoid":
+        V = 1 / 0.75 / 0.25
+        sides = (-V * (poses[1] - poses[0]) / 0.1**2, V * (poses[2] - poses[1]) / 0.2**2)
+        np.testing.assert_allclose(a[100], (sides[0] + sides[1]) / 2, rtol=1e-12)
+
+
 def _smooth(t):
     w = 2 * np.pi * 1.3
     q = np.stack([0.4 * np.sin(w * t) + 0.1 * t**2, 0.2 * np.cos(0.5 * w * t)], axis=1)

@@ -102,7 +102,8 @@ def _law_angles(move: MoveSpec, t: FloatArray) -> tuple[FloatArray, FloatArray, 
     for end, d in zip(ends, durations, strict=True):  # an instant at a segment's end within rounding is there
         t = np.where(np.abs(t - end) <= STEP_TOLERANCE * d, end, t)
     last = np.zeros_like(a)  # at a segment's end: the acceleration it ends with
-    for i, (start, end, d) in enumerate(zip(ends - durations, ends, durations, strict=True)):
+    starts = np.concatenate([[0.0], ends[:-1]])  # each the previous end exactly (end - d would round)
+    for i, (start, end, d) in enumerate(zip(starts, ends, durations, strict=True)):
         inside = (t >= start) & (t < end)
         s, ds, dds = law(move.law, (t[inside] - start) / d, move.blend_fraction)
         step = poses[i + 1] - poses[i]
