@@ -239,6 +239,25 @@ def test_an_output_step_too_coarse_for_the_move_is_refused_or_warned(seed_move):
     assert not fine.warnings
 
 
+def test_a_task_space_move_with_a_long_hold_is_the_move_with_a_short_one(seed_move):
+    """The hold's IK solutions differed by an ulp, so the rest was not seen as one: every sample became
+    a node, the Ritz basis came from the hold's unloaded samples and the move reported 0 mm."""
+    task = {
+        **QUICK,
+        "trajectory.kind": "move",
+        "trajectory.start_m": [0.496, 0.059, 0.0],
+        "trajectory.end_m": [0.3, 0.3, 0.0],
+        "trajectory.move_s": 0.25,
+        "robot.initial_q_rad": [1.047, 4.703],
+    }
+    short, long = (
+        flexpin.analyze(with_overrides(seed_move, {**task, "trajectory.hold_s": h})) for h in (0.1, 2.0)
+    )
+    assert short.max_deflection_during_move_m > 1e-4
+    assert long.max_deflection_during_move_m == pytest.approx(short.max_deflection_during_move_m, rel=1e-9)
+    assert np.all(long.q_rad[-1] == long.q_rad[200])  # the hold: one IK solution
+
+
 def test_a_task_space_move_whose_ik_fails_between_samples_says_where(seed_move, monkeypatch):
     """IK at the middle instants that fails (near a singularity between two samples) names the samples
     it lies between, not an index of the middle instants, and leaves the result standing (warned)."""

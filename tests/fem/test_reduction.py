@@ -88,6 +88,19 @@ def test_ritz_basis_takes_more_samples_until_it_covers_every_quasi_static_deflec
     assert miss(covered) <= 1e-6 and covered.shape[1] > few.shape[1]
 
 
+def test_ritz_basis_of_loads_its_first_samples_miss_still_covers_them():
+    """Loads only between the equally spaced samples taken first (a short move in a long hold): the
+    basis grows until it covers them, rather than coming back empty ("nothing moves")."""
+    K, M, F = _system()
+    F = F.copy()
+    F[np.arange(4) * len(F) // 4] = 0.0  # the 4 samples taken first carry no load
+    u = np.linalg.solve(K, F[..., None])[..., 0]
+    basis = ritz_basis(K, M, F, static_samples=4, blocks=1, coverage=1e-3)
+    assert basis.shape[1] > 0
+    miss = np.abs(u - (u @ M.mean(axis=0) @ basis) @ basis.T).max() / np.abs(u).max()
+    assert miss <= 1e-3
+
+
 def test_mode_acceleration_is_exact_on_a_complete_basis_and_recovers_the_elastic_forces():
     """u = K^-1 (f - M Phi a - C Phi v): exact when Phi spans everything; on a truncated basis the
     elastic forces K u (what the stresses come from) are far closer to the full model's than K Phi q."""

@@ -276,9 +276,28 @@ def _rigid_stage(run: _Run, n: int) -> tuple[TaskPath, RigidMotion]:
     )
     run.timed("trajectory", t0)
     t0 = time.perf_counter()
-    joints = run.reuse("ik", ik_key, lambda: _joint_motion(run, path, n))
+    joints = run.reuse("ik", ik_key, lambda: _held_still(_joint_motion(run, path, n), path))
     run.timed("kinematics", t0)
     return _rigid_of(run, path, joints, n, ik_key)
+
+
+def _held_still(joints: JointMotion, path: TaskPath) -> JointMotion:
+    """The joint motion with one IK solution for a final rest of the path (the samples of a move's hold).
+
+    Newton at each of those identical points lands within an ulp of the same q, but not bitwise: the
+    rest would not be recognised as one (every sample a node, a Ritz basis from the hold's samples).
+    """
+    rest = repeats_last_from(
+        path.position_m,
+        path.velocity_m_s,
+        path.acceleration_m_s2,
+        path.payload_force_n,
+        path.payload_moment_nm,
+    )
+    if rest >= len(path.time_s) - 1:
+        return joints
+    held = replace(joints.take(np.minimum(np.arange(len(path.time_s)), rest)), time_s=joints.time_s)
+    return held
 
 
 def _rigid_of(

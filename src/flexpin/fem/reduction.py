@@ -97,9 +97,9 @@ def ritz_basis(
     count = min(int(static_samples), n)
     while True:
         basis = _load_dependent(K, M, M_mean, u, np.arange(count) * n // count, int(blocks), rtol, factors)
-        if count == n or basis.shape[1] == 0:
+        if count == n:
             return basis
-        miss = u - (u @ M_mean @ basis) @ basis.T
+        miss = u - (u @ M_mean @ basis) @ basis.T  # u itself when the samples taken carry no load
         if np.abs(miss).max() <= coverage * np.abs(u).max():
             return basis
         count = min(2 * count, n)
