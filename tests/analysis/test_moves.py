@@ -259,8 +259,9 @@ def test_a_task_space_move_with_a_long_hold_is_the_move_with_a_short_one(seed_mo
 
 
 def test_a_task_space_move_whose_ik_fails_between_samples_says_where(seed_move, monkeypatch):
-    """IK at the middle instants that fails (near a singularity between two samples) names the samples
-    it lies between, not an index of the middle instants, and leaves the result standing (warned)."""
+    """IK at the middle instants that fails (near a singularity between two samples) refuses the output
+    step, naming the samples it lies between (not an index of the middle instants) and the cause: the
+    result would be garbage (a seed move stepping over its folded singularity: 2.7e8 mm)."""
     from flexpin.analysis import pipeline
     from flexpin.errors import Singular
 
@@ -282,9 +283,8 @@ def test_a_task_space_move_whose_ik_fails_between_samples_says_where(seed_move, 
         "robot.initial_q_rad": [1.047, 4.703],
         "trajectory.output_step_s": 0.01,
     }
-    r = flexpin.analyze(with_overrides(seed_move, task))
-    (text,) = [w for w in r.warnings if "was not checked" in w]
-    assert "between samples 2 and 3 (t = 0.025 s) the IK does not hold (sample 2:" in text
+    with pytest.raises(StudyError, match=r"0.01 s: between output samples 2 and 3 \(at t = 0.025 s\) point"):
+        flexpin.analyze(with_overrides(seed_move, task))
 
 
 def test_joint_file_columns_and_limits_are_checked(seed_move, tmp_path):

@@ -15,6 +15,7 @@ content: the arm, the IK, the link kinematics, RNEA, the structure's topology.
 from __future__ import annotations
 
 import contextlib
+import re
 import time
 from collections.abc import Callable, Hashable, Iterator
 from dataclasses import dataclass, field, replace
@@ -812,8 +813,9 @@ def _between_samples(
     ``analysis.geometric_stiffness``); ``still``: the first sample of the final rest.
 
     With a node at every sample the Newmark steps between two samples see step maps interpolated from
-    the samples'. The arm is built at the middle instants of up to :data:`MOVE_CHECKS` sample intervals
-    (a task-space move's joint motion there by IK from the neighbours' mean), and K interpolated there
+    the samples'. The arm is built at the middle instants of :data:`MOVE_CHECKS` sample intervals, half
+    spread over the motion and half where the links turn fastest (a task-space move's joint motion
+    there by IK from the neighbours' mean), and K interpolated there
     is checked as the nodes' spacing is (:func:`stiffness_miss`): beyond :data:`MOVE_BETWEEN_MISS` the
     output step is too coarse for how fast the links turn.
 
@@ -826,9 +828,15 @@ def _between_samples(
     study, traj, arm = run.study, run.study.trajectory, run.arm
     n = rigid.time_s.size
     intervals = np.arange(max(1, min(still, n - 1)))
-    if intervals.size > MOVE_CHECKS:
-        intervals = intervals[np.linspace(0, intervals.size - 1, MOVE_CHECKS).round().astype(int)]
+    if intervals.size > MOVE_CHECKS:  # half spread over the move, half where the links turn fastest
+        spread = intervals[np.linspace(0, intervals.size - 1, MOVE_CHECKS // 2).round().astype(int)]
+        rate = np.linalg.norm(rigid.omega_world, axis=-1).max(axis=-1)
+        turn = np.maximum(rate[intervals], rate[intervals + 1])
+        turn[spread] = -1.0  # taken already
+        fastest = intervals[np.argsort(-turn, kind="stable")[: MOVE_CHECKS - spread.size]]
+        intervals = np.sort(np.concatenate([spread, fastest]))
     middle = 2 * intervals + 1  # among the samples and the middle instants between them
+    dt = float(rigid.time_s[1] - rigid.time_s[0])
     if traj.in_joint_space:
         joints = joint_motion(arm, traj, 2 * n).take(middle)
         path = joint_task_path(arm, traj, study.payload, joints)
@@ -840,17 +848,17 @@ def _between_samples(
         try:
             joints = solve_ik(arm, path, study.ik, study.initial_q_rad, guesses=guesses)
         except (Singular, Unreachable, IKNotConverged) as exc:  # its sample: an index into `intervals`
-            k = int(intervals[exc.sample])
-            return (
-                f"the stiffness between output samples was not checked: between samples {k} and {k + 1} "
-                f"(t = {float(path.time_s[exc.sample]):g} s) the IK does not hold ({exc}); the path passes "
-                "near a singular configuration or the edge of the reach there"
-            )
+            k, cause = int(intervals[exc.sample]), re.sub(r"^sample \d+: ", "", str(exc))
+            raise StudyError(
+                f"trajectory.output_step_s = {dt:g} s: between output samples {k} and {k + 1} (at "
+                f"t = {float(path.time_s[exc.sample]):g} s) {cause}; the samples step over it: give a "
+                "smaller output step to see where the path fails",
+                key="trajectory.output_step_s",
+            ) from None
     at = _structure(run, rigid_motion(arm, path, joints), not solved.planar)
     miss = _stiffness_miss(run, solved, nodes, at, intervals + 0.5)
     if miss <= MOVE_BETWEEN_MISS:
         return ""
-    dt = float(rigid.time_s[1] - rigid.time_s[0])
     turn = float(np.linalg.norm(rigid.omega_world, axis=-1).max()) * dt
     text = (
         f"the links turn by up to {turn:.3g} rad between two output samples: the stiffness interpolated "
