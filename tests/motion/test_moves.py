@@ -174,12 +174,51 @@ def test_bad_joint_files_name_file_line_and_column(data, words):
         ({"time_s": [0, 1], "q": [[0, 0], [0, 0]], "a": [[0, 0], [0, 0]]}, "needs v"),
         ({"time_s": [0, 1], "q": [[0, 0], [0, 0]], "hold_s": -1.0}, "hold_s"),
         ({"time_s": None, "q": None}, "time_s must be an array of numbers, got None"),
+        (
+            {"time_s": [0, 1e-9, 1], "q": [[0, 0]] * 3},
+            "row 1 at 1.0000000000000001e-09 s: rows at least 1e-07",
+        ),
+        (
+            {"time_s": [0, 1], "q": [[0, 0], [1e300, 0]]},
+            r"q\[1, 0\] = 1e\+300 is outside \[-1000, 1000\] rad",
+        ),
+        (
+            {"time_s": [0, 1], "q": [[0, 0], [0, 0]], "names": "j2j3"},
+            "names must be a sequence of joint names",
+        ),
+        ({"time_s": [0, 1], "q": [[0, 0], [0, 0]], "names": ("j2", "j2")}, "names a joint twice"),
         ({"time_s": [0, 1], "q": [[1j, 0], [0, 0]]}, "q must be an array of real numbers"),
     ],
 )
 def test_joint_trajectory_refuses_bad_arrays(kwargs, words):
     with pytest.raises(UsageError, match=words.replace("(", r"\(")):
         JointTrajectory(**kwargs)
+
+
+def test_a_table_shorter_than_8_output_steps_is_refused(tmp_path):
+    """A 4 ms table at 5 ms output reported 0.00048 mm (and 2.5 mm at 0.1 ms): refused as a move's
+    segment is, from a file and from arrays alike."""
+    import flexpin
+    from flexpin.study import load_study
+    from tests.helpers import EXAMPLES
+
+    t = np.linspace(0.0, 0.004, 41)
+    q = np.column_stack([1.0 + 10 * t, 4.7 - 10 * t])
+    study = load_study(EXAMPLES / "seed_move.toml")
+    with pytest.raises(UsageError, match=r"motion of 0.004 s spans 0.8 output steps of 0.005 s"):
+        flexpin.analyze(study, motion=JointTrajectory(t, q, output_step_s=0.005))
+    (tmp_path / "m.csv").write_text(
+        "t_s,j2,j3\n" + "".join(f"{a:.17g},{b:.17g},{c:.17g}\n" for a, b, c in zip(t, *q.T, strict=True))
+    )
+    keys = {"trajectory.kind": "joint_file", "trajectory.file": str(tmp_path / "m.csv")}
+    MOVE_KEYS = ("trajectory.q_start_rad", "trajectory.q_end_rad", "trajectory.law", "trajectory.move_s")
+    with pytest.raises(
+        StudyError, match=r"output_step_s: the table's motion of 0.004 s spans 4 output steps"
+    ):
+        load_study(EXAMPLES / "seed_move.toml", keys, unset=MOVE_KEYS)
+    # rows 1e-7 s apart as decimals write them (0.1000001 - 0.1 rounds below 1e-7): accepted
+    table = parse_joint_file(_csv([[0, 1, 2], [0.1, 1, 2], ["0.1000001", 1, 2]]), "m.csv")
+    assert table.time_s[-1] == 0.1000001
 
 
 def test_joint_trajectory_columns_must_be_the_arms_joints():

@@ -31,8 +31,9 @@ from flexpin.motion.limits import LIMIT_TOLERANCE_RAD, limited_joints
 from flexpin.motion.path import TaskPath, payload_force, rpy_matrix
 from flexpin.robot.joints import angles_from_q, q_from_angles
 from flexpin.robot.model import ArmModel
-from flexpin.study.joint_file import wrap_problem
-from flexpin.study.moves import move_samples
+from flexpin.study import ranges as rg
+from flexpin.study.joint_file import ACCELERATION, MIN_STEP_S, RATE, TIME_S, wrap_problem
+from flexpin.study.moves import move_samples, table_resolution_problem
 from flexpin.study.spec import JointTable, MoveSpec, PayloadSpec, TrajectorySpec
 
 __all__ = [
@@ -170,6 +171,13 @@ class JointTrajectory:
             raise UsageError(f"JointTrajectory.time_s must strictly increase: row {int(bad[0]) + 1} does not")
         if t[0] != 0.0:
             raise UsageError(f"JointTrajectory.time_s must start at 0, got {t[0]:g}")
+        close = np.flatnonzero(np.diff(t) < MIN_STEP_S * (1.0 - 1e-6))
+        if close.size or t[-1] > TIME_S.high:
+            k = int(close[0]) + 1 if close.size else t.size - 1
+            raise UsageError(
+                f"JointTrajectory.time_s: row {k} at {t[k]:.17g} s: rows at least {MIN_STEP_S:g} s apart, "
+                f"up to {TIME_S.high:g} s, are accepted"
+            )
         q = arr(self.q, "q")
         if q.ndim != 2 or len(q) != t.size:
             raise UsageError(f"JointTrajectory.q must be (n={t.size}, joints), got shape {q.shape}")
@@ -182,6 +190,20 @@ class JointTrajectory:
                 if x.ndim != 2 or len(x) != t.size:
                     raise UsageError(f"JointTrajectory.{name} must be (n={t.size}, nv), got shape {x.shape}")
                 object.__setattr__(self, name, readonly(x))
+        for name, rng in (("q", rg.JOINT_Q), ("v", RATE), ("a", ACCELERATION)):  # as a joint file's
+            x = getattr(self, name)
+            if x is not None and np.abs(x).max() > rng.high:
+                k = np.unravel_index(int(np.argmax(np.abs(x))), x.shape)
+                raise UsageError(f"JointTrajectory.{name}[{k[0]}, {k[1]}] = {x[k]:g} is outside {rng.text()}")
+        if self.names is not None:
+            names = self.names
+            if isinstance(names, str) or not all(isinstance(n, str) for n in names):
+                raise UsageError(
+                    f"JointTrajectory.names must be a sequence of joint names, got {names!r:.60}"
+                )
+            if len(set(names)) != len(names):
+                raise UsageError(f"JointTrajectory.names names a joint twice: {list(names)!r:.80}")
+            object.__setattr__(self, "names", tuple(names))
         if self.a is not None and self.v is None:
             raise UsageError("JointTrajectory.a needs v too (or give neither: both come from the spline)")
         for name, lo in (("hold_s", 0.0), ("output_step_s", 1e-6)):
@@ -236,6 +258,9 @@ def trajectory_spec(motion: JointTrajectory, arm: ArmModel, samples: int | None 
         move = MoveSpec("file", 0.25, (), 0.0, period / n, table=table, periodic=True)
         return TrajectorySpec(kind="joint_file", period_s=period, samples=n, orientation="free", move=move)
     step = float(motion.output_step_s)
+    coarse = table_resolution_problem(float(t[-1]), step)
+    if coarse:
+        raise UsageError(f"JointTrajectory.output_step_s: {coarse}")
     move = MoveSpec("file", 0.25, (), float(motion.hold_s), step, table=table)
     n = move_samples(move.duration_s, step)
     if not 4 <= n <= 10**8:

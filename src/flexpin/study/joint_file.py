@@ -148,7 +148,7 @@ def parse_joint_file(data: bytes, source: str) -> JointTable:
             lines[k],
             f"column 't_s': {t[k]:g} {what} the previous time {t[k - 1]:g} (times must strictly increase)",
         )
-    small = np.flatnonzero(np.diff(t) < MIN_STEP_S)
+    small = np.flatnonzero(np.diff(t) < MIN_STEP_S * (1.0 - 1e-6))  # (1e-6: the times' decimal rounding)
     if small.size:
         k = int(small[0]) + 1
         raise _fail(

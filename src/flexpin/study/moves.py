@@ -25,7 +25,15 @@ from flexpin.study import ranges as rg
 from flexpin.study.joint_file import parse_joint_file, wrap_problem
 from flexpin.study.spec import MoveSpec, TrajectorySpec
 
-__all__ = ["MOVE_KINDS", "MOVE_KEYS", "resolve_move", "move_samples", "orientation_keys", "LAWS"]
+__all__ = [
+    "MOVE_KINDS",
+    "MOVE_KEYS",
+    "resolve_move",
+    "move_samples",
+    "orientation_keys",
+    "table_resolution_problem",
+    "LAWS",
+]
 
 MOVE_KINDS = ("joint", "joint_file", "move")
 LAWS = ("quintic", "trapezoid")
@@ -108,6 +116,20 @@ def _check_resolution(law: str, blend_fraction: float, moves: tuple[float, ...],
             "it (a larger blend_fraction or a smaller trajectory.output_step_s)",
             key="trajectory.blend_fraction",
         )
+
+
+def table_resolution_problem(duration_s: float, step_s: float) -> str:
+    """Why an output step is too coarse for a joint table's motion of ``duration_s`` (``""``: it is not).
+
+    As for a move's segment: the motion spans at least :data:`MIN_SEGMENT_STEPS` output steps.
+    """
+    if duration_s >= MIN_SEGMENT_STEPS * step_s * (1.0 - 1e-9):
+        return ""
+    return (
+        f"the table's motion of {duration_s:g} s spans {duration_s / step_s:.3g} output steps of "
+        f"{step_s:g} s; its loads are sampled at them and need at least {MIN_SEGMENT_STEPS} (an output "
+        f"step of at most {duration_s / MIN_SEGMENT_STEPS:g} s)"
+    )
 
 
 def _poses(t: dict[str, Any]) -> np.ndarray:
@@ -298,6 +320,9 @@ def _joint_file(t: dict[str, Any], base: Path, read: Any) -> tuple[TrajectorySpe
             key="trajectory.file",
         )
     hold, step = _hold_and_step(t)
+    coarse = table_resolution_problem(float(time[-1]), step)
+    if coarse:
+        raise StudyError(f"trajectory.output_step_s: {coarse}", key="trajectory.output_step_s")
     raw.update(hold_s=hold, output_step_s=step)
     move = MoveSpec("file", DEFAULT_BLEND, (), hold, step, table=table)
     samples = _check_samples(move_samples(move.duration_s, step), move.duration_s, step)
