@@ -100,6 +100,12 @@ def test_a_table_warns_when_it_does_not_start_or_end_at_rest(seed_move):
     assert not [w for w in warnings["whole"] if "at rest" in w]
     (ends,) = [w for w in warnings["half"] if "does not end at rest" in w]
     assert "at its last row, t = 0.124 s" in ends
+    # judged at the table's last row (0.25 s, at rest), not at the last output sample before it (0.24 s
+    # at 30 ms output, still moving)
+    coarse = flexpin.JointTrajectory(r.time_s[during], r.q_rad[during], hold_s=0.05, output_step_s=0.03)
+    assert not [
+        w for w in flexpin.analyze(with_overrides(seed_move, QUICK), motion=coarse).warnings if "at rest" in w
+    ]
     assert not [w for w in warnings["half"] if "does not start at rest" in w]
     motion = flexpin.JointTrajectory(r.time_s[half], r.q_rad[half], hold_s=0.0, output_step_s=0.002)
     unheld = flexpin.analyze(with_overrides(seed_move, QUICK), motion=motion).warnings

@@ -254,3 +254,6 @@ def test_a_periodic_table_must_wrap_from_its_last_row_to_its_first():
     assert "last row repeats its first" in wrap_problem(closed, ("a", "b"))
     still = np.vstack([np.zeros((3, 2)), cycle, np.zeros((3, 2))])  # at rest about the wrap: a cycle
     assert wrap_problem(still, ("a", "b")) == ""
+    u = np.arange(64) / 64  # a dwell ending at the wrap: still over u in [0.75, 1), moving from u = 0 on
+    dwell = np.where(u < 0.75, 1 - np.cos(2 * np.pi * u / 0.75), 0.0)[:, None] * [1.0, 0.5]
+    assert dwell[-1].tolist() == dwell[0].tolist() and wrap_problem(dwell, ("a", "b")) == ""

@@ -79,6 +79,7 @@ from flexpin.motion.moves import (
     joint_motion,
     joint_task_path,
     move_task_path,
+    table_end_rates,
     trajectory_spec,
 )
 from flexpin.motion.path import TaskPath, sample_path
@@ -998,29 +999,28 @@ def _moving_at_ends(run: _Run, rigid: RigidMotion) -> tuple[str, ...]:
     """
     peak = float(np.abs(rigid.v).max())
 
-    def moving(k: int) -> str:  # the joint moving at sample k and its rate, or ""
-        v = np.abs(rigid.v[k])
-        if not peak or float(v.max()) <= MOVING_RATE * peak:
+    def moving(v: NDArray[np.float64]) -> str:  # the joint moving fastest at rates v, or ""
+        if not peak or float(np.abs(v).max()) <= MOVING_RATE * peak:
             return ""
-        j = int(np.argmax(v))
-        return f"joint {run.arm.joint_names[j]!r} at {rigid.v[k, j]:.4g} rad/s"
+        j = int(np.argmax(np.abs(v)))
+        return f"joint {run.arm.joint_names[j]!r} at {v[j]:.4g} rad/s"
 
     out = []
-    start = moving(0)
+    start = moving(rigid.v[0])
     if start:
         out.append(
             f"the motion does not start at rest ({start} at t = 0): a move is analysed from rest, undeformed "
             "at its first pose, so it starts suddenly there and rings; begin the motion at rest, or give one "
             "period of a cycle (trajectory.periodic = true)"
         )
-    move = run.study.trajectory.move
-    if move is not None and move.table is not None:  # a table's motion ends at its last row
-        k = int(np.searchsorted(rigid.time_s, move.table.time_s[-1] * (1 + 1e-12), side="right")) - 1
-        end = moving(k) if k < rigid.time_s.size - 1 else ""  # held after it (no hold: no stop)
+    traj = run.study.trajectory
+    if traj.move is not None and traj.move.table is not None:  # a table's motion ends at its last row
+        t_end, v_end = table_end_rates(run.arm, traj)
+        end = moving(v_end) if t_end < rigid.time_s[-1] else ""  # held after it (no hold: no stop)
         if end:
             out.append(
-                f"the motion does not end at rest ({end} at its last row, t = {rigid.time_s[k]:g} s): the "
-                "arm holds its last pose from there, so it stops suddenly and rings; end the motion at rest"
+                f"the motion does not end at rest ({end} at its last row, t = {t_end:g} s): the arm holds "
+                "its last pose from there, so it stops suddenly and rings; end the motion at rest"
             )
     return tuple(out)
 

@@ -43,6 +43,7 @@ __all__ = [
     "joint_motion",
     "joint_task_path",
     "move_task_path",
+    "table_end_rates",
     "trajectory_spec",
 ]
 
@@ -378,6 +379,16 @@ def joint_motion(arm: ArmModel, trajectory: TrajectorySpec, samples: int | None 
         angles, v, a = _law_angles(move, t)
     Q = np.array([q_from_angles(arm.model, x) for x in angles]) if arm.model.nq != arm.model.nv else angles
     return JointMotion(t, Q, v, a, np.zeros(t.size, dtype=np.int64))
+
+
+def table_end_rates(arm: ArmModel, trajectory: TrajectorySpec) -> tuple[float, FloatArray]:
+    """A joint table's last instant [s] and the joint rates there [rad/s] (the interpolant's, or given)."""
+    move = trajectory.move
+    if move is None or move.table is None:
+        raise ValueError("table_end_rates: the trajectory is not a joint table")
+    end = float(move.table.time_s[-1])
+    _, v, _ = _TableMotion(move.table, _columns(move.table, arm), move.periodic).at(np.array([end]))
+    return end, v[0]
 
 
 def _check_pose_limits(arm: ArmModel, poses: FloatArray) -> None:

@@ -190,12 +190,13 @@ def wrap_problem(q: np.ndarray, names: tuple[str, ...]) -> str:
 
     Either a column jumps from the last row to the first by more than :data:`WRAP_STEPS` times its
     largest step between rows (a move, not a cycle), or the last row repeats the first while the motion
-    goes on there (a period's rows do not repeat the first at the end: the repeat would be a halt).
+    goes on on both sides of it (a period's rows do not repeat the first at the end: the repeat would be
+    a halt; a dwell across the wrap is at rest on one side).
     """
     q = np.asarray(q, dtype=float)
     steps = np.abs(np.diff(q, axis=0)).max(axis=0)
     wrap = np.abs(q[0] - q[-1])
-    if not wrap.any() and (np.any(q[1] != q[0]) or np.any(q[-2] != q[-1])):
+    if not wrap.any() and np.any(q[1] != q[0]) and np.any(q[-2] != q[-1]):
         return (
             "its last row repeats its first (one period's rows end one step before the first: drop the "
             "last row)"
