@@ -113,8 +113,9 @@ def test_march_errors_are_clear():
 
 
 def test_the_march_in_chunks_of_steps_is_the_march_in_one(monkeypatch):
-    """The step maps are formed a chunk of steps at a time (the memory does not grow with the steps):
-    chunks of 7 steps, which split sample intervals' groups unevenly, give the march of one chunk."""
+    """The step maps are formed a piece of steps at a time (the memory does not grow with the steps):
+    pieces of 7 steps (two sample intervals of 3, or an interval of 11 split in two) give the march in
+    one piece."""
     from flexpin.fem import series
 
     n = 41
@@ -122,6 +123,20 @@ def test_the_march_in_chunks_of_steps_is_the_march_in_one(monkeypatch):
     nodes = np.arange(0, n, 2)
     whole = march_from_rest(M[nodes], C[nodes], K[nodes], F, 0.01, substeps=3, nodes=nodes)
     monkeypatch.setattr(series, "MARCH_CHUNK_STEPS", 7)
+    march = series._march
+
+    def bounded(H, *args):
+        assert len(H) <= 7  # never more step maps at once than a piece holds
+        return march(H, *args)
+
+    monkeypatch.setattr(series, "_march", bounded)
     chunked = march_from_rest(M[nodes], C[nodes], K[nodes], F, 0.01, substeps=3, nodes=nodes)
     for a, b in ((whole.u, chunked.u), (whole.v, chunked.v), (whole.a, chunked.a)):
+        np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * np.abs(a).max())
+    # more steps a sample interval than a piece holds: each interval split in pieces (11 steps, of 7)
+    whole = march_from_rest(M[nodes], C[nodes], K[nodes], F, 0.01, substeps=11, nodes=nodes)
+    monkeypatch.setattr(series, "MARCH_CHUNK_STEPS", 4096)
+    monkeypatch.setattr(series, "_march", march)
+    one = march_from_rest(M[nodes], C[nodes], K[nodes], F, 0.01, substeps=11, nodes=nodes)
+    for a, b in ((one.u, whole.u), (one.v, whole.v), (one.a, whole.a)):
         np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * np.abs(a).max())

@@ -366,8 +366,8 @@ def check_memory(
             advice = f"reduce trajectory.samples ({est.samples}) or links.elements ({elements})"
         elif what == "trajectory.output_step_s":
             advice = (
-                f"raise trajectory.output_step_s ({est.samples} samples), shorten trajectory.move_s or "
-                f"trajectory.hold_s, or reduce links.elements ({elements})"
+                "raise trajectory.output_step_s, shorten trajectory.move_s or trajectory.hold_s, or "
+                f"reduce links.elements ({elements})"
             )
         else:
             advice = f"reduce links.elements ({elements}), or {steps_text}"

@@ -15,7 +15,7 @@ superposition of the kept columns. It is therefore exactly the orbit a long damp
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import cast
 
@@ -527,6 +527,24 @@ def periodic_series(
 MARCH_CHUNK_STEPS = 4096
 
 
+def _march_pieces(intervals: int, s: int) -> Iterator[tuple[int, int, int]]:
+    """The march's pieces of at most :data:`MARCH_CHUNK_STEPS` steps: (first, end, kept every) each.
+
+    ``intervals`` sample intervals of ``s`` steps each: whole intervals are grouped into a piece when
+    they fit; a longer interval is split into nearly equal pieces, of which only the last ends at a
+    sample.
+    """
+    if s <= MARCH_CHUNK_STEPS:
+        group = MARCH_CHUNK_STEPS // s
+        for first in range(0, intervals, group):
+            yield first * s, min(intervals, first + group) * s, s
+        return
+    cuts = np.linspace(0, s, -(-s // MARCH_CHUNK_STEPS) + 1).round().astype(int)
+    for j in range(intervals):
+        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+            yield j * s + int(a), j * s + int(b), int(b - a)
+
+
 def march_from_rest(
     M: ArrayLike,
     C: ArrayLike | None,
@@ -591,22 +609,21 @@ def march_from_rest(
     rest = n - 1
     if still_from is not None and len(maps) > 1 and np.all(f[at[still_from] :] == f[-1]):
         rest = int(at[still_from])
-    theta = (np.arange(1, s + 1) / s)[None, :, None]
     p, q = c0 * u + c1 * v + a, c2 * u + v
     U, P, Q = [u[None]], [p[None]], [q[None]]
-    # the step maps of a chunk of sample intervals at a time: the memory does not grow with the steps
-    chunk = max(1, MARCH_CHUNK_STEPS // s)
-    for first in range(0, rest, chunk):
-        last = min(rest, first + chunk)
-        ends = np.arange(first * s + 1, last * s + 1) / s  # step ends, in samples
-        H = np.empty((len(ends), nf, 2 * nf + 1))
-        H[..., : 2 * nf] = along_time(lagrange_weights(node_at, ends, still_from), maps)
-        H[..., -1] = ((1.0 - theta) * g[first:last, None] + theta * g[first + 1 : last + 1, None]).reshape(
-            -1, nf
-        )
-        kept = _march(H, 0, h, len(ends), s, P[-1][-1][:, None], Q[-1][-1][:, None], np.ones(1))
-        for out, X in zip((U, P, Q), kept, strict=True):
-            out.append(X[..., 0])
+    state = p[:, None], q[:, None]  # (p, q) at the end of the last piece
+    for lo, hi, every in _march_pieces(rest, s):  # a piece of steps at a time: bounded memory
+        index = np.arange(lo + 1, hi + 1)  # the steps' ends, in steps from t = 0
+        k = (index - 1) // s  # the sample interval [k, k + 1] each lies in, and where in it
+        theta = ((index - k * s) / s)[:, None]
+        H = np.empty((len(index), nf, 2 * nf + 1))
+        H[..., : 2 * nf] = along_time(lagrange_weights(node_at, index / s, still_from), maps)
+        H[..., -1] = (1.0 - theta) * g[k] + theta * g[k + 1]
+        kept = _march(H, 0, h, len(index), every, *state, np.ones(1))
+        state = kept[1][-1], kept[2][-1]
+        if hi % s == 0:  # the piece ends at a sample: its samples' states are output
+            for out, X in zip((U, P, Q), kept, strict=True):
+                out.append(X[..., 0])
     U, P, Q = (np.concatenate(X) for X in (U, P, Q))
     if rest < n - 1:
         held = np.concatenate([maps[still_from], g[-1, :, None]], axis=1)  # rest < n - 1: still_from set
