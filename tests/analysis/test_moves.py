@@ -293,6 +293,73 @@ def test_a_task_space_move_whose_ik_fails_between_samples_says_where(seed_move, 
         flexpin.analyze(with_overrides(seed_move, task))
 
 
+def test_a_continuous_joints_wrapped_angles_in_a_table_are_unwrapped(tmp_path):
+    """The continuous double pendulum's joint1 moving from 3.0 to 3.4 rad, written wrapped into
+    (-pi, pi] as a robot log would: the same result as unwrapped (it was interpolated straight through
+    the 2 pi jump: hundreds of mm). A periodic table in which it turns is refused, naming it."""
+    study = tmp_path / "dp.toml"
+    study.write_text(
+        """
+[robot]
+urdf = "example-robot-data:double_pendulum_continuous"
+end_frame = "link2"
+[section]
+shape = "square"
+area_m2 = 1e-4
+[links]
+flexible = ["link1"]
+elements = 4
+[trajectory]
+kind = "joint"
+q_start_rad = [3.0, 0.5]
+q_end_rad = [3.4, -0.5]
+move_s = 0.5
+hold_s = 0.1
+output_step_s = 0.002
+"""
+    )
+    move = flexpin.analyze(load_study(study))
+    during = move.time_s <= move.move_end_s + 1e-12
+    t, angles = move.time_s[during], move.q_rad[during]
+    assert angles[:, 0].max() > np.pi  # crosses pi
+    wrapped = angles.copy()
+    wrapped[:, 0] = np.angle(np.exp(1j * angles[:, 0]))
+    results = []
+    for name, q in (("unwrapped", angles), ("wrapped", wrapped)):
+        path = tmp_path / f"{name}.csv"
+        path.write_text(
+            "t_s,joint1,joint2\n"
+            + "".join(f"{a:.17g},{b:.17g},{c:.17g}\n" for a, b, c in zip(t, *q.T, strict=True))
+        )
+        keys = {"trajectory.kind": "joint_file", "trajectory.file": str(path)}
+        unset = ("trajectory.q_start_rad", "trajectory.q_end_rad", "trajectory.move_s")
+        results.append(flexpin.analyze(load_study(study, keys, unset=unset)))
+    assert results[1].max_abs_deflection_m == pytest.approx(results[0].max_abs_deflection_m, rel=1e-9)
+    assert results[0].max_abs_deflection_m == pytest.approx(
+        move.max_abs_deflection_m, rel=0.05
+    )  # spline: a off by h jerk at the ends
+    turning = tmp_path / "turning.csv"
+    rows = np.arange(32) / 32
+    turning.write_text(
+        "t_s,joint1,joint2\n" + "".join(f"{x},{np.angle(np.exp(2j * np.pi * x)):.17g},0\n" for x in rows)
+    )
+    periodic = {"trajectory.kind": "joint_file", "trajectory.file": str(turning), "trajectory.periodic": True}
+    with pytest.raises(StudyError, match=r"column 'joint1', a continuous joint, turns by 0.969 turns"):
+        flexpin.analyze(
+            load_study(
+                study,
+                periodic,
+                unset=(
+                    "trajectory.q_start_rad",
+                    "trajectory.q_end_rad",
+                    "trajectory.move_s",
+                    "trajectory.hold_s",
+                    "trajectory.output_step_s",
+                ),
+            )
+        )
+
+
 def test_joint_file_columns_and_limits_are_checked(seed_move, tmp_path):
     base = {"trajectory.kind": "joint_file", "trajectory.file": str(tmp_path / "m.csv"), **QUICK}
     (tmp_path / "m.csv").write_text("t_s,j2,jX\n0,1,2\n0.1,1.1,2.1\n")

@@ -29,7 +29,7 @@ from flexpin.errors import StudyError, UsageError, nearest
 from flexpin.motion.ik import JointMotion
 from flexpin.motion.limits import LIMIT_TOLERANCE_RAD, limited_joints
 from flexpin.motion.path import TaskPath, payload_force, rpy_matrix
-from flexpin.robot.joints import angles_from_q, q_from_angles
+from flexpin.robot.joints import angles_from_q, is_continuous, q_from_angles
 from flexpin.robot.model import ArmModel
 from flexpin.study import ranges as rg
 from flexpin.study.joint_file import ACCELERATION, MIN_STEP_S, RATE, TIME_S, wrap_problem
@@ -299,6 +299,20 @@ def _columns(table: JointTable, arm: ArmModel) -> NDArray[np.int64]:
     return np.array([table.names.index(n) for n in names])
 
 
+def _where(table: JointTable) -> str:
+    """A table's place in messages: its file, or the arrays."""
+    return f"trajectory.file {table.source}" if table.source != "JointTrajectory" else "JointTrajectory"
+
+
+def _turning(arm: ArmModel) -> NDArray[np.bool_]:
+    """For each moving joint (nv order), whether it is continuous (its angle unbounded)."""
+    mask = np.zeros(arm.model.nv, dtype=bool)
+    for joint in arm.model.joints[1:]:
+        if is_continuous(joint):
+            mask[joint.idx_v] = True
+    return mask
+
+
 def _check_table_limits(table: JointTable, arm: ArmModel, cols: NDArray[np.int64]) -> None:
     """Refuse a row outside a joint's position limits, naming the file, line and column."""
     model = arm.model
@@ -325,8 +339,27 @@ def _check_table_limits(table: JointTable, arm: ArmModel, cols: NDArray[np.int64
 class _TableMotion:
     """The interpolant of a joint table: angles, rates and accelerations at any instant."""
 
-    def __init__(self, table: JointTable, cols: NDArray[np.int64], periodic: bool) -> None:
+    def __init__(
+        self,
+        table: JointTable,
+        cols: NDArray[np.int64],
+        periodic: bool,
+        turning: NDArray[np.bool_] | None = None,
+    ) -> None:
         t, q = table.time_s, table.q[:, cols]
+        if turning is not None and turning.any():  # continuous joints' angles, unwrapped along the rows
+            q = q.copy()
+            q[:, turning] = np.unwrap(q[:, turning], axis=0)
+            wound = turning & (np.abs(q[-1] - q[0]) > np.pi)
+            if periodic and wound.any():
+                j = int(np.argmax(wound))
+                raise StudyError(
+                    f"{_where(table)}: column {table.names[int(cols[j])]!r}, a continuous joint, turns by "
+                    f"{(q[-1, j] - q[0, j]) / (2 * np.pi):.3g} turns from the first row to the last: a "
+                    "periodic table must come back to its first pose (give a turning motion as a move, "
+                    "periodic = false)",
+                    key="trajectory.file",
+                )
         v = None if table.v is None else table.v[:, cols]
         a = None if table.a is None else table.a[:, cols]
         self.periodic, self.end = periodic, float(t[-1])
@@ -365,7 +398,7 @@ def joint_motion(arm: ArmModel, trajectory: TrajectorySpec, samples: int | None 
     if move.table is not None:
         cols = _columns(move.table, arm)
         _check_table_limits(move.table, arm, cols)
-        angles, v, a = _TableMotion(move.table, cols, move.periodic).at(t)
+        angles, v, a = _TableMotion(move.table, cols, move.periodic, _turning(arm)).at(t)
     else:
         poses = np.asarray(move.poses_rad)
         if poses.shape[1] != arm.model.nv:
@@ -387,7 +420,8 @@ def table_end_rates(arm: ArmModel, trajectory: TrajectorySpec) -> tuple[float, F
     if move is None or move.table is None:
         raise ValueError("table_end_rates: the trajectory is not a joint table")
     end = float(move.table.time_s[-1])
-    _, v, _ = _TableMotion(move.table, _columns(move.table, arm), move.periodic).at(np.array([end]))
+    cols = _columns(move.table, arm)
+    _, v, _ = _TableMotion(move.table, cols, move.periodic, _turning(arm)).at(np.array([end]))
     return end, v[0]
 
 
