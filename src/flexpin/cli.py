@@ -102,18 +102,19 @@ def _stdout_closed() -> None:
 def _move_lines(study: Any, result: Any) -> list[str]:
     """The summary lines of a move from rest: during the move, the ringing after it, the settling."""
     tol = study.analysis.settle_tolerance_m
-    settle = (
-        f"{result.settling_time_s * 1e3:.4g} ms after the move (band {tol * 1e3:.3g} mm)"
-        if result.settling_time_s is not None
-        else f"not within the hold (band {tol * 1e3:.3g} mm)"
-    )
-    freqs_end = ", ".join(f"{f:.4g}" for f in result.arm_frequencies_end_hz[:3])
     residual = result.residual_vibration_m
+    if result.settling_time_s is not None:
+        settle = f"{result.settling_time_s * 1e3:.4g} ms after the move (band {tol * 1e3:.3g} mm)"
+    elif residual is None:
+        settle = "n/a (no sample after the move)"
+    else:
+        settle = f"not within the hold (band {tol * 1e3:.3g} mm)"
+    freqs_end = ", ".join(f"{f:.4g}" for f in result.arm_frequencies_end_hz[:3])
     return [
         f"  during the move (0 to {result.move_end_s:g} s): largest deflection "
         f"{result.max_deflection_during_move_m * 1e3:.4g} mm",
         "  residual vibration after it: "
-        + ("none (no sample after the move: hold_s = 0)" if residual is None else f"{residual * 1e3:.4g} mm"),
+        + ("n/a (no sample after the move)" if residual is None else f"{residual * 1e3:.4g} mm"),
         f"  settled: {settle}",
         f"  arm frequencies at the last pose: {freqs_end} Hz",
     ]

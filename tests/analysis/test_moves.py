@@ -56,6 +56,11 @@ def test_a_move_without_a_hold_has_no_residual_vibration(seed_move):
     r = flexpin.analyze(with_overrides(seed_move, {**QUICK, "trajectory.hold_s": 0.0}))
     assert r.time_s[-1] == pytest.approx(r.move_end_s)
     assert r.residual_vibration_m is None and r.settling_time_s is None
+    from flexpin.cli import _move_lines
+
+    lines = _move_lines(seed_move, r)
+    assert "residual vibration after it: n/a (no sample after the move)" in lines[1]
+    assert "settled: n/a (no sample after the move)" in lines[2]
     data = json.loads(json_text(r.to_json_dict()))
     assert data["residual_vibration_m"] is None and not contract_errors(data)
 
@@ -358,6 +363,28 @@ output_step_s = 0.002
                 ),
             )
         )
+
+
+def test_a_periodic_file_with_rounded_times_runs_and_an_uneven_one_is_refused(tmp_path):
+    """12 rows a second with times to 4 decimals (steps 0.0833 and 0.0834) is uniform; a row 1 % off
+    its instant is not."""
+    rows = np.arange(12)
+    q = np.column_stack(
+        [1.0 + 0.1 * np.sin(2 * np.pi * rows / 12), 4.7 + 0.1 * np.cos(2 * np.pi * rows / 12)]
+    )
+    keys = {"trajectory.kind": "joint_file", "trajectory.periodic": True, "payload.kind": "tangential"}
+    for name, shift, ok in (("rounded", 0.0, True), ("uneven", 0.01 / 12, False)):
+        t = np.round(rows / 12, 4) + np.where(rows == 5, shift, 0.0)
+        path = tmp_path / f"{name}.csv"
+        path.write_text(
+            "t_s,j2,j3\n" + "".join(f"{a:.4f},{b:.17g},{c:.17g}\n" for a, b, c in zip(t, *q.T, strict=True))
+        )
+        if ok:
+            study = load_study(EXAMPLES / "seed_circle.toml", {**keys, "trajectory.file": str(path)})
+            assert study.trajectory.period_s == pytest.approx(1.0, rel=1e-4)
+        else:
+            with pytest.raises(StudyError, match="must be sampled uniformly"):
+                load_study(EXAMPLES / "seed_circle.toml", {**keys, "trajectory.file": str(path)})
 
 
 def test_joint_file_columns_and_limits_are_checked(seed_move, tmp_path):

@@ -33,7 +33,7 @@ from flexpin.robot.joints import angles_from_q, is_continuous, q_from_angles
 from flexpin.robot.model import ArmModel
 from flexpin.study import ranges as rg
 from flexpin.study.joint_file import ACCELERATION, MIN_STEP_S, RATE, TIME_S, wrap_problem
-from flexpin.study.moves import move_samples, table_resolution_problem
+from flexpin.study.moves import UNIFORM, move_samples, table_resolution_problem
 from flexpin.study.spec import JointTable, MoveSpec, PayloadSpec, TrajectorySpec
 
 __all__ = [
@@ -249,7 +249,7 @@ def trajectory_spec(motion: JointTrajectory, arm: ArmModel, samples: int | None 
     t = table.time_s
     if motion.periodic:
         steps = np.diff(t)
-        if np.ptp(steps) > 1e-6 * float(np.mean(steps)):
+        if np.ptp(steps) > UNIFORM * float(np.mean(steps)):
             raise UsageError("JointTrajectory: a periodic trajectory must be uniformly spaced in time")
         wrap = wrap_problem(table.q, table.names)
         if wrap:

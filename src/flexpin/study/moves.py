@@ -266,8 +266,9 @@ def _task_move(t: dict[str, Any]) -> tuple[TrajectorySpec, dict[str, Any]]:
     return _spec("move", samples, step, move, **extra), raw
 
 
-#: Relative spread of a periodic file's time steps accepted as uniform.
-UNIFORM = 1e-6
+#: Relative spread of a periodic table's time steps accepted as uniform (times written to 4 decimals at
+#: 12 rows a second spread by 1.2e-3; the table is interpolated at uniform instants of its period).
+UNIFORM = 2e-3
 
 
 def _joint_file(t: dict[str, Any], base: Path, read: Any) -> tuple[TrajectorySpec, dict[str, Any]]:
