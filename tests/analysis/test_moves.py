@@ -34,6 +34,18 @@ def _write_csv(path, result, names, rows=None):
     )
 
 
+def _task_move(end_m=(0.396, 0.159, 0.0), move_s=0.1, **more):
+    """Overrides for the seed arm's straight end-point move from its first pose (kind "move")."""
+    return {
+        "trajectory.kind": "move",
+        "trajectory.start_m": [0.496, 0.059, 0.0],
+        "trajectory.end_m": list(end_m),
+        "trajectory.move_s": move_s,
+        "robot.initial_q_rad": [1.047, 4.703],
+        **more,
+    }
+
+
 def test_move_result_keeps_the_contract_and_its_metrics_hold(seed_move):
     r = flexpin.analyze(with_overrides(seed_move, QUICK))
     data = json.loads(json_text(r.to_json_dict()))
@@ -136,17 +148,7 @@ def test_joint_trajectory_api_gives_the_joint_file(seed_move):
 
 def test_task_space_move_agrees_with_its_joint_motion(seed_move):
     """A straight end-point move solved by IK, and the same joint motion given directly, agree."""
-    task = with_overrides(
-        seed_move,
-        {
-            **QUICK,
-            "trajectory.kind": "move",
-            "trajectory.start_m": [0.496, 0.059, 0.0],
-            "trajectory.end_m": [0.396, 0.159, 0.0],
-            "trajectory.move_s": 0.25,
-            "robot.initial_q_rad": [1.047, 4.703],
-        },
-    )
+    task = with_overrides(seed_move, _task_move(move_s=0.25, **QUICK))
     rt = flexpin.analyze(task)
     np.testing.assert_allclose(rt.rigid_path_m[0], [0.496, 0.059, 0.0], atol=1e-7)
     np.testing.assert_allclose(rt.rigid_path_m[-1], [0.396, 0.159, 0.0], atol=1e-7)
@@ -236,14 +238,7 @@ def test_an_output_step_too_coarse_for_the_move_is_refused_or_warned(seed_move):
     assert any("rings with a period of 1.48 output steps" in w and "entirely" in w for w in warned.warnings)
     sampled = flexpin.analyze(with_overrides(seed_move, {**coarse, "trajectory.output_step_s": 0.005}))
     assert [w for w in sampled.warnings if "rings with a period of 4.74 output steps" in w and "21%" in w]
-    task = {
-        **coarse,
-        "trajectory.kind": "move",
-        "trajectory.start_m": [0.496, 0.059, 0.0],
-        "trajectory.end_m": [0.396, 0.159, 0.0],
-        "trajectory.move_s": 0.1,
-        "robot.initial_q_rad": [1.047, 4.703],
-    }
+    task = _task_move(**coarse)
     fast = flexpin.analyze(with_overrides(seed_move, {**task, "trajectory.output_step_s": 0.01}))
     assert any("turn by up to 0.0849 rad between two output samples" in w for w in fast.warnings)
     fine = flexpin.analyze(with_overrides(seed_move, {**task, "trajectory.output_step_s": 0.002}))
@@ -253,14 +248,7 @@ def test_an_output_step_too_coarse_for_the_move_is_refused_or_warned(seed_move):
 def test_a_task_space_move_with_a_long_hold_is_the_move_with_a_short_one(seed_move):
     """The hold's IK solutions differed by an ulp, so the rest was not seen as one: every sample became
     a node, the Ritz basis came from the hold's unloaded samples and the move reported 0 mm."""
-    task = {
-        **QUICK,
-        "trajectory.kind": "move",
-        "trajectory.start_m": [0.496, 0.059, 0.0],
-        "trajectory.end_m": [0.3, 0.3, 0.0],
-        "trajectory.move_s": 0.25,
-        "robot.initial_q_rad": [1.047, 4.703],
-    }
+    task = _task_move((0.3, 0.3, 0.0), 0.25, **QUICK)
     short, long = (
         flexpin.analyze(with_overrides(seed_move, {**task, "trajectory.hold_s": h})) for h in (0.1, 2.0)
     )
@@ -284,16 +272,7 @@ def test_a_task_space_move_whose_ik_fails_between_samples_says_where(seed_move, 
         raise Singular("sample 2: point (0, 0, 0) m is at (or too near) a singular configuration", 2)
 
     monkeypatch.setattr(pipeline, "solve_ik", failing_between)
-    task = {
-        "links.elements": 4,
-        "trajectory.hold_s": 0.1,
-        "trajectory.kind": "move",
-        "trajectory.start_m": [0.496, 0.059, 0.0],
-        "trajectory.end_m": [0.396, 0.159, 0.0],
-        "trajectory.move_s": 0.1,
-        "robot.initial_q_rad": [1.047, 4.703],
-        "trajectory.output_step_s": 0.01,
-    }
+    task = _task_move(**{"links.elements": 4, "trajectory.hold_s": 0.1, "trajectory.output_step_s": 0.01})
     with pytest.raises(StudyError, match=r"0.01 s: between output samples 2 and 3 \(at t = 0.025 s\) point"):
         flexpin.analyze(with_overrides(seed_move, task))
 
