@@ -257,3 +257,26 @@ def test_a_periodic_table_must_wrap_from_its_last_row_to_its_first():
     u = np.arange(64) / 64  # a dwell ending at the wrap: still over u in [0.75, 1), moving from u = 0 on
     dwell = np.where(u < 0.75, 1 - np.cos(2 * np.pi * u / 0.75), 0.0)[:, None] * [1.0, 0.5]
     assert dwell[-1].tolist() == dwell[0].tolist() and wrap_problem(dwell, ("a", "b")) == ""
+
+
+def test_configurations_of_an_arm_with_continuous_joints_are_taken_without_names(tmp_path):
+    """The continuous double pendulum: nq = 4 values (cos, sin a joint) or nv = 2 angles a row."""
+    from flexpin.robot import build_arm
+    from flexpin.study import load_study
+
+    study = tmp_path / "dp.toml"
+    study.write_text(
+        '[robot]\nurdf = "example-robot-data:double_pendulum_continuous"\nend_frame = "link2"\n'
+        '[links]\nflexible = ["link1"]\n'
+        '[trajectory]\nkind = "joint"\nq_start_rad = [0, 0]\nq_end_rad = [1, 1]\n'
+    )
+    arm = build_arm(load_study(study))
+    t = np.linspace(0.0, 0.1, 11)
+    angles = np.column_stack([3.0 + t, 0.5 - t])
+    configs = np.column_stack(
+        [np.cos(angles[:, 0]), np.sin(angles[:, 0]), np.cos(angles[:, 1]), np.sin(angles[:, 1])]
+    )
+    np.testing.assert_allclose(JointTrajectory(t, configs).table(arm).q, angles, atol=1e-12)
+    named = JointTrajectory(t, configs, names=("joint1", "joint2"))
+    with pytest.raises(UsageError, match=r"4 columns are Pinocchio configurations: give them without names"):
+        named.table(arm)

@@ -221,9 +221,12 @@ class JointTrajectory:
             q = angles_from_q(model, q)
         if q.shape[1] != len(names):
             given = "names" if self.names is not None else f"moving joints ({', '.join(names)})"
-            nq = (
-                f", or {model.nq} configuration values" if model.nq != model.nv and self.names is None else ""
-            )
+            if model.nq == model.nv:
+                nq = ""
+            elif self.names is None:
+                nq = f", or {model.nq} configuration values"
+            else:
+                nq = f" ({model.nq} columns are Pinocchio configurations: give them without names)"
             raise UsageError(
                 f"JointTrajectory.q has {q.shape[1]} columns for the {len(names)} {given}: give one "
                 f"column per joint{nq}"
