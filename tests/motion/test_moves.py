@@ -252,6 +252,11 @@ def test_a_periodic_table_must_wrap_from_its_last_row_to_its_first():
     assert "column 'a' steps by 0.9844 from the last row back to the first" in wrap_problem(move, ("a", "b"))
     closed = np.vstack([cycle, cycle[:1]])  # the first row repeated at the end: a halt at the wrap
     assert "last row repeats its first" in wrap_problem(closed, ("a", "b"))
+    t65 = np.arange(65) / 64  # the same, written as sin(2 pi t) at t = 1: -2.4e-16, not 0
+    closing = np.column_stack([np.sin(2 * np.pi * t65), 0.3 * np.cos(2 * np.pi * t65)])
+    assert closing[-1, 0] != closing[0, 0] and "last row repeats its first" in wrap_problem(
+        closing, ("a", "b")
+    )
     still = np.vstack([np.zeros((3, 2)), cycle, np.zeros((3, 2))])  # at rest about the wrap: a cycle
     assert wrap_problem(still, ("a", "b")) == ""
     u = np.arange(64) / 64  # a dwell ending at the wrap: still over u in [0.75, 1), moving from u = 0 on

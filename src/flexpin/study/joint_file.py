@@ -196,7 +196,9 @@ def wrap_problem(q: np.ndarray, names: tuple[str, ...]) -> str:
     q = np.asarray(q, dtype=float)
     steps = np.abs(np.diff(q, axis=0)).max(axis=0)
     wrap = np.abs(q[0] - q[-1])
-    if not wrap.any() and np.any(q[1] != q[0]) and np.any(q[-2] != q[-1]):
+    tiny = 1e-6 * float(steps.max())  # a step this small is none (sin(2 pi) is not 0 in floating point)
+    moving_first, moving_last = np.abs(q[1] - q[0]).max() > tiny, np.abs(q[-1] - q[-2]).max() > tiny
+    if wrap.max() <= tiny and moving_first and moving_last:
         return (
             "its last row repeats its first (one period's rows end one step before the first: drop the "
             "last row)"
