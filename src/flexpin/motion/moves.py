@@ -32,8 +32,8 @@ from flexpin.motion.path import TaskPath, payload_force, rpy_matrix
 from flexpin.robot.joints import angles_from_q, is_continuous, q_from_angles
 from flexpin.robot.model import ArmModel
 from flexpin.study import ranges as rg
-from flexpin.study.joint_file import ACCELERATION, MIN_STEP_S, RATE, TIME_S, wrap_problem
-from flexpin.study.moves import UNIFORM, move_samples, table_resolution_problem
+from flexpin.study.joint_file import ACCELERATION, MIN_STEP_S, RATE, TIME_S, outside, too_close, wrap_problem
+from flexpin.study.moves import UNIFORM, move_samples, resolution_problem
 from flexpin.study.spec import JointTable, MoveSpec, PayloadSpec, TrajectorySpec
 
 __all__ = [
@@ -172,9 +172,9 @@ class JointTrajectory:
             raise UsageError(f"JointTrajectory.time_s must strictly increase: row {int(bad[0]) + 1} does not")
         if t[0] != 0.0:
             raise UsageError(f"JointTrajectory.time_s must start at 0, got {t[0]:g}")
-        close = np.flatnonzero(np.diff(t) < MIN_STEP_S * (1.0 - 1e-6))
-        if close.size or t[-1] > TIME_S.high:
-            k = int(close[0]) + 1 if close.size else t.size - 1
+        close = too_close(t)
+        if close is not None or t[-1] > TIME_S.high:
+            k = t.size - 1 if close is None else close
             raise UsageError(
                 f"JointTrajectory.time_s: row {k} at {t[k]:.17g} s: rows at least {MIN_STEP_S:g} s apart, "
                 f"up to {TIME_S.high:g} s, are accepted"
@@ -193,8 +193,9 @@ class JointTrajectory:
                 object.__setattr__(self, name, readonly(x))
         for name, rng in (("q", rg.JOINT_Q), ("v", RATE), ("a", ACCELERATION)):  # as a joint file's
             x = getattr(self, name)
-            if x is not None and np.abs(x).max() > rng.high:
-                k = np.unravel_index(int(np.argmax(np.abs(x))), x.shape)
+            flat = None if x is None else outside(x, rng)
+            if flat is not None:
+                k = np.unravel_index(flat, x.shape)
                 raise UsageError(f"JointTrajectory.{name}[{k[0]}, {k[1]}] = {x[k]:g} is outside {rng.text()}")
         if self.names is not None:
             names = self.names
@@ -262,7 +263,7 @@ def trajectory_spec(motion: JointTrajectory, arm: ArmModel, samples: int | None 
         move = MoveSpec("file", 0.25, (), 0.0, period / n, table=table, periodic=True)
         return TrajectorySpec(kind="joint_file", period_s=period, samples=n, orientation="free", move=move)
     step = float(motion.output_step_s)
-    coarse = table_resolution_problem(float(t[-1]), step)
+    coarse = resolution_problem(float(t[-1]), step)
     if coarse:
         raise UsageError(f"JointTrajectory.output_step_s: {coarse}")
     move = MoveSpec("file", 0.25, (), float(motion.hold_s), step, table=table)

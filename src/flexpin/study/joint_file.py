@@ -20,7 +20,7 @@ from flexpin.errors import StudyError
 from flexpin.study import ranges as rg
 from flexpin.study.spec import JointTable
 
-__all__ = ["parse_joint_file", "wrap_problem", "MAX_ROWS", "WRAP_STEPS"]
+__all__ = ["parse_joint_file", "wrap_problem", "too_close", "outside", "MAX_ROWS", "WRAP_STEPS"]
 
 #: The most data rows a joint file may hold.
 MAX_ROWS = 1_000_000
@@ -68,6 +68,19 @@ def _header(source: str, line: int, cells: list[str]) -> tuple[list[str], dict[s
     if accs and not rates:
         raise _fail(source, line, "'<joint>_a' columns need '<joint>_v' columns too")
     return joints, rates, accs
+
+
+def too_close(time_s: np.ndarray) -> int | None:
+    """The first row less than :data:`MIN_STEP_S` after the previous one (within the decimals' rounding)."""
+    close = np.flatnonzero(np.diff(time_s) < MIN_STEP_S * (1.0 - 1e-6))
+    return int(close[0]) + 1 if close.size else None
+
+
+def outside(values: np.ndarray, rng: rg.Range) -> int | None:
+    """The flat index of the first of ``values`` outside ``rng`` (``None``: all inside)."""
+    x = np.asarray(values).ravel()
+    bad = np.flatnonzero(np.abs(x) > rng.high if rng.symmetric else (x < rng.low) | (x > rng.high))
+    return int(bad[0]) if bad.size else None
 
 
 def _column_range(name: str, joints: list[str]) -> rg.Range:
@@ -148,9 +161,8 @@ def parse_joint_file(data: bytes, source: str) -> JointTable:
             lines[k],
             f"column 't_s': {t[k]:g} {what} the previous time {t[k - 1]:g} (times must strictly increase)",
         )
-    small = np.flatnonzero(np.diff(t) < MIN_STEP_S * (1.0 - 1e-6))  # (1e-6: the times' decimal rounding)
-    if small.size:
-        k = int(small[0]) + 1
+    k = too_close(t)
+    if k is not None:
         raise _fail(
             source,
             lines[k],
@@ -159,12 +171,9 @@ def parse_joint_file(data: bytes, source: str) -> JointTable:
         )
     names = [c.strip() for c in header]
     for c, name in enumerate(names):
-        rng, col = _column_range(name, joints), table[:, c]
-        outside = np.flatnonzero(
-            np.abs(col) > rng.high if rng.symmetric else (col < rng.low) | (col > rng.high)
-        )
-        if outside.size:
-            k = int(outside[0])
+        rng = _column_range(name, joints)
+        k = outside(table[:, c], rng)
+        if k is not None:
             raise _fail(source, lines[k], f"column {name!r}: {table[k, c]:g} is outside {rng.text()}")
     q = table[:, [names.index(j) for j in joints]]
     v = table[:, [rates[j] for j in joints]] if rates else None

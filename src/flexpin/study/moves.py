@@ -31,7 +31,7 @@ __all__ = [
     "resolve_move",
     "move_samples",
     "orientation_keys",
-    "table_resolution_problem",
+    "resolution_problem",
     "LAWS",
 ]
 
@@ -101,13 +101,9 @@ MIN_BLEND_STEPS = 2
 def _check_resolution(law: str, blend_fraction: float, moves: tuple[float, ...], step: float) -> None:
     """Refuse an output step too coarse to sample the move's segments or a trapezoid's blends."""
     shortest = min(moves)
-    if shortest < MIN_SEGMENT_STEPS * step * (1.0 - 1e-9):
-        raise StudyError(
-            f"trajectory.output_step_s = {step:g} s: the move of {shortest:g} s (trajectory.move_s) spans "
-            f"{shortest / step:.3g} output steps; its loads are sampled at them and need at least "
-            f"{MIN_SEGMENT_STEPS} (an output step of at most {shortest / MIN_SEGMENT_STEPS:g} s)",
-            key="trajectory.output_step_s",
-        )
+    coarse = resolution_problem(shortest, step, "the move", "trajectory.move_s")
+    if coarse:
+        raise StudyError(f"trajectory.output_step_s = {step:g} s: {coarse}", key="trajectory.output_step_s")
     blend = blend_fraction * shortest
     if law == "trapezoid" and blend < MIN_BLEND_STEPS * step * (1.0 - 1e-9):
         raise StudyError(
@@ -118,17 +114,22 @@ def _check_resolution(law: str, blend_fraction: float, moves: tuple[float, ...],
         )
 
 
-def table_resolution_problem(duration_s: float, step_s: float) -> str:
-    """Why an output step is too coarse for a joint table's motion of ``duration_s`` (``""``: it is not).
+def resolution_problem(
+    duration_s: float, step_s: float, what: str = "the table's motion", key: str = ""
+) -> str:
+    """Why an output step is too coarse for a motion (a move's segment, a joint table) of ``duration_s``.
 
-    As for a move's segment: the motion spans at least :data:`MIN_SEGMENT_STEPS` output steps.
+    The motion spans at least :data:`MIN_SEGMENT_STEPS` output steps; ``""`` when it does. ``key``: the
+    study key of the duration, for the message.
     """
     if duration_s >= MIN_SEGMENT_STEPS * step_s * (1.0 - 1e-9):
         return ""
+    # a move's message names its output step before this; a table's does not
+    named, of_step = (f" ({key})", "") if key else ("", f" of {step_s:g} s")
     return (
-        f"the table's motion of {duration_s:g} s spans {duration_s / step_s:.3g} output steps of "
-        f"{step_s:g} s; its loads are sampled at them and need at least {MIN_SEGMENT_STEPS} (an output "
-        f"step of at most {duration_s / MIN_SEGMENT_STEPS:g} s)"
+        f"{what} of {duration_s:g} s{named} spans {duration_s / step_s:.3g} output steps{of_step}; its "
+        f"loads are sampled at them and need at least {MIN_SEGMENT_STEPS} (an output step of at most "
+        f"{duration_s / MIN_SEGMENT_STEPS:g} s)"
     )
 
 
@@ -321,7 +322,7 @@ def _joint_file(t: dict[str, Any], base: Path, read: Any) -> tuple[TrajectorySpe
             key="trajectory.file",
         )
     hold, step = _hold_and_step(t)
-    coarse = table_resolution_problem(float(time[-1]), step)
+    coarse = resolution_problem(float(time[-1]), step)
     if coarse:
         raise StudyError(f"trajectory.output_step_s: {coarse}", key="trajectory.output_step_s")
     raw.update(hold_s=hold, output_step_s=step)
